@@ -1,0 +1,37 @@
+# uwscene: `make demo` and `make test` each do the whole set-up on a fresh Debian machine.
+PY      ?= python3
+VENV    := .venv
+VPY     := $(VENV)/bin/python
+STAMP   := $(VENV)/.installed
+
+.PHONY: setup demo test bench golden clean
+
+setup: $(STAMP)
+
+$(STAMP): pyproject.toml
+	@$(PY) -c 'import sys; assert sys.version_info >= (3, 10), "uwscene needs Python >= 3.10"'
+	@if ! ldconfig -p 2>/dev/null | grep -q libOSMesa; then \
+	  if [ "$$(id -u)" = 0 ]; then (apt-get update -qq || true) && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libosmesa6 >/dev/null; \
+	  else echo "libOSMesa is missing: run 'sudo apt-get install -y libosmesa6'"; fi; fi
+	@if ! $(PY) -m venv --help >/dev/null 2>&1 || ! $(PY) -c 'import ensurepip' >/dev/null 2>&1; then \
+	  if [ "$$(id -u)" = 0 ]; then (apt-get update -qq || true) && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq python3-venv >/dev/null; \
+	  else echo "python3 -m venv fails: run 'sudo apt-get install -y python3-venv'"; exit 1; fi; fi
+	@[ -x $(VPY) ] || $(PY) -m venv $(VENV)
+	$(VPY) -m pip install -q -e '.[dev]'
+	@touch $(STAMP)
+
+demo: setup
+	$(VENV)/bin/uwscene check scenes/blackbox_recovery.xml
+	$(VENV)/bin/uwscene sync scenes/blackbox_recovery.xml -o out
+
+test: setup
+	$(VPY) -m pytest -n 2 tests
+
+bench: setup
+	@for b in benchmarks/bench_*.py; do echo "== $$b"; $(VPY) $$b || exit 1; done
+
+golden: setup
+	$(VPY) -m uwscene.golden
+
+clean:
+	rm -rf $(VENV) out .pytest_cache

@@ -1,0 +1,77 @@
+"""The only exceptions users see, and the warning collector.
+
+Every user-facing message is one line, `FILE:LINE: error: what is wrong (what was expected)`,
+or `FILE:LINE: warning: ...`. The CLI prints `str(exc)` and exits 2 (SceneError) or 3
+(SimulationError); it never shows a traceback for bad input.
+"""
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+
+def _loc(file: str | Path | None, line: int | None) -> str:
+    f = str(file) if file else "<input>"
+    return f"{f}:{line if line else 0}"
+
+
+class SceneError(Exception):
+    """Bad input: scene, scenario, URDF/xacro, gains YAML or command line (exit code 2).
+
+    `file` is the file that holds the fault, `line` its 1-based line (0 when unknown).
+    """
+
+    def __init__(self, file: str | Path | None, line: int | None, message: str):
+        self.file = str(file) if file else None
+        self.line = int(line) if line else 0
+        self.message = " ".join(str(message).split())  # one line, always
+        super().__init__(self.__str__())
+
+    def __str__(self) -> str:
+        return f"{_loc(self.file, self.line)}: error: {self.message}"
+
+
+class SimulationError(Exception):
+    """The simulation diverged (non-finite state, |p| > 1e4 m or |v| > 1e3 m/s): exit code 3."""
+
+    def __init__(self, message: str, entity: str | None = None, link: str | None = None,
+                 time: float | None = None):
+        self.entity, self.link, self.time = entity, link, time
+        where = []
+        if entity is not None:
+            where.append(f"entity '{entity}'")
+        if link is not None:
+            where.append(f"link '{link}'")
+        if time is not None:
+            where.append(f"t={time:.6g} s")
+        self.message = " ".join(str(message).split())
+        super().__init__(self.__str__())
+        self._where = ", ".join(where)
+
+    def __str__(self) -> str:
+        where = getattr(self, "_where", "")
+        return f"simulation error: {self.message}" + (f" ({where})" if where else "")
+
+
+@dataclass
+class Diagnostics:
+    """Collects warnings; with `strict=True` the first warning raises SceneError instead.
+
+    Pass one instance through parsing, sync and simulation set-up. `echo=True` prints each
+    warning to stderr as it comes (the CLI's choice); tests keep `echo=False` and read `.warnings`.
+    """
+
+    strict: bool = False
+    echo: bool = False
+    warnings: list[str] = field(default_factory=list)
+
+    def warn(self, file: str | Path | None, line: int | None, message: str) -> None:
+        if self.strict:
+            raise SceneError(file, line, message + " (a warning made an error by --strict)")
+        text = f"{_loc(file, line)}: warning: {' '.join(str(message).split())}"
+        if text in self.warnings:
+            return
+        self.warnings.append(text)
+        if self.echo:
+            print(text, file=sys.stderr)
