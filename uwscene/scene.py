@@ -9,7 +9,63 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 Vec3 = tuple[float, float, float]
+
+
+# --- frames (notes/uwsim-scene-format.md section 5) -------------------------------------------
+
+def vehicle_rotation(rpy) -> np.ndarray:
+    """(3,3) rotation of a vehicle `orientation` (r, p, y): UWSim's order R = Rx(r) Ry(p) Rz(y)."""
+    from scipy.spatial.transform import Rotation
+    return Rotation.from_euler("XYZ", np.asarray(rpy, dtype=float)).as_matrix()
+
+
+def urdf_rotation(rpy) -> np.ndarray:
+    """(3,3) rotation of an object/sensor/camera `orientation` or a URDF rpy:
+    R = Rz(y) Ry(p) Rx(r)."""
+    from scipy.spatial.transform import Rotation
+    return Rotation.from_euler("xyz", np.asarray(rpy, dtype=float)).as_matrix()
+
+
+def rpy_from_matrix(R) -> Vec3:
+    """(r, p, y) with urdf_rotation(rpy) == R (3,3); pitch in [-pi/2, pi/2]."""
+    from scipy.spatial.transform import Rotation
+    import warnings
+    with warnings.catch_warnings():   # gimbal lock: scipy picks yaw=0, which is a valid answer
+        warnings.simplefilter("ignore", UserWarning)
+        r, p, y = Rotation.from_matrix(np.asarray(R, dtype=float)).as_euler("xyz")
+    return (float(r), float(p), float(y))
+
+
+def quat_xyzw(R) -> tuple[float, float, float, float]:
+    """Unit quaternion (x, y, z, w), w >= 0, of a (3,3) rotation matrix."""
+    from scipy.spatial.transform import Rotation
+    q = Rotation.from_matrix(np.asarray(R, dtype=float)).as_quat()
+    if q[3] < 0:
+        q = -q
+    return (float(q[0]), float(q[1]), float(q[2]), float(q[3]))
+
+
+def quat_to_matrix(q_xyzw) -> np.ndarray:
+    """(3,3) rotation of a quaternion (x, y, z, w) (normalised first)."""
+    from scipy.spatial.transform import Rotation
+    return Rotation.from_quat(np.asarray(q_xyzw, dtype=float)).as_matrix()
+
+
+def transform(R, t) -> np.ndarray:
+    """(4,4) homogeneous transform from a (3,3) rotation and a (3,) translation."""
+    T = np.eye(4)
+    T[:3, :3] = np.asarray(R, dtype=float)
+    T[:3, 3] = np.asarray(t, dtype=float)
+    return T
+
+
+def scene_to_world(sim: "SimParams") -> np.ndarray:
+    """(4,4) map of scene ("localized world") coordinates into the OSG world (z up):
+    p_world = Rx(offsetr.x) Ry(offsetr.y) Rz(offsetr.z) p + offsetp (the vehicle order)."""
+    return transform(vehicle_rotation(sim.offsetr), sim.offsetp)
 
 
 @dataclass(frozen=True)
