@@ -3,11 +3,26 @@
 Frames: every `origin` is (xyz, rpy) of the child frame in the parent frame, URDF convention
 (R = Rz(y) Ry(p) Rx(r)). Thruster maps are columns of T in the base-link frame, torques about the
 base-link origin. Pure Python + numpy + lxml: no DART, OpenGL, yourdfpy or trimesh here.
+
+Validation (each a SceneError at the offending element's file:line; for a xacro the line is
+looked up in the xacro source): joints naming missing links, duplicate link or joint names,
+a link with two parents, cycles, zero or several root links, unknown joint types, maps not of
+6 numbers, non-finite numbers, mass <= 0, effort <= 0, compensation < 0, added_mass not of 36
+numbers, a thruster naming a missing link.
 """
 from __future__ import annotations
 
+import dataclasses
+import functools
+import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
+
+import numpy as np
+
+from .errors import SceneError
+from .xmlutil import children, find_child, parse_float, parse_xml_file, parse_xml_string, require, text_of
 
 Vec3 = tuple[float, float, float]
 
@@ -162,12 +177,678 @@ class RobotSpec:
                 return j
         raise KeyError(name)
 
+    @functools.cached_property
+    def link_names(self) -> frozenset[str]:
+        return frozenset(lk.name for lk in self.links)
+
+    @functools.cached_property
+    def parent_joints(self) -> dict[str, JointSpec]:
+        """{child link: the joint whose child it is}."""
+        return {j.child: j for j in self.joints}
+
+    @functools.cached_property
+    def tree_joints(self) -> tuple[JointSpec, ...]:
+        """All joints in UWSim's order: depth-first from the root, each link's children sorted
+        by joint name (urdfdom keeps them in a std::map); a parent always precedes its child."""
+        kids: dict[str, list[JointSpec]] = {}
+        for j in self.joints:
+            kids.setdefault(j.parent, []).append(j)
+        out: list[JointSpec] = []
+        stack = sorted(kids.get(self.root, []), key=lambda j: j.name, reverse=True)
+        while stack:   # iterative pre-order: pop the smallest name first
+            j = stack.pop()
+            out.append(j)
+            stack += sorted(kids.get(j.child, []), key=lambda j: j.name, reverse=True)
+        return tuple(out)
+
     @property
     def movable_joints(self) -> tuple[JointSpec, ...]:
         """Movable, non-mimic joints in UWSim's order (depth-first from the root, children by joint name)."""
-        raise NotImplementedError  # filled by the robot.py implementation
+        return tuple(j for j in self.tree_joints if j.movable and j.mimic is None)
+
+
+# ----------------------------------------------------------------------------------------------
+# Implementation. Everything below reads the URDF with lxml (through the safe xmlutil parser).
+
+VALID_JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
+MOVABLE_JOINT_TYPES = ("revolute", "continuous", "prismatic")
+CONTROL_PLUGIN = "freefloating_gazebo_control"
+DEFAULT_THRUSTER_EFFORT = 100.0          # N, freefloating's default <effort>
+UNLIMITED_JOINT_RANGE = math.pi          # UWSim clamps joints without limits to +-pi
+_THRUSTER_AXIS = (0.0, 0.0, -1.0)        # a link-named thruster pushes along -z of its link
+
+
+class _Reader:
+    """Per-file parsing context: error locations, number parsing, asset resolution.
+
+    For a xacro-expanded file the expanded text has no useful line numbers (xacro writes one
+    line), so `line(elem)` looks the element up in the xacro source (and its relative includes)
+    by the `name` of its nearest named ancestor; the error then names that source file.
+    """
+
+    def __init__(self, path: Path, resolver, diag, xacro_sources: list[tuple[Path, str]] | None):
+        self.path = path
+        self.resolver = resolver
+        self.diag = diag
+        self.base_dir = path.parent
+        self.xacro_sources = xacro_sources
+
+    # -- locations ----------------------------------------------------------------------------
+    def where(self, elem) -> tuple[Path, int]:
+        if self.xacro_sources is None:
+            return self.path, int(elem.sourceline or 0)
+        return _xacro_location(elem, self.xacro_sources, self.path)
+
+    def error(self, elem, message: str) -> SceneError:
+        f, line = self.where(elem)
+        return SceneError(f, line, message)
+
+    def warn(self, elem, message: str) -> None:
+        if self.diag is not None:
+            f, line = self.where(elem)
+            self.diag.warn(f, line, message)
+
+    # -- numbers ------------------------------------------------------------------------------
+    def float_text(self, text: str | None, elem, what: str) -> float:
+        f, line = self.where(elem)
+        return parse_float(text, f, line, what)
+
+    def floats(self, text: str | None, elem, what: str, n: int | None = None) -> tuple[float, ...]:
+        toks = (text or "").split()
+        if n is not None and len(toks) != n:
+            raise self.error(elem, f"{what}: '{(text or '').strip()}' has {len(toks)} numbers "
+                             f"(expected {n})")
+        return tuple(self.float_text(t, elem, what) for t in toks)
+
+    def vec3_attr(self, elem, attr: str, default: Vec3) -> Vec3:
+        v = elem.get(attr)
+        if v is None:
+            return default
+        return self.floats(v, elem, f"<{elem.tag} {attr}>", 3)  # type: ignore[return-value]
+
+    def float_attr(self, elem, attr: str, default: float | None) -> float | None:
+        v = elem.get(attr)
+        if v is None:
+            return default
+        return self.float_text(v, elem, f"<{elem.tag} {attr}>")
+
+    def elem_float(self, elem) -> float:
+        return self.float_text(text_of(elem), elem, f"<{elem.tag}>")
+
+    def name_attr(self, elem) -> str:
+        name = (elem.get("name") or "").strip()
+        if not name:
+            raise self.error(elem, f"<{elem.tag}> has no name attribute (expected name=\"...\")")
+        return name
+
+    # -- assets -------------------------------------------------------------------------------
+    def asset(self, elem, name: str, what: str) -> tuple[str, str]:
+        """(resolved absolute path or `name` as written, `name` as written); warns when missing."""
+        f, line = self.where(elem)
+        p = resolve_asset(name, self.resolver, self.base_dir, f, line)
+        if p is None:
+            self.warn(elem, f"{what} '{name}' not found (searched beside {self.path.name}, the "
+                      "data paths, ~/.uwsim/data and the package roots); kept as written")
+            return name, name
+        return str(p), name
+
+
+def resolve_asset(name: str, resolver, base_dir: Path | None, file=None, line: int = 0) -> Path | None:
+    """Absolute path of a mesh/texture named in a URDF (package://, file://, relative to the URDF,
+    then the resolver's search list), or None when it does not exist."""
+    if resolver is None:
+        from .resolve import Resolver
+        resolver = Resolver(base_dir)
+    p = resolver.resolve(name, base_dir=base_dir, file=file, line=line)
+    return Path(p).resolve() if p is not None else None
+
+
+_INCLUDE_RE = re.compile(r"<xacro:include\s[^>]*filename\s*=\s*[\"']([^\"'$]+)[\"']")
+
+
+def _xacro_sources(path: Path) -> list[tuple[Path, str]]:
+    """The xacro file and the files it includes by plain relative names (recursively)."""
+    out: list[tuple[Path, str]] = []
+    todo, seen = [path.resolve()], set()
+    while todo:
+        p = todo.pop(0)
+        if p in seen or not p.is_file():
+            continue
+        seen.add(p)
+        try:
+            text = p.read_text(encoding="utf-8", errors="replace")
+        except OSError:
+            continue
+        out.append((p, text))
+        todo += [(p.parent / m).resolve() for m in _INCLUDE_RE.findall(text)]
+    return out
+
+
+def _line_at(text: str, pos: int) -> int:
+    return text.count("\n", 0, pos) + 1
+
+
+def _xacro_location(elem, sources: list[tuple[Path, str]], top: Path) -> tuple[Path, int]:
+    """Best-effort (file, line) in the xacro sources of an element of the expanded document."""
+    anchor = elem
+    while anchor is not None and not (anchor.get("name") and anchor.tag in ("link", "joint", "material")):
+        anchor = anchor.getparent()
+    if anchor is not None:
+        pat = re.compile(r"<%s\b[^>]*\bname\s*=\s*[\"']%s[\"']" % (re.escape(anchor.tag),
+                                                                   re.escape(anchor.get("name"))))
+        for f, text in sources:
+            m = pat.search(text)
+            if m is None:
+                continue
+            if anchor is elem:
+                return f, _line_at(text, m.start())
+            end = text.find(f"</{anchor.tag}>", m.end())
+            sub = re.compile(r"<%s\b" % re.escape(elem.tag)).search(text, m.end(), end if end > 0 else len(text))
+            return f, _line_at(text, (sub or m).start())
+        return top, 0
+    # unnamed (e.g. a <thruster>): the k-th element of its tag in document order
+    root = elem.getroottree().getroot()
+    k = [e for e in root.iter(elem.tag)].index(elem)
+    pat = re.compile(r"<%s\b" % re.escape(str(elem.tag)))
+    for f, text in sources:
+        hits = [m.start() for m in pat.finditer(text)]
+        if k < len(hits):
+            return f, _line_at(text, hits[k])
+        k -= len(hits)
+    return top, 0
+
+
+# -- element parsers --------------------------------------------------------------------------
+def _parse_origin(rd: _Reader, elem) -> Origin:
+    if elem is None:
+        return Origin()
+    return Origin(rd.vec3_attr(elem, "xyz", (0.0, 0.0, 0.0)), rd.vec3_attr(elem, "rpy", (0.0, 0.0, 0.0)))
+
+
+def _parse_inertial(rd: _Reader, elem) -> Inertial:
+    mass_e = require(elem, "mass", rd.where(elem)[0])
+    mass = rd.float_attr(mass_e, "value", None)
+    if mass is None:
+        raise rd.error(mass_e, "<mass> has no value attribute (expected value=\"kg\")")
+    if mass <= 0.0:
+        raise rd.error(mass_e, f"mass {mass} kg is not positive (expected mass > 0)")
+    ine = find_child(elem, "inertia")
+    vals = {k: 0.0 for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+    if ine is not None:
+        for k in vals:
+            vals[k] = rd.float_attr(ine, k, 0.0)  # type: ignore[assignment]
+    return Inertial(mass=mass, origin=_parse_origin(rd, find_child(elem, "origin")), **vals)
+
+
+def _parse_material(rd: _Reader, elem, materials: dict[str, Material]) -> Material:
+    name = (elem.get("name") or "").strip()
+    color, tex = find_child(elem, "color"), find_child(elem, "texture")
+    rgba = None
+    texture = None
+    if color is not None:
+        rgba = rd.floats(color.get("rgba"), color, "<color rgba>", 4)
+    if tex is not None and tex.get("filename"):
+        texture = rd.asset(tex, tex.get("filename"), "texture")[0]
+    if color is None and tex is None and name in materials:
+        return materials[name]
+    return Material(name=name, rgba=rgba, texture=texture)  # type: ignore[arg-type]
+
+
+def _parse_geometry(rd: _Reader, elem, materials: dict[str, Material], visual: bool) -> Geometry:
+    file = rd.where(elem)[0]
+    geo_e = require(elem, "geometry", file)
+    shapes = children(geo_e)
+    if len(shapes) != 1 or shapes[0].tag not in ("box", "cylinder", "sphere", "mesh"):
+        raise rd.error(geo_e, "<geometry> needs exactly one of <box>, <cylinder>, <sphere>, <mesh> "
+                       f"(found {[s.tag for s in shapes] or 'none'})")
+    s = shapes[0]
+    kw: dict = {"kind": s.tag, "origin": _parse_origin(rd, find_child(elem, "origin")),
+                "name": (elem.get("name") or "").strip()}
+    if s.tag == "box":
+        kw["size"] = rd.floats(s.get("size"), s, "<box size>", 3)
+    elif s.tag == "sphere":
+        kw["radius"] = _required_attr(rd, s, "radius")
+    elif s.tag == "cylinder":
+        kw["radius"] = _required_attr(rd, s, "radius")
+        kw["length"] = _required_attr(rd, s, "length")
+    else:
+        fn = (s.get("filename") or "").strip()
+        if not fn:
+            raise rd.error(s, "<mesh> has no filename attribute (expected filename=\"...\")")
+        kw["filename"], kw["filename_as_written"] = rd.asset(s, fn, "mesh")
+        kw["scale"] = rd.vec3_attr(s, "scale", (1.0, 1.0, 1.0))
+    mat_e = find_child(elem, "material") if visual else None
+    if mat_e is not None:
+        kw["material"] = _parse_material(rd, mat_e, materials)
+    return Geometry(**kw)
+
+
+def _required_attr(rd: _Reader, elem, attr: str) -> float:
+    v = rd.float_attr(elem, attr, None)
+    if v is None:
+        raise rd.error(elem, f"<{elem.tag}> has no {attr} attribute (expected {attr}=\"metres\")")
+    return v
+
+
+def _parse_damping(rd: _Reader, elem) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """(linear, quadratic) (6,) from a <damping>/<drag xyz rpy type>; no type = quadratic."""
+    d = rd.vec3_attr(elem, "xyz", (0.0, 0.0, 0.0)) + rd.vec3_attr(elem, "rpy", (0.0, 0.0, 0.0))
+    kind = (elem.get("type") or "").strip()
+    zero = (0.0,) * 6
+    return (d, zero) if kind == "linear" else (zero, d)
+
+
+def _parse_compensation(rd: _Reader, elem) -> float:
+    c = rd.elem_float(elem)
+    if c < 0.0:
+        raise rd.error(elem, f"compensation {c} is negative (expected >= 0: buoyancy / weight)")
+    return c
+
+
+def _parse_added_mass(rd: _Reader, elem) -> tuple[float, ...]:
+    return rd.floats(text_of(elem), elem, "<added_mass>", 36)
+
+
+def _parse_hydro_block(rd: _Reader, elem, out: dict) -> None:
+    """Update `out` (Hydro field values) from one <buoyancy> (legacy) or <fluid> element."""
+    legacy = elem.tag == "buoyancy"
+    o = find_child(elem, "origin")
+    if o is not None:
+        out["cob"] = rd.vec3_attr(o, "xyz", (0.0, 0.0, 0.0))
+    buoy = elem if legacy else find_child(elem, "buoyancy")
+    if not legacy:
+        dens = find_child(elem, "density")
+        if dens is not None:
+            out["density"] = rd.elem_float(dens)
+    if buoy is not None:
+        comp = find_child(buoy, "compensation")
+        if comp is not None:
+            out["compensation"] = _parse_compensation(rd, comp)
+        lim = find_child(buoy, "limit")
+        if lim is not None:
+            r = rd.float_attr(lim, "radius", 0.0)
+            if r < 0.0:  # type: ignore[operator]
+                raise rd.error(lim, f"limit radius {r} is negative (expected >= 0 m)")
+            out["limit_radius"] = r
+    hyd = elem if legacy else find_child(elem, "hydrodynamics")
+    containers = [c for c in (hyd, elem) if c is not None]
+    for c in dict.fromkeys(containers):
+        for tag in ("damping", "drag"):
+            de = find_child(c, tag)
+            if de is not None:
+                out["linear"], out["quadratic"] = _parse_damping(rd, de)
+        am = find_child(c, "added_mass")
+        if am is not None:
+            out["added_mass"] = _parse_added_mass(rd, am)
+
+
+def _parse_hydro(rd: _Reader, link_e) -> Hydro | None:
+    """Both tag forms: legacy <buoyancy> is read first, then <fluid> overrides every value it
+    states itself (a value given only by one form is kept); source says which were present."""
+    b, f = find_child(link_e, "buoyancy"), find_child(link_e, "fluid")
+    if b is None and f is None:
+        return None
+    vals: dict = {}
+    for e in (b, f):
+        if e is not None:
+            _parse_hydro_block(rd, e, vals)
+    first = b if b is not None else f
+    source = "both" if (b is not None and f is not None) else first.tag
+    return Hydro(source=source, line=rd.where(first)[1], **vals)
+
+
+def _parse_link(rd: _Reader, elem, materials: dict[str, Material]) -> LinkSpec:
+    name = rd.name_attr(elem)
+    ine = find_child(elem, "inertial")
+    return LinkSpec(
+        name=name,
+        inertial=_parse_inertial(rd, ine) if ine is not None else None,
+        visuals=tuple(_parse_geometry(rd, v, materials, True) for v in elem if v.tag == "visual"),
+        collisions=tuple(_parse_geometry(rd, c, materials, False) for c in elem if c.tag == "collision"),
+        hydro=_parse_hydro(rd, elem),
+        line=rd.where(elem)[1])
+
+
+def _parse_joint(rd: _Reader, elem) -> JointSpec:
+    name = rd.name_attr(elem)
+    jtype = (elem.get("type") or "").strip()
+    if jtype not in VALID_JOINT_TYPES:
+        raise rd.error(elem, f"joint '{name}' has type '{jtype}' (expected one of "
+                       f"{', '.join(VALID_JOINT_TYPES)})")
+    file = rd.where(elem)[0]
+    ends = {}
+    for tag in ("parent", "child"):
+        e = require(elem, tag, file)
+        ends[tag] = (e.get("link") or "").strip()
+        if not ends[tag]:
+            raise rd.error(e, f"<{tag}> of joint '{name}' has no link attribute (expected link=\"...\")")
+    kw: dict = {"name": name, "type": jtype, "parent": ends["parent"], "child": ends["child"],
+                "origin": _parse_origin(rd, find_child(elem, "origin")), "line": rd.where(elem)[1]}
+    ax = find_child(elem, "axis")
+    if ax is not None:
+        axis = rd.vec3_attr(ax, "xyz", (1.0, 0.0, 0.0))
+        if jtype in MOVABLE_JOINT_TYPES and not any(axis):
+            raise rd.error(ax, f"joint '{name}' has a zero axis (expected a non-zero xyz)")
+        kw["axis"] = axis
+    lim = find_child(elem, "limit")
+    if lim is not None:
+        for k in ("lower", "upper", "effort", "velocity"):
+            kw[k] = rd.float_attr(lim, k, None)
+        if kw["effort"] is not None and kw["effort"] <= 0.0 and jtype in MOVABLE_JOINT_TYPES:
+            raise rd.error(lim, f"joint '{name}' effort limit {kw['effort']} is not positive "
+                           "(expected effort > 0)")
+        if kw["velocity"] is not None and kw["velocity"] < 0.0:
+            raise rd.error(lim, f"joint '{name}' velocity limit {kw['velocity']} is negative "
+                           "(expected velocity >= 0)")
+        if kw["lower"] is not None and kw["upper"] is not None and kw["lower"] > kw["upper"]:
+            raise rd.error(lim, f"joint '{name}' limits lower={kw['lower']} > upper={kw['upper']} "
+                           "(expected lower <= upper)")
+    dyn = find_child(elem, "dynamics")
+    if dyn is not None:
+        kw["damping"] = rd.float_attr(dyn, "damping", 0.0)
+        kw["friction"] = rd.float_attr(dyn, "friction", 0.0)
+    mim = find_child(elem, "mimic")
+    if mim is not None:
+        master = (mim.get("joint") or "").strip()
+        if not master:
+            raise rd.error(mim, f"<mimic> of joint '{name}' has no joint attribute")
+        kw["mimic"] = Mimic(master, rd.float_attr(mim, "multiplier", 1.0),
+                            rd.float_attr(mim, "offset", 0.0))  # type: ignore[arg-type]
+    return JointSpec(**kw)
+
+
+def _find_control_plugin(root):
+    for g in root:
+        if g.tag != "gazebo":
+            continue
+        for p in g:
+            if p.tag == "plugin" and (CONTROL_PLUGIN in (p.get("name") or "")
+                                      or CONTROL_PLUGIN in (p.get("filename") or "")):
+                return p
+    return None
+
+
+def _parse_thrusters(rd: _Reader, plugin, spec: RobotSpec) -> tuple[ThrusterSpec, ...]:
+    """Thrusters in file order: a <map> makes a fixed thruster (auto-named thr<i>, i its index
+    among all thrusters, unless it has a <name>); a <name> of a link without <map> is fixed when
+    the link reaches the base link through fixed joints only (map [d; t x d], d = R (0,0,-1)),
+    otherwise steering."""
+    out = []
+    for i, th in enumerate(e for e in plugin if e.tag == "thruster"):
+        line = rd.where(th)[1]
+        eff_e = find_child(th, "effort")
+        effort = rd.elem_float(eff_e) if eff_e is not None else DEFAULT_THRUSTER_EFFORT
+        if effort <= 0.0:
+            raise rd.error(eff_e, f"thruster effort {effort} N is not positive (expected > 0)")
+        map_e, name_e = find_child(th, "map"), find_child(th, "name")
+        tname = text_of(name_e).strip() if name_e is not None else ""
+        if map_e is not None:
+            col = rd.floats(text_of(map_e), map_e, "<map>", 6)
+            out.append(ThrusterSpec(tname or f"thr{i}", "fixed", effort, col, None, line))
+            continue
+        if not tname:
+            raise rd.error(th, "<thruster> has neither <map> nor <name> (expected a <map> of 6 "
+                           "numbers or the <name> of a link)")
+        if tname not in spec.link_names:
+            raise rd.error(name_e, f"thruster names link '{tname}', which does not exist (valid "
+                           f"links: {', '.join(sorted(spec.link_names))})")
+        T = fixed_chain_transform(spec, tname)
+        if T is None:
+            out.append(ThrusterSpec(tname, "steering", effort, None, tname, line))
+            continue
+        d = T[:3, :3] @ np.array(_THRUSTER_AXIS)
+        col = tuple(float(v) for v in np.concatenate([d, np.cross(T[:3, 3], d)]))
+        out.append(ThrusterSpec(tname, "fixed", effort, col, tname, line))
+    return tuple(out)
+
+
+def _check_tree(rd: _Reader, root_e, links: list[LinkSpec], joints: list[JointSpec],
+                link_elems: dict, joint_elems: dict) -> str:
+    """Validate names and the tree; returns the root link's name."""
+    if not links:
+        raise rd.error(root_e, "the robot has no <link> (expected at least one)")
+    names = set(lk.name for lk in links)
+    parent_of: dict[str, JointSpec] = {}
+    for j in joints:
+        for end in ("parent", "child"):
+            ln = getattr(j, end)
+            if ln not in names:
+                raise rd.error(joint_elems[j.name], f"joint '{j.name}' names {end} link '{ln}', "
+                               f"which does not exist (valid links: {', '.join(sorted(names))})")
+        if j.child in parent_of:
+            raise rd.error(joint_elems[j.name], f"link '{j.child}' is the child of two joints, "
+                           f"'{parent_of[j.child].name}' and '{j.name}' (expected a tree)")
+        if j.child == j.parent:
+            raise rd.error(joint_elems[j.name], f"joint '{j.name}' connects link '{j.child}' to "
+                           "itself (expected a tree)")
+        parent_of[j.child] = j
+    jnames = set(j.name for j in joints)
+    for j in joints:
+        if j.mimic is not None and j.mimic.joint not in jnames:
+            raise rd.error(joint_elems[j.name], f"joint '{j.name}' mimics '{j.mimic.joint}', which "
+                           f"does not exist (valid joints: {', '.join(sorted(jnames))})")
+    roots = [lk.name for lk in links if lk.name not in parent_of]
+    if len(roots) > 1:
+        raise rd.error(link_elems[roots[1]], f"the robot has {len(roots)} root links "
+                       f"({', '.join(roots)}; expected one: connect them with joints)")
+    if not roots:
+        j = joints[0]
+        raise rd.error(joint_elems[j.name], "the joints form a cycle: every link has a parent "
+                       "(expected a tree with one root link)")
+    # with one parent per link and one root, unreachable links can only sit on a cycle
+    reach, todo = {roots[0]}, [roots[0]]
+    kids: dict[str, list[str]] = {}
+    for j in joints:
+        kids.setdefault(j.parent, []).append(j.child)
+    while todo:
+        for c in kids.get(todo.pop(), []):
+            if c not in reach:
+                reach.add(c)
+                todo.append(c)
+    lost = [lk.name for lk in links if lk.name not in reach]
+    if lost:
+        j = parent_of[lost[0]]
+        raise rd.error(joint_elems[j.name], f"joint '{j.name}' closes a cycle through links "
+                       f"{', '.join(lost)} (expected a tree)")
+    return roots[0]
+
+
+def parse_robot_xml(root_e, path: Path, resolver=None, diag=None, *, xacro: bool = False,
+                    urdf_xml: str = "") -> RobotSpec:
+    """RobotSpec from a parsed <robot> element; `path` is the file it came from (for errors,
+    relative mesh names and, with `xacro=True`, the source lines)."""
+    rd = _Reader(Path(path), resolver, diag, _xacro_sources(Path(path)) if xacro else None)
+    if root_e.tag != "robot":
+        raise rd.error(root_e, f"root element is <{root_e.tag}> (expected <robot>)")
+    materials: dict[str, Material] = {}
+    for m in root_e:
+        if m.tag == "material":
+            mat = _parse_material(rd, m, materials)
+            materials[mat.name] = mat
+    links: list[LinkSpec] = []
+    joints: list[JointSpec] = []
+    link_elems: dict = {}
+    joint_elems: dict = {}
+    for e in root_e:
+        if e.tag == "link":
+            lk = _parse_link(rd, e, materials)
+            if lk.name in link_elems:
+                raise rd.error(e, f"duplicate link name '{lk.name}' (first at line "
+                               f"{rd.where(link_elems[lk.name])[1]}; expected unique names)")
+            link_elems[lk.name] = e
+            links.append(lk)
+            if lk.inertial is None:
+                rd.warn(e, f"link '{lk.name}' has no <inertial> (the simulator uses a default "
+                        "inertia; freefloating gives it no buoyancy)")
+        elif e.tag == "joint":
+            j = _parse_joint(rd, e)
+            if j.name in joint_elems:
+                raise rd.error(e, f"duplicate joint name '{j.name}' (first at line "
+                               f"{rd.where(joint_elems[j.name])[1]}; expected unique names)")
+            joint_elems[j.name] = e
+            joints.append(j)
+    root = _check_tree(rd, root_e, links, joints, link_elems, joint_elems)
+    spec = RobotSpec(name=(root_e.get("name") or "").strip() or Path(path).stem,
+                     links=tuple(links), joints=tuple(joints), root=root, base_link=root,
+                     source=str(path), urdf_xml=urdf_xml)
+    plugin = _find_control_plugin(root_e)
+    if plugin is None:
+        return spec
+    base = spec.root
+    link_e = find_child(plugin, "link")
+    if link_e is not None and text_of(link_e).strip():
+        base = text_of(link_e).strip()
+        if base not in spec.link_names:
+            raise rd.error(link_e, f"plugin <link> '{base}' does not exist (valid links: "
+                           f"{', '.join(sorted(spec.link_names))})")
+    topics = {}
+    for tag in ("bodyCommandTopic", "jointCommandTopic"):
+        e = find_child(plugin, tag)
+        topics[tag] = text_of(e).strip() if e is not None else None
+    spec = dataclasses.replace(spec, base_link=base, body_command_topic=topics["bodyCommandTopic"],
+                               joint_command_topic=topics["jointCommandTopic"])
+    return dataclasses.replace(spec, thrusters=_parse_thrusters(rd, plugin, spec))
 
 
 def load_robot(path: str | Path, resolver=None, diag=None) -> RobotSpec:
-    """Read a URDF or xacro file into a RobotSpec (xacro expanded with `resolver` for $(find))."""
-    raise NotImplementedError
+    """Read a URDF or xacro file (`.xacro`, `.urdf.xacro`, or a <robot> using xacro: tags) into
+    a RobotSpec. Mesh and texture names resolve through `resolver` (package://, file://,
+    relative to the file, then the data paths); a missing one is a warning and stays as written.
+    Raises SceneError(file, line, ...) for every validation failure (see module docstring)."""
+    path = Path(path)
+    if not path.is_file():
+        raise SceneError(path, 0, "robot file not found (expected an existing URDF or xacro file)")
+    if resolver is None:
+        from .resolve import Resolver
+        resolver = Resolver(path.parent)
+    text = None
+    is_xacro = path.suffix == ".xacro"
+    if not is_xacro:
+        raw = path.read_text(encoding="utf-8", errors="replace")
+        is_xacro = "xacro:" in raw and re.search(r"<xacro:(macro|property|include|if|unless|arg)\b", raw) is not None
+        text = raw
+    if is_xacro:
+        from .resolve import expand_xacro
+        text = expand_xacro(path, resolver)
+        root_e = parse_xml_string(text, path)
+    else:
+        root_e = parse_xml_file(path)
+    return parse_robot_xml(root_e, path, resolver, diag, xacro=is_xacro, urdf_xml=text or "")
+
+
+# -- kinematics -------------------------------------------------------------------------------
+@functools.lru_cache(maxsize=4096)
+def origin_matrix(origin: Origin) -> np.ndarray:
+    """(4,4) homogeneous transform of a URDF origin (R = Rz(y) Ry(p) Rx(r)); read-only array."""
+    r, p, y = origin.rpy
+    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    T = np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr, origin.xyz[0]],
+                  [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr, origin.xyz[1]],
+                  [-sp, cp * sr, cp * cr, origin.xyz[2]],
+                  [0.0, 0.0, 0.0, 1.0]])
+    T.setflags(write=False)
+    return T
+
+
+def joint_motion(joint: JointSpec, q: float) -> np.ndarray:
+    """(4,4) motion of the child frame in the joint frame at position q (rad or m)."""
+    T = np.eye(4)
+    if joint.type in ("revolute", "continuous"):
+        a = np.asarray(joint.axis, dtype=float)
+        a = a / np.linalg.norm(a)
+        K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+        T[:3, :3] = np.eye(3) + math.sin(q) * K + (1.0 - math.cos(q)) * (K @ K)
+    elif joint.type == "prismatic":
+        a = np.asarray(joint.axis, dtype=float)
+        T[:3, 3] = q * a / np.linalg.norm(a)
+    return T
+
+
+def resolve_joint_positions(spec: RobotSpec, joint_positions: dict[str, float] | None) -> dict[str, float]:
+    """Positions of every joint: given movable ones, 0 for the rest, mimic joints from their
+    master (q = multiplier * q_master + offset). Unknown names raise KeyError naming valid ones."""
+    q = {j.name: 0.0 for j in spec.joints}
+    for name, v in (joint_positions or {}).items():
+        if name not in q:
+            raise KeyError(f"unknown joint '{name}' (valid joints: {', '.join(sorted(q))})")
+        q[name] = float(v)
+    for j in spec.joints:
+        if j.mimic is not None:
+            m = j.mimic
+            q[j.name] = m.multiplier * q[m.joint] + m.offset
+    return q
+
+
+def link_transforms(spec: RobotSpec, joint_positions: dict[str, float] | None = None) -> dict[str, np.ndarray]:
+    """Each link frame in the robot root frame: {link: (4,4)} at the given joint positions
+    (rad or m; absent joints 0; mimic joints follow their master)."""
+    q = resolve_joint_positions(spec, joint_positions)
+    out = {spec.root: np.eye(4)}
+    for j in spec.tree_joints:
+        out[j.child] = out[j.parent] @ origin_matrix(j.origin) @ joint_motion(j, q[j.name])
+    return out
+
+
+def fixed_chain_transform(spec: RobotSpec, link: str, base: str | None = None) -> np.ndarray | None:
+    """(4,4) pose of `link` in `base` (default the base link) when the two are connected through
+    fixed joints only (either may be the ancestor), else None."""
+    base = spec.base_link if base is None else base
+    parent = spec.parent_joints
+
+    def chain(lk: str) -> list[JointSpec]:
+        out = []
+        while lk in parent:
+            out.append(parent[lk])
+            lk = parent[lk].parent
+        return out
+
+    def up_to(lk: str, anc: str) -> np.ndarray | None:
+        T = np.eye(4)
+        while lk != anc:
+            j = parent.get(lk)
+            if j is None or j.type != "fixed":
+                return None
+            T = origin_matrix(j.origin) @ T
+            lk = j.parent
+        return T
+
+    if link not in spec.link_names or base not in spec.link_names:
+        raise KeyError(f"unknown link (valid links: {', '.join(sorted(spec.link_names))})")
+    if base == link or base in {j.parent for j in chain(link)}:
+        return up_to(link, base)
+    if link in {j.parent for j in chain(base)}:
+        T = up_to(base, link)
+        return None if T is None else np.linalg.inv(T)
+    return None
+
+
+def thruster_matrix(spec: RobotSpec) -> np.ndarray:
+    """(6, n_fixed) T of the fixed thrusters in file order (base-link frame, torques about its origin)."""
+    cols = [t.map for t in spec.thrusters if t.kind == "fixed"]
+    return np.array(cols, dtype=float).T if cols else np.zeros((6, 0))
+
+
+def joint_limits(joint: JointSpec) -> tuple[float, float]:
+    """(lower, upper) as UWSim clamps them: URDF limits, or +-pi for a joint without limits."""
+    if joint.lower is None or joint.upper is None or (joint.type == "continuous" and joint.lower == joint.upper):
+        return -UNLIMITED_JOINT_RANGE, UNLIMITED_JOINT_RANGE
+    return joint.lower, joint.upper
+
+
+def joint_values_map(spec: RobotSpec, values, diag=None, file=None, line: int = 0) -> dict[str, float]:
+    """{movable joint: value} filling spec.movable_joints in order (UWSim's jointValues rule):
+    out-of-limit values clamped and warned, too many or too few values warned (missing -> 0)."""
+    movable = spec.movable_joints
+    vals = list(values)
+    if len(vals) != len(movable) and diag is not None and vals:
+        diag.warn(file, line, f"{len(vals)} jointValues for {len(movable)} movable joints of "
+                  f"'{spec.name}' ({', '.join(j.name for j in movable)}); "
+                  + ("extra values ignored" if len(vals) > len(movable) else "missing ones are 0"))
+    out = {}
+    for j, v in zip(movable, vals + [0.0] * (len(movable) - len(vals))):
+        lo, hi = joint_limits(j)
+        c = min(max(float(v), lo), hi)
+        if c != v and diag is not None:
+            diag.warn(file, line, f"joint '{j.name}' value {v} is outside [{lo}, {hi}]; clamped to {c}")
+        out[j.name] = c
+    return out
