@@ -1,0 +1,594 @@
+"""Records of a run: log.csv, log.mcap (ROS 2 messages), run.json, plots/, frames (PNG + MP4).
+
+design.md "Outputs of uwscene run" is the contract. The run loop fills one `Sample` per log tick
+(all poses and world velocities in the scene frame, body velocities in the base-link frame) and
+hands it to `Recorder.write`, which writes the same numbers to the CSV row and the MCAP messages.
+Nothing here imports DART or OpenGL; matplotlib and PyAV are imported only when used.
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+import struct
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+AXES = ("x", "y", "z", "roll", "pitch", "yaw")   # body axes, design.md names
+
+# --------------------------------------------------------------------------------------------
+# ROS 2 message definitions (ros2msg text as mcap-ros2-support expects: the type, then each
+# dependency after a separator line and "MSG: pkg/Name"). Written from the ROS 2 interfaces.
+# --------------------------------------------------------------------------------------------
+_MSG = {
+    "builtin_interfaces/Time": "int32 sec\nuint32 nanosec",
+    "std_msgs/Header": "builtin_interfaces/Time stamp\nstring frame_id",
+    "std_msgs/String": "string data",
+    "std_msgs/MultiArrayDimension": "string label\nuint32 size\nuint32 stride",
+    "std_msgs/MultiArrayLayout": "std_msgs/MultiArrayDimension[] dim\nuint32 data_offset",
+    "std_msgs/Float64MultiArray": "std_msgs/MultiArrayLayout layout\nfloat64[] data",
+    "geometry_msgs/Point": "float64 x\nfloat64 y\nfloat64 z",
+    "geometry_msgs/Vector3": "float64 x\nfloat64 y\nfloat64 z",
+    "geometry_msgs/Quaternion": "float64 x\nfloat64 y\nfloat64 z\nfloat64 w",
+    "geometry_msgs/Pose": "geometry_msgs/Point position\ngeometry_msgs/Quaternion orientation",
+    "geometry_msgs/PoseWithCovariance": "geometry_msgs/Pose pose\nfloat64[36] covariance",
+    "geometry_msgs/Twist": "geometry_msgs/Vector3 linear\ngeometry_msgs/Vector3 angular",
+    "geometry_msgs/TwistWithCovariance": "geometry_msgs/Twist twist\nfloat64[36] covariance",
+    "geometry_msgs/Wrench": "geometry_msgs/Vector3 force\ngeometry_msgs/Vector3 torque",
+    "geometry_msgs/Transform": "geometry_msgs/Vector3 translation\ngeometry_msgs/Quaternion rotation",
+    "geometry_msgs/TransformStamped":
+        "std_msgs/Header header\nstring child_frame_id\ngeometry_msgs/Transform transform",
+    "geometry_msgs/PoseStamped": "std_msgs/Header header\ngeometry_msgs/Pose pose",
+    "geometry_msgs/TwistStamped": "std_msgs/Header header\ngeometry_msgs/Twist twist",
+    "geometry_msgs/WrenchStamped": "std_msgs/Header header\ngeometry_msgs/Wrench wrench",
+    "geometry_msgs/Vector3Stamped": "std_msgs/Header header\ngeometry_msgs/Vector3 vector",
+    "nav_msgs/Odometry": "std_msgs/Header header\nstring child_frame_id\n"
+                         "geometry_msgs/PoseWithCovariance pose\ngeometry_msgs/TwistWithCovariance twist",
+    "sensor_msgs/JointState": "std_msgs/Header header\nstring[] name\nfloat64[] position\n"
+                              "float64[] velocity\nfloat64[] effort",
+    "sensor_msgs/RegionOfInterest": "uint32 x_offset\nuint32 y_offset\nuint32 height\nuint32 width\n"
+                                    "bool do_rectify",
+    "sensor_msgs/Image": "std_msgs/Header header\nuint32 height\nuint32 width\nstring encoding\n"
+                         "uint8 is_bigendian\nuint32 step\nuint8[] data",
+    "sensor_msgs/CameraInfo": "std_msgs/Header header\nuint32 height\nuint32 width\n"
+                              "string distortion_model\nfloat64[] d\nfloat64[9] k\nfloat64[9] r\n"
+                              "float64[12] p\nuint32 binning_x\nuint32 binning_y\n"
+                              "sensor_msgs/RegionOfInterest roi",
+    "tf2_msgs/TFMessage": "geometry_msgs/TransformStamped[] transforms",
+    "rosgraph_msgs/Clock": "builtin_interfaces/Time clock",
+}
+_SEP = "=" * 80
+
+
+def msgdef(datatype: str) -> str:
+    """The full ros2msg text of `datatype` ('pkg/Name') with its dependencies, depth first."""
+    order: list[str] = []
+
+    def visit(t: str) -> None:
+        for line in _MSG[t].splitlines():
+            ftype = line.split()[0].split("[")[0]
+            if "/" in ftype and ftype not in order:
+                visit(ftype)
+                order.append(ftype)
+
+    visit(datatype)
+    return _MSG[datatype] + "".join(f"\n{_SEP}\nMSG: {t}\n{_MSG[t]}" for t in order)
+
+
+def ros_type(datatype: str) -> str:
+    """'nav_msgs/Odometry' -> 'nav_msgs/msg/Odometry' (the ROS 2 schema name)."""
+    pkg, name = datatype.split("/")
+    return f"{pkg}/msg/{name}"
+
+
+# --------------------------------------------------------------------------------------------
+# What is logged
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class EntityLayout:
+    """The columns/topics of one dynamic entity, fixed for the run.
+
+    tf_edges: (parent_link, child_link, fixed) for every joint of the robot; frames are named
+    'E/link'; the root link hangs from 'world' (the scene frame).
+    """
+    name: str
+    root_link: str
+    controlled: bool = False
+    thrusters: tuple[str, ...] = ()
+    joints: tuple[str, ...] = ()
+    contact_links: tuple[str, ...] = ()
+    tf_edges: tuple[tuple[str, str, bool], ...] = ()
+    robot_description: str = ""
+
+
+@dataclass
+class EntitySample:
+    """One entity at one log tick. Poses/world velocities in the scene frame, of the root link
+    origin; v_body, w_body in the base-link frame. Controller views are NaN where not active."""
+    position: np.ndarray            # (3,) m
+    quaternion_xyzw: np.ndarray     # (4,)
+    rpy: np.ndarray                 # (3,) rad, URDF order
+    v_world: np.ndarray             # (3,) m/s
+    w_world: np.ndarray             # (3,) rad/s
+    v_body: np.ndarray              # (3,) m/s
+    w_body: np.ndarray              # (3,) rad/s
+    q: np.ndarray                   # (nj,) joint positions
+    qd: np.ndarray                  # (nj,)
+    effort: np.ndarray              # (nj,) applied joint efforts
+    effort_limit: np.ndarray        # (nj,)
+    contacts: Sequence[int]         # (nl,) contact points per collision link
+    link_poses: dict                # link -> (4,4) scene frame
+    setpoint: np.ndarray | None = None           # (6,) position setpoint x..yaw, NaN outside position mode
+    error: np.ndarray | None = None              # (6,) body-frame position error (angle-axis for rpy)
+    velocity_setpoint: np.ndarray | None = None  # (6,) u v w p q r, NaN outside velocity mode
+    body_command: np.ndarray | None = None       # (6,) wrench applied by the thrusters, base-link frame
+    thruster_load: np.ndarray | None = None      # (nt,) signed % of max effort
+    joint_setpoint: np.ndarray | None = None     # (nj,) NaN outside position mode
+    joint_command: np.ndarray | None = None      # (nj,) commanded joint efforts
+
+
+@dataclass
+class Sample:
+    t: float
+    iteration: int
+    entities: list                  # EntitySample per layout, same order
+    current: np.ndarray             # (3,) m/s, scene frame
+
+
+def csv_columns(layouts: Sequence[EntityLayout]) -> list[str]:
+    """log.csv header, design.md order."""
+    cols = ["t", "iteration"]
+    for e in layouts:
+        n = e.name
+        cols += [f"{n}.{k}" for k in ("x", "y", "z", "roll", "pitch", "yaw", "qx", "qy", "qz", "qw",
+                                      "vx", "vy", "vz", "wx", "wy", "wz")]
+        if e.controlled:
+            cols += [f"{n}.sp.{a}" for a in AXES] + [f"{n}.err.{a}" for a in AXES]
+            cols += [f"{n}.thruster.{t}.load" for t in e.thrusters]
+        for j in e.joints:
+            cols += [f"{n}.joint.{j}.{k}" for k in ("pos", "vel", "sp", "effort", "effort_limit")]
+        cols += [f"{n}.{lk}.contacts" for lk in e.contact_links]
+    return cols
+
+
+def _fmt(values) -> str:
+    # repr of Python floats/ints round-trips exactly (numpy scalars would print 'np.float64(..)')
+    return ",".join(map(repr, values))
+
+
+def _csv_row(sample: Sample, layouts: Sequence[EntityLayout]) -> str:
+    parts = [repr(float(sample.t)), repr(int(sample.iteration))]
+    for lay, s in zip(layouts, sample.entities):
+        parts.append(_fmt(np.concatenate((s.position, s.rpy, s.quaternion_xyzw, s.v_world, s.w_world)).tolist()))
+        if lay.controlled:
+            parts.append(_fmt(np.concatenate((s.setpoint, s.error, s.thruster_load)).tolist()))
+        if lay.joints:
+            sp = s.joint_setpoint if s.joint_setpoint is not None else np.full(len(lay.joints), np.nan)
+            parts.append(_fmt(np.column_stack((s.q, s.qd, sp, s.effort, s.effort_limit)).ravel().tolist()))
+        if lay.contact_links:
+            parts.append(_fmt([int(c) for c in s.contacts]))
+    return ",".join(p for p in parts if p) + "\n"
+
+
+# --------------------------------------------------------------------------------------------
+# Small pose helpers (numpy, per log tick only)
+# --------------------------------------------------------------------------------------------
+def quat_from_rpy(rpy) -> np.ndarray:
+    """URDF-order rpy (R = Rz(y) Ry(p) Rx(r)) -> quaternion (x, y, z, w); NaN in, NaN out."""
+    r, p, y = (0.5 * float(a) for a in rpy)
+    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    return np.array([sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
+                     cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy])
+
+
+def _stamp(t: float) -> tuple[int, int]:
+    ns = int(round(t * 1e9))
+    return ns // 1_000_000_000, ns % 1_000_000_000
+
+
+def quats_from_matrices(m: np.ndarray) -> np.ndarray:
+    """(n,3,3) rotations -> (n,4) quaternions (x, y, z, w); one vectorized scipy call per tick."""
+    from scipy.spatial.transform import Rotation
+    return Rotation.from_matrix(m).as_quat()
+
+
+class _Cdr:
+    """Little-endian XCDR1 payload writer for the few ROS 2 types logged at the log rate.
+
+    mcap-ros2-support's generic encoder costs about 1 ms per log tick for our topics; these
+    direct encoders do the same bytes in a fraction of that. Every message written is decoded by
+    mcap_ros2.decoder in tests/test_record.py, so the layout is checked against the reference.
+    Alignment counts from the end of the 4-byte encapsulation header, as CDR requires.
+    """
+    __slots__ = ("b",)
+
+    def __init__(self) -> None:
+        self.b = bytearray(b"\x00\x01\x00\x00")
+
+    def _align(self, n: int) -> None:
+        pad = -(len(self.b) - 4) % n
+        if pad:
+            self.b += bytes(pad)
+
+    def u8(self, v: int) -> None:
+        self.b.append(v & 0xFF)
+
+    def u32(self, v: int) -> None:
+        self._align(4)
+        self.b += _U32.pack(v)
+
+    def string(self, s: str) -> None:
+        e = s.encode()
+        self.u32(len(e) + 1)
+        self.b += e + b"\x00"
+
+    def strings(self, items: Sequence[str]) -> None:
+        self.u32(len(items))
+        for s in items:
+            self.string(s)
+
+    def f64(self, values) -> None:
+        """Fixed-size float64 run (a struct's fields or a float64[N] array)."""
+        self._align(8)
+        self.b += np.asarray(values, dtype="<f8").tobytes()
+
+    def f64_seq(self, values) -> None:
+        self.u32(len(values))
+        if len(values):
+            self.f64(values)
+
+    def header(self, stamp: tuple[int, int], frame_id: str) -> None:
+        self._align(4)
+        self.b += _TIME.pack(*stamp)
+        self.string(frame_id)
+
+    def bytes_seq(self, data: bytes) -> None:
+        self.u32(len(data))
+        self.b += data
+
+
+_U32 = struct.Struct("<I")
+_TIME = struct.Struct("<iI")
+WORLD_FRAME = "world"
+_ZERO36 = np.zeros(36)
+_IDENTITY9 = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+
+
+def _transforms(c: _Cdr, stamp, items: Sequence[tuple[str, str, np.ndarray]]) -> None:
+    """tf2_msgs/TFMessage body: items of (parent, child, (4,4))."""
+    c.u32(len(items))
+    if not items:
+        return
+    mats = np.stack([m for _, _, m in items])
+    quats = quats_from_matrices(mats[:, :3, :3])
+    for (parent, child, m), q in zip(items, quats):
+        c.header(stamp, parent)
+        c.string(child)
+        c.f64(np.concatenate((m[:3, 3], q)))
+
+
+# --------------------------------------------------------------------------------------------
+# Recorder
+# --------------------------------------------------------------------------------------------
+class Recorder:
+    """Writes log.csv and log.mcap into `outdir` as samples come; `close()` flushes both and is
+    safe twice (an interrupted run keeps a complete CSV and a finalized MCAP)."""
+
+    def __init__(self, outdir: str | Path, layouts: Sequence[EntityLayout], *, mcap: bool = True):
+        self.outdir = Path(outdir)
+        self.outdir.mkdir(parents=True, exist_ok=True)
+        self.layouts = list(layouts)
+        self.columns = csv_columns(self.layouts)
+        self.rows = 0
+        self._csv = open(self.outdir / "log.csv", "w", newline="")
+        self._csv.write(",".join(self.columns) + "\n")
+        self._mcap_file = self._mcap = None
+        self._schemas: dict[str, int] = {}
+        self._channels: dict[str, int] = {}
+        self._static_tf: list = []
+        if mcap:
+            from mcap.writer import Writer
+            from mcap.well_known import Profile
+            self._mcap_file = open(self.outdir / "log.mcap", "wb")
+            self._mcap = Writer(self._mcap_file)
+            self._mcap.start(profile=Profile.ROS2, library="uwscene")
+            for lay in self.layouts:
+                if lay.robot_description:
+                    c = _Cdr()
+                    c.string(lay.robot_description)
+                    self._put(f"/{lay.name}/robot_description", "std_msgs/String", c, 0.0)
+
+    def _put(self, topic: str, datatype: str, c: _Cdr, t: float) -> None:
+        ch = self._channels.get(topic)
+        if ch is None:
+            sid = self._schemas.get(datatype)
+            if sid is None:
+                sid = self._schemas[datatype] = self._mcap.register_schema(
+                    ros_type(datatype), "ros2msg", msgdef(datatype).encode())
+            ch = self._channels[topic] = self._mcap.register_channel(topic, "cdr", sid)
+        ns = int(round(t * 1e9))
+        self._mcap.add_message(ch, log_time=ns, data=bytes(c.b), publish_time=ns)
+
+    def add_static_transforms(self, transforms: list[tuple[str, str, np.ndarray]]) -> None:
+        """(parent_frame, child_frame, (4,4)) published with the first row on /tf_static."""
+        self._static_tf.extend(transforms)
+
+    def write(self, sample: Sample) -> None:
+        """One log row and its MCAP messages."""
+        self._csv.write(_csv_row(sample, self.layouts))
+        if self._mcap is not None:
+            self._write_mcap(sample)
+        self.rows += 1
+
+    def _write_mcap(self, sample: Sample) -> None:
+        t = sample.t
+        st = _stamp(t)
+        tf, static = [], []
+        for lay, s in zip(self.layouts, sample.entities):
+            n = lay.name
+            root = f"{n}/{lay.root_link}"
+            c = _Cdr()                                  # nav_msgs/Odometry
+            c.header(st, WORLD_FRAME)
+            c.string(root)
+            c.f64(np.concatenate((s.position, s.quaternion_xyzw, _ZERO36, s.v_body, s.w_body, _ZERO36)))
+            self._put(f"/{n}/state", "nav_msgs/Odometry", c, t)
+            c = _Cdr()                                  # sensor_msgs/JointState
+            c.header(st, "")
+            c.strings(lay.joints)
+            c.f64_seq(s.q)
+            c.f64_seq(s.qd)
+            c.f64_seq(s.effort)
+            self._put(f"/{n}/joint_states", "sensor_msgs/JointState", c, t)
+            if lay.controlled:
+                c = _Cdr()                              # std_msgs/Float64MultiArray
+                c.u32(1)
+                c.string("thrusters")
+                c.u32(len(lay.thrusters))
+                c.u32(1)
+                c.u32(0)
+                c.f64_seq(s.thruster_load)
+                self._put(f"/{n}/thruster_use", "std_msgs/Float64MultiArray", c, t)
+                c = _Cdr()                              # geometry_msgs/PoseStamped
+                c.header(st, WORLD_FRAME)
+                c.f64(np.concatenate((s.setpoint[:3], quat_from_rpy(s.setpoint[3:]))))
+                self._put(f"/{n}/body_position_setpoint", "geometry_msgs/PoseStamped", c, t)
+                c = _Cdr()                              # geometry_msgs/TwistStamped
+                c.header(st, root)
+                c.f64(s.velocity_setpoint)
+                self._put(f"/{n}/body_velocity_setpoint", "geometry_msgs/TwistStamped", c, t)
+                c = _Cdr()                              # geometry_msgs/WrenchStamped
+                c.header(st, root)
+                c.f64(s.body_command)
+                self._put(f"/{n}/body_command", "geometry_msgs/WrenchStamped", c, t)
+                if lay.joints:
+                    c = _Cdr()                          # sensor_msgs/JointState (commands)
+                    c.header(st, "")
+                    c.strings(lay.joints)
+                    c.f64_seq(s.joint_setpoint)
+                    c.f64_seq(())
+                    c.f64_seq(s.joint_command)
+                    self._put(f"/{n}/joint_command", "sensor_msgs/JointState", c, t)
+            poses = s.link_poses
+            tf.append((WORLD_FRAME, root, poses[lay.root_link]))
+            for parent, child, fixed in lay.tf_edges:
+                if parent in poses and child in poses:
+                    rel = np.linalg.solve(poses[parent], poses[child])
+                    (static if fixed else tf).append((f"{n}/{parent}", f"{n}/{child}", rel))
+        if self.rows == 0:
+            c = _Cdr()
+            _transforms(c, st, static + self._static_tf)
+            self._put("/tf_static", "tf2_msgs/TFMessage", c, t)
+        c = _Cdr()
+        _transforms(c, st, tf)
+        self._put("/tf", "tf2_msgs/TFMessage", c, t)
+        c = _Cdr()                                      # geometry_msgs/Vector3Stamped
+        c.header(st, WORLD_FRAME)
+        c.f64(sample.current)
+        self._put("/gazebo/current", "geometry_msgs/Vector3Stamped", c, t)
+        c = _Cdr()                                      # rosgraph_msgs/Clock
+        c.b += _TIME.pack(*st)
+        self._put("/clock", "rosgraph_msgs/Clock", c, t)
+
+    def write_camera(self, topic_prefix: str, t: float, image: np.ndarray, k: Sequence[float],
+                     p: Sequence[float], frame_id: str, d: Sequence[float] = (0.0,) * 5) -> None:
+        """`topic_prefix`/image_raw (sensor_msgs/Image, rgb8 (h,w,3) or mono8 (h,w), top row first)
+        and `topic_prefix`/camera_info (K (9,), P (12,), D plumb_bob, in the optical frame)."""
+        if self._mcap is None:
+            return
+        st = _stamp(t)
+        h, w = image.shape[:2]
+        enc, ch = ("rgb8", 3) if image.ndim == 3 else ("mono8", 1)
+        c = _Cdr()
+        c.header(st, frame_id)
+        c.u32(h)
+        c.u32(w)
+        c.string(enc)
+        c.u8(0)
+        c.u32(w * ch)
+        c.bytes_seq(np.ascontiguousarray(image, dtype=np.uint8).tobytes())
+        self._put(f"{topic_prefix}/image_raw", "sensor_msgs/Image", c, t)
+        c = _Cdr()
+        c.header(st, frame_id)
+        c.u32(h)
+        c.u32(w)
+        c.string("plumb_bob")
+        c.f64_seq(d)
+        c.f64(np.concatenate((np.asarray(k, float), _IDENTITY9, np.asarray(p, float))))
+        c.u32(0)
+        c.u32(0)
+        for _ in range(4):
+            c.u32(0)
+        c.u8(0)
+        self._put(f"{topic_prefix}/camera_info", "sensor_msgs/CameraInfo", c, t)
+
+    def close(self) -> None:
+        """Flush and close the CSV and finalize the MCAP (summary, index). Safe twice."""
+        if self._csv is not None:
+            self._csv.close()
+            self._csv = None
+        if self._mcap is not None:
+            self._mcap.finish()
+            self._mcap_file.close()
+            self._mcap = self._mcap_file = None
+
+    def __enter__(self) -> "Recorder":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+# --------------------------------------------------------------------------------------------
+# run.json
+# --------------------------------------------------------------------------------------------
+RUN_JSON_KEYS = ("scene", "scenario", "seed", "steps", "sim_time", "wall_time", "real_time_factor",
+                 "interrupted", "warnings", "versions")
+
+
+def versions() -> dict:
+    """Versions of the packages that shape the numbers in the logs."""
+    from importlib import metadata
+    out = {}
+    for pkg in ("uwscene", "dartpy", "numpy", "scipy", "mcap", "mcap-ros2-support"):
+        try:
+            out[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            out[pkg] = None
+    return out
+
+
+def write_run_json(path: str | Path, *, scene: str, scenario: str | None, seed: int, steps: int,
+                   sim_time: float, wall_time: float, interrupted: bool, warnings: list[str],
+                   extra: dict | None = None) -> dict:
+    """Write run.json with design.md's keys (plus `extra`, e.g. an `error` on exit 3)."""
+    data = {"scene": scene, "scenario": scenario, "seed": seed, "steps": steps, "sim_time": sim_time,
+            "wall_time": wall_time, "real_time_factor": (sim_time / wall_time) if wall_time > 0 else None,
+            "interrupted": interrupted, "warnings": list(warnings), "versions": versions()}
+    data.update(extra or {})
+    Path(path).write_text(json.dumps(data, indent=2) + "\n")
+    return data
+
+
+# --------------------------------------------------------------------------------------------
+# Reading log.csv back (tests, plots)
+# --------------------------------------------------------------------------------------------
+def read_log(path: str | Path) -> dict[str, np.ndarray]:
+    """log.csv -> {column: (rows,) float array}."""
+    with open(path, newline="") as f:
+        reader = csv.reader(f)
+        header = next(reader)
+        data = np.array([[float(x) for x in row] for row in reader], dtype=float).reshape(-1, len(header))
+    return {name: data[:, i] for i, name in enumerate(header)}
+
+
+# --------------------------------------------------------------------------------------------
+# Plots: the paper's figures 6 to 8
+# --------------------------------------------------------------------------------------------
+def write_plots(csv_path: str | Path, plots_dir: str | Path, layouts: Sequence[EntityLayout],
+                key_iterations: Sequence[int] = ()) -> list[Path]:
+    """Per controlled vehicle: E_position.png (fig. 6a), E_orientation_error.png (fig. 6b, deg),
+    E_thruster_load.png (fig. 7, %), E_joints.png (fig. 8); x axis in log iterations, key
+    iterations as vertical dotted lines. Returns the files written."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    log = read_log(csv_path)
+    it = log["iteration"]
+    out = Path(plots_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+
+    def finish(fig, ax, name, ylabel, title):
+        for k in key_iterations:
+            ax.axvline(k, color="0.4", linestyle=":", linewidth=1)
+        ax.set_xlabel("iteration (log rate)")
+        ax.set_ylabel(ylabel)
+        ax.set_title(title)
+        ax.grid(alpha=0.3)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(loc="best", fontsize=8)
+        fig.tight_layout()
+        path = out / name
+        fig.savefig(path, dpi=100)
+        plt.close(fig)
+        written.append(path)
+
+    for lay in layouts:
+        if not lay.controlled and not lay.joints:
+            continue
+        n = lay.name
+        if lay.controlled:
+            fig, ax = plt.subplots(figsize=(8, 4))
+            for a, c in zip(("x", "y", "z"), ("tab:blue", "tab:green", "tab:red")):
+                ax.plot(it, log[f"{n}.{a}"], color=c, label=a)
+                ax.plot(it, log[f"{n}.sp.{a}"], color=c, linestyle=":", label=f"{a} setpoint")
+            finish(fig, ax, f"{n}_position.png", "position (m, scene frame)",
+                   f"{n}: body position (plain) and setpoint (dotted)")
+            fig, ax = plt.subplots(figsize=(8, 4))
+            for a, c in zip(("roll", "pitch", "yaw"), ("magenta", "cyan", "gold")):
+                ax.plot(it, np.degrees(log[f"{n}.err.{a}"]), color=c, label=a)
+            finish(fig, ax, f"{n}_orientation_error.png", "orientation error (deg)",
+                   f"{n}: body orientation error")
+            if lay.thrusters:
+                fig, ax = plt.subplots(figsize=(8, 4))
+                for tname in lay.thrusters:
+                    ax.plot(it, log[f"{n}.thruster.{tname}.load"], label=tname)
+                finish(fig, ax, f"{n}_thruster_load.png", "thruster load (%)", f"{n}: thruster load")
+        if lay.joints:
+            fig, ax = plt.subplots(figsize=(8, 4))
+            colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+            for i, j in enumerate(lay.joints):
+                c = colors[i % len(colors)]
+                ax.plot(it, log[f"{n}.joint.{j}.pos"], color=c, label=j)
+                ax.plot(it, log[f"{n}.joint.{j}.sp"], color=c, linestyle=":")
+            finish(fig, ax, f"{n}_joints.png", "joint position (rad)",
+                   f"{n}: joint positions (plain) and setpoints (dotted)")
+    return written
+
+
+# --------------------------------------------------------------------------------------------
+# Frames: PNG per image + H.264 MP4 per camera
+# --------------------------------------------------------------------------------------------
+class FrameWriter:
+    """frames/CAMERA/000000.png ... and frames/CAMERA.mp4 (H.264, yuv420p, PyAV) for one camera."""
+
+    def __init__(self, frames_dir: str | Path, camera: str, rate: float):
+        self.dir = Path(frames_dir) / camera
+        self.dir.mkdir(parents=True, exist_ok=True)
+        self.mp4 = Path(frames_dir) / f"{camera}.mp4"
+        self.rate = rate
+        self.count = 0
+        self._container = self._stream = None
+
+    def write(self, image: np.ndarray) -> None:
+        """image: (h, w, 3) uint8 RGB or (h, w) uint8 grey, top row first."""
+        import av
+        import cv2
+        rgb = image if image.ndim == 3 else np.repeat(image[:, :, None], 3, axis=2)
+        cv2.imwrite(str(self.dir / f"{self.count:06d}.png"), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
+        if self._container is None:
+            from fractions import Fraction
+            self._container = av.open(str(self.mp4), mode="w")
+            self._stream = self._container.add_stream("libx264", rate=Fraction(self.rate).limit_denominator(1000))
+            h, w = rgb.shape[:2]
+            # yuv420p needs even sizes: pad by one row/column when odd
+            self._pad = (h % 2, w % 2)
+            self._stream.width, self._stream.height = w + self._pad[1], h + self._pad[0]
+            self._stream.pix_fmt = "yuv420p"
+        if any(self._pad):
+            rgb = np.pad(rgb, ((0, self._pad[0]), (0, self._pad[1]), (0, 0)), mode="edge")
+        frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(rgb), format="rgb24")
+        for packet in self._stream.encode(frame):
+            self._container.mux(packet)
+        self.count += 1
+
+    def close(self) -> None:
+        if self._container is not None:
+            for packet in self._stream.encode():
+                self._container.mux(packet)
+            self._container.close()
+            self._container = None

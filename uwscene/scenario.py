@@ -1,0 +1,412 @@
+"""Scenario XML -> timeline; the run loop tying physics, control, rendering and records.
+
+A scenario (root `<scenario>`, design.md "Scenario XML") names a scene, rates, the controlled
+vehicles with their gains, a water current and an `<at iteration=|time=>` timeline of commands.
+`Simulation` runs it (or a plain scene, passively) step by step; `run_command` is `uwscene run`.
+
+Time bookkeeping is integral: physics step s has t = s / physicsRate; a control tick, a log row or
+a timeline entry due at time T happens at the first physics step s with s >= T * physicsRate, so
+floating-point drift never shifts an event by one step. Iteration k means t = k / logRate.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import signal
+import sys
+import tempfile
+import time as _time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from uwscene.errors import Diagnostics, SceneError, SimulationError
+
+from uwscene.record import AXES
+
+VELOCITY_KEYS = ("u", "v", "w", "p", "q", "r")
+EFFORT_KEYS = ("fx", "fy", "fz", "tx", "ty", "tz")
+BODY_MODES = ("position", "velocity", "effort", "depth")
+JOINT_MODES = ("position", "velocity", "effort")
+CONTROLLERS = ("parallel", "cascaded")
+ALLOCATIONS = ("scale", "saturate")
+GAIN_LOOPS = ("position", "velocity")
+_EVENT_EPS = 1e-9          # relative slack when turning an event time into a physics step index
+DEFAULT_SCENE_DURATION = 10.0
+
+
+# --------------------------------------------------------------------------------------------
+# Scenario model (immutable, like the scene model)
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class CurrentSpec:
+    """World-frame current: constant `mean` (3,) m/s, or Gauss-Markov around it when tau is set."""
+    mean: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    tau: float | None = None        # s, correlation time
+    sigma: float | None = None      # m/s, stationary standard deviation per component
+    line: int = 0
+
+
+@dataclass(frozen=True)
+class BodyCommand:
+    """Body mode/setpoint: `values` maps axis names (x..yaw) to the value for that mode
+    (position: scene frame m/rad; velocity: body frame m/s, rad/s; effort: body frame N, N m).
+    `hold` lists axes switched to the mode without a value (position: hold the measured pose)."""
+    vehicle: str
+    mode: str
+    values: dict
+    hold: tuple[str, ...] = ()
+    line: int = 0
+
+
+@dataclass(frozen=True)
+class JointsCommand:
+    vehicle: str
+    mode: str
+    values: dict                    # joint name -> rad (m) | rad/s (m/s) | N m (N)
+    line: int = 0
+
+
+@dataclass(frozen=True)
+class ThrustersCommand:
+    vehicle: str
+    values: dict                    # thruster name -> effort (N)
+    line: int = 0
+
+
+@dataclass(frozen=True)
+class CurrentCommand:
+    current: CurrentSpec
+    line: int = 0
+
+
+@dataclass(frozen=True)
+class GainsCommand:
+    vehicle: str
+    target: str                     # body axis or joint name
+    loop: str                       # position | velocity
+    p: float | None = None
+    i: float | None = None
+    d: float | None = None
+    line: int = 0
+
+
+@dataclass(frozen=True)
+class TimedCommands:
+    """One `<at>`: its commands apply at the first control tick with t >= time."""
+    time: float
+    iteration: int | None
+    commands: tuple
+    line: int = 0
+
+
+@dataclass(frozen=True)
+class VehicleConfig:
+    name: str
+    gains: tuple[Path, ...] = ()
+    controller: str = "parallel"
+    allocation: str = "scale"
+    line: int = 0
+
+
+@dataclass(frozen=True)
+class Scenario:
+    path: Path
+    scene: Path
+    duration: float = DEFAULT_SCENE_DURATION
+    physics_rate: float = 1000.0
+    control_rate: float = 100.0
+    log_rate: float = 30.0
+    seed: int = 0
+    vehicles: tuple[VehicleConfig, ...] = ()
+    current: CurrentSpec | None = None
+    timeline: tuple[TimedCommands, ...] = ()
+
+    def vehicle(self, name: str) -> VehicleConfig | None:
+        return next((v for v in self.vehicles if v.name == name), None)
+
+    @property
+    def key_iterations(self) -> tuple[int, ...]:
+        """Timeline entries in log iterations (the paper's dotted lines), sorted, unique."""
+        return tuple(sorted({round(e.time * self.log_rate) for e in self.timeline}))
+
+
+# --------------------------------------------------------------------------------------------
+# Parsing
+# --------------------------------------------------------------------------------------------
+def _xml():
+    from uwscene import xmlutil  # written by the scene helper: safe lxml parsing + UWSim floats
+    return xmlutil
+
+
+def _check_attrs(elem, allowed: tuple[str, ...], file: Path) -> None:
+    for name in elem.attrib:
+        if name not in allowed:
+            raise SceneError(file, elem.sourceline,
+                             f"<{elem.tag}> has no attribute '{name}' (valid: {', '.join(allowed)})")
+
+
+def _float(elem, name: str, file: Path, default: float | None = None) -> float | None:
+    text = elem.get(name)
+    if text is None:
+        return default
+    return float(_xml().parse_float(text, file, elem.sourceline))
+
+
+def _positive(elem, name: str, file: Path, default: float) -> float:
+    v = _float(elem, name, file, default)
+    if not v > 0.0:
+        raise SceneError(file, elem.sourceline, f"{name}={v:g} must be a positive number")
+    return v
+
+
+def _int(elem, name: str, file: Path, default: int | None = None, minimum: int = 0) -> int | None:
+    text = elem.get(name)
+    if text is None:
+        return default
+    try:
+        v = int(text.strip())
+    except ValueError:
+        raise SceneError(file, elem.sourceline,
+                         f"{name}='{text}' is not an integer (expected an integer >= {minimum})") from None
+    if v < minimum:
+        raise SceneError(file, elem.sourceline, f"{name}={v} must be >= {minimum}")
+    return v
+
+
+def _choice(elem, name: str, options: tuple[str, ...], file: Path, default: str | None = None) -> str:
+    v = elem.get(name, default)
+    if v is None:
+        raise SceneError(file, elem.sourceline,
+                         f"<{elem.tag}> needs {name}= (one of {', '.join(options)})")
+    v = v.strip()
+    if v not in options:
+        raise SceneError(file, elem.sourceline,
+                         f"{name}='{v}' is not valid (valid: {', '.join(options)})")
+    return v
+
+
+def _required(elem, name: str, file: Path) -> str:
+    v = elem.get(name)
+    if v is None or not v.strip():
+        raise SceneError(file, elem.sourceline, f"<{elem.tag}> needs the attribute {name}=")
+    return v.strip()
+
+
+def _parse_current(elem, file: Path) -> CurrentSpec:
+    _check_attrs(elem, ("x", "y", "z", "tau", "sigma"), file)
+    mean = tuple(_float(elem, k, file, 0.0) for k in "xyz")
+    tau, sigma = _float(elem, "tau", file), _float(elem, "sigma", file)
+    if (tau is None) != (sigma is None):
+        raise SceneError(file, elem.sourceline,
+                         "a Gauss-Markov current needs both tau= and sigma= (or neither for a constant one)")
+    if tau is not None and not tau > 0.0:
+        raise SceneError(file, elem.sourceline, f"tau={tau:g} must be a positive time in s")
+    if sigma is not None and sigma < 0.0:
+        raise SceneError(file, elem.sourceline, f"sigma={sigma:g} must be >= 0 m/s")
+    return CurrentSpec(mean, tau, sigma, elem.sourceline or 0)
+
+
+def _parse_body(elem, file: Path) -> BodyCommand:
+    vehicle = _required(elem, "vehicle", file)
+    mode = _choice(elem, "mode", BODY_MODES, file)
+    keys = {"position": AXES, "depth": ("z", "depth"), "velocity": VELOCITY_KEYS,
+            "effort": EFFORT_KEYS}[mode]
+    _check_attrs(elem, ("vehicle", "mode", "axes") + keys, file)
+    values = {}
+    for key in keys:
+        v = _float(elem, key, file)
+        if v is not None:
+            axis = "z" if mode == "depth" else AXES[keys.index(key)]
+            if axis in values:
+                raise SceneError(file, elem.sourceline, "give the depth either as z= or as depth=, not both")
+            values[axis] = v
+    hold: tuple[str, ...] = ()
+    if elem.get("axes") is not None:
+        listed = elem.get("axes").split()
+        for a in listed:
+            if a not in AXES:
+                raise SceneError(file, elem.sourceline, f"axes= names '{a}' (valid: {', '.join(AXES)})")
+        extra = [a for a in values if a not in listed]
+        if extra:
+            raise SceneError(file, elem.sourceline,
+                             f"values given for {', '.join(extra)} which axes='{elem.get('axes')}' does not list")
+        hold = tuple(a for a in listed if a not in values)
+    if mode == "depth" and "z" not in values:
+        raise SceneError(file, elem.sourceline, "mode='depth' needs z= (or depth=), m in the scene frame")
+    if not values and not hold:
+        raise SceneError(file, elem.sourceline,
+                         f"<body mode='{mode}'> gives no axis (attributes: {', '.join(keys)}, or axes=)")
+    return BodyCommand(vehicle, mode, values, hold, elem.sourceline or 0)
+
+
+def _parse_named_children(elem, child_tag: str, file: Path) -> dict:
+    values = {}
+    for c in elem:
+        if not isinstance(c.tag, str):
+            continue
+        if c.tag != child_tag:
+            raise SceneError(file, c.sourceline,
+                             f"unknown element <{c.tag}> in <{elem.tag}> (expected <{child_tag}>)")
+        _check_attrs(c, ("name", "value"), file)
+        name = _required(c, "name", file)
+        if name in values:
+            raise SceneError(file, c.sourceline, f"<{child_tag} name='{name}'> given twice")
+        if c.get("value") is None:
+            raise SceneError(file, c.sourceline, f"<{child_tag} name='{name}'> needs value=")
+        values[name] = _float(c, "value", file)
+    if not values:
+        raise SceneError(file, elem.sourceline, f"<{elem.tag}> needs at least one <{child_tag} name= value=/>")
+    return values
+
+
+def _parse_gains(elem, file: Path) -> GainsCommand:
+    _check_attrs(elem, ("vehicle", "axis", "joint", "loop", "p", "i", "d"), file)
+    vehicle = _required(elem, "vehicle", file)
+    axis, joint = elem.get("axis"), elem.get("joint")
+    if (axis is None) == (joint is None):
+        raise SceneError(file, elem.sourceline, "<gains> needs exactly one of axis= or joint=")
+    if axis is not None and axis.strip() not in AXES:
+        raise SceneError(file, elem.sourceline, f"axis='{axis}' is not valid (valid: {', '.join(AXES)})")
+    loop = _choice(elem, "loop", GAIN_LOOPS, file, "position")
+    gains = {k: _float(elem, k, file) for k in "pid"}
+    for k, v in gains.items():
+        if v is not None and v < 0.0:
+            raise SceneError(file, elem.sourceline, f"{k}={v:g}: gains must be >= 0")
+    if all(v is None for v in gains.values()):
+        raise SceneError(file, elem.sourceline, "<gains> changes nothing (give p=, i= and/or d=)")
+    return GainsCommand(vehicle, (axis or joint).strip(), loop, gains["p"], gains["i"], gains["d"],
+                        elem.sourceline or 0)
+
+
+def _parse_at(elem, file: Path, log_rate: float) -> TimedCommands:
+    _check_attrs(elem, ("iteration", "time"), file)
+    has_it, has_t = elem.get("iteration") is not None, elem.get("time") is not None
+    if has_it == has_t:
+        raise SceneError(file, elem.sourceline, "<at> needs exactly one of iteration= or time=")
+    if has_it:
+        iteration = _int(elem, "iteration", file)
+        t = iteration / log_rate
+    else:
+        iteration = None
+        t = _float(elem, "time", file)
+        if t < 0.0:
+            raise SceneError(file, elem.sourceline, f"time={t:g} must be >= 0 s")
+    commands = []
+    for c in elem:
+        if not isinstance(c.tag, str):
+            continue
+        if c.tag == "body":
+            commands.append(_parse_body(c, file))
+        elif c.tag == "joints":
+            _check_attrs(c, ("vehicle", "mode"), file)
+            commands.append(JointsCommand(_required(c, "vehicle", file), _choice(c, "mode", JOINT_MODES, file),
+                                          _parse_named_children(c, "joint", file), c.sourceline or 0))
+        elif c.tag == "thrusters":
+            _check_attrs(c, ("vehicle",), file)
+            commands.append(ThrustersCommand(_required(c, "vehicle", file),
+                                             _parse_named_children(c, "thruster", file), c.sourceline or 0))
+        elif c.tag == "current":
+            commands.append(CurrentCommand(_parse_current(c, file), c.sourceline or 0))
+        elif c.tag == "gains":
+            commands.append(_parse_gains(c, file))
+        else:
+            raise SceneError(file, c.sourceline, f"unknown element <{c.tag}> in <at> "
+                             "(valid: body, joints, thrusters, current, gains)")
+    return TimedCommands(t, iteration, tuple(commands), elem.sourceline or 0)
+
+
+def parse_scenario(path: str | Path, diag: Diagnostics | None = None) -> Scenario:
+    """Read a scenario file (syntax and ranges only; `check_scenario` validates names against
+    the scene's robots). Raises SceneError with the file and line."""
+    path = Path(path)
+    diag = diag or Diagnostics()
+    root = _xml().parse_xml_file(path)
+    if root.tag != "scenario":
+        raise SceneError(path, root.sourceline, f"root element is <{root.tag}> (expected <scenario>)")
+    _check_attrs(root, ("scene", "duration", "physicsRate", "controlRate", "logRate", "seed"), path)
+    scene = path.parent / _required(root, "scene", path)
+    duration = _positive(root, "duration", path, DEFAULT_SCENE_DURATION)
+    physics_rate = _positive(root, "physicsRate", path, 1000.0)
+    control_rate = _positive(root, "controlRate", path, 100.0)
+    log_rate = _positive(root, "logRate", path, 30.0)
+    for name, rate in (("controlRate", control_rate), ("logRate", log_rate)):
+        if rate > physics_rate:
+            raise SceneError(path, root.sourceline,
+                             f"{name}={rate:g} exceeds physicsRate={physics_rate:g} (expected <= physicsRate)")
+    seed = _int(root, "seed", path, 0)
+    vehicles, current, timeline = [], None, []
+    for c in root:
+        if not isinstance(c.tag, str):
+            continue
+        if c.tag == "vehicle":
+            _check_attrs(c, ("name", "gains", "controller", "allocation"), path)
+            name = _required(c, "name", path)
+            if any(v.name == name for v in vehicles):
+                raise SceneError(path, c.sourceline, f"<vehicle name='{name}'> given twice")
+            gains = tuple(path.parent / g for g in (c.get("gains") or "").split())
+            for g in gains:
+                if not g.is_file():
+                    raise SceneError(path, c.sourceline, f"gains file '{g}' does not exist")
+            vehicles.append(VehicleConfig(name, gains, _choice(c, "controller", CONTROLLERS, path, "parallel"),
+                                          _choice(c, "allocation", ALLOCATIONS, path, "scale"), c.sourceline or 0))
+        elif c.tag == "current":
+            if current is not None:
+                raise SceneError(path, c.sourceline, "a second top-level <current> (change it in an <at>)")
+            current = _parse_current(c, path)
+        elif c.tag == "at":
+            at = _parse_at(c, path, log_rate)
+            if at.time > duration:
+                diag.warn(path, at.line, f"<at> at t={at.time:g} s is after the end of the run "
+                          f"(duration {duration:g} s): never applied")
+            timeline.append(at)
+        else:
+            raise SceneError(path, c.sourceline, f"unknown element <{c.tag}> in <scenario> "
+                             "(valid: vehicle, current, at)")
+    timeline.sort(key=lambda a: a.time)  # stable: same-time entries keep file order
+    return Scenario(path, scene, duration, physics_rate, control_rate, log_rate, seed,
+                    tuple(vehicles), current, tuple(timeline))
+
+
+def passive_scenario(scene_path: str | Path, duration: float | None = None) -> Scenario:
+    """A scene run without controllers (`uwscene run SCENE.xml`)."""
+    p = Path(scene_path)
+    return Scenario(p, p, duration or DEFAULT_SCENE_DURATION)
+
+
+# --------------------------------------------------------------------------------------------
+# Water current
+# --------------------------------------------------------------------------------------------
+class CurrentModel:
+    """World-frame water current: constant, or a first-order Gauss-Markov process per component.
+
+    Exact discretisation of dx = -(x - mu)/tau dt + sigma sqrt(2/tau) dW over a step dt:
+        x_{k+1} = mu + a (x_k - mu) + sigma sqrt(1 - a^2) n_k,   a = exp(-dt/tau), n_k ~ N(0, 1)
+    so the process is stationary with mean mu and standard deviation sigma for any dt (unlike
+    uuv_simulator's, which uses the mean only as the start value and decays to 0). Seeded.
+    """
+
+    def __init__(self, spec: CurrentSpec | None = None, seed: int = 0):
+        self.rng = np.random.Generator(np.random.PCG64(seed))
+        self.set(spec or CurrentSpec())
+
+    def set(self, spec: CurrentSpec) -> None:
+        """Switch to a new mean/model; the value jumps to the new mean."""
+        self.spec = spec
+        self.mean = np.asarray(spec.mean, dtype=float)
+        self.value = self.mean.copy()
+        self._dt = None
+
+    def advance(self, dt: float) -> np.ndarray:
+        """Advance by dt (s); returns the current (3,) m/s, world frame."""
+        if self.spec.tau is not None and self.spec.sigma:
+            if dt != self._dt:
+                self._dt = dt
+                self._a = math.exp(-dt / self.spec.tau)
+                self._b = self.spec.sigma * math.sqrt(1.0 - self._a * self._a)
+            self.value = self.mean + self._a * (self.value - self.mean) + self._b * self.rng.standard_normal(3)
+        return self.value
