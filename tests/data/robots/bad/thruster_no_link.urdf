@@ -1,0 +1,10 @@
+<?xml version="1.0"?>
+<!-- thruster naming a missing link (the line marked ERR is where the error must point) -->
+<robot name="bad">
+<gazebo><plugin name="freefloating_gazebo_control" filename="libfreefloating_gazebo_control.so">
+<thruster><effort>10</effort>
+<name>ghost</name> <!-- ERR -->
+</thruster>
+</plugin></gazebo>
+<link name="a"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+</robot>

@@ -1,0 +1,10 @@
+<?xml version="1.0"?>
+<!-- a link with two parent joints (the line marked ERR is where the error must point) -->
+<robot name="bad">
+<link name="a"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+<link name="b"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+<link name="c"/>
+<joint name="ac" type="fixed"><parent link="a"/><child link="c"/></joint>
+<joint name="bc" type="fixed"> <!-- ERR -->
+<parent link="b"/><child link="c"/></joint>
+</robot>
