@@ -1,0 +1,1010 @@
+"""Off-screen underwater renderer (OpenGL 3.3 core on OSMesa): virtual cameras, depth, CameraInfo.
+
+Frames: everything is drawn in the OSG world (z up, the main camera's and the shaders' frame);
+entities are placed from the scene frame with `scene_to_world(scene.sim)`. A camera looks along -Z
+of its frame with +Y up; the ROS optical frame is that frame rotated by Rx(pi). Images come back
+with a top-left origin (the projection is flipped vertically, so no copy is needed).
+
+The water stage is the GLSL twin of `uwscene.water` (same names, same order of operations).
+GL resources belong to the Renderer (meshes cached by content hash), never to data objects.
+"""
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import math
+import struct
+import zlib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import render_backend_osmesa as _backend  # sets PYOPENGL_PLATFORM before OpenGL loads
+from .errors import Diagnostics, SceneError
+from .water import (AMBIENT, DIFFUSE, INSCATTER_DEPTH_K, SPECULAR, SPECULAR_EXPONENT,
+                    SUN_DIRECTION, WATER_MODELS, WaterModel)
+
+GL = _backend.GL
+
+#: UWSim virtual camera near/far without `parameters` (notes section 3).
+VCAM_NEAR, VCAM_FAR = 0.18, 2000.0
+#: UWSim main camera near/far when the scene gives none (osgViewer's defaults before auto near/far).
+MAIN_NEAR, MAIN_FAR = 1.0, 10000.0
+#: osgOcean SiltEffect (notes section 2) at UWSim's intensity.
+SILT_INTENSITY = 0.07
+SILT_SIZE_M = 0.02 + 0.03 * SILT_INTENSITY
+SILT_GREY = 0.85 - 0.1 * SILT_INTENSITY
+SILT_DENSITY_PER_M3 = 8.2 * SILT_INTENSITY
+#: Side of the particle cube that travels with the eye (m): osgOcean's near transition (25 m)
+#: bounds where silt is drawn as sprites; beyond it fog hides them anyway.
+SILT_BOX_M = 25.0
+PRIMITIVE_SECTIONS = 32
+DEFAULT_RGBA = (0.7, 0.7, 0.7, 1.0)
+MESH_SUFFIXES = (".obj", ".stl", ".dae", ".ply", ".glb", ".gltf", ".off")
+
+
+# ----------------------------------------------------------------------------------- poses
+def _rot_urdf(rpy) -> np.ndarray:
+    from .scene import urdf_rotation
+    return np.asarray(urdf_rotation(rpy), dtype=float)
+
+
+def _rot_vehicle(rpy) -> np.ndarray:
+    from .scene import vehicle_rotation
+    return np.asarray(vehicle_rotation(rpy), dtype=float)
+
+
+def _world_from_scene(scene) -> np.ndarray:
+    from .scene import scene_to_world
+    return np.asarray(scene_to_world(scene.sim), dtype=float)
+
+
+def _transform(r: np.ndarray | None = None, t=(0.0, 0.0, 0.0), scale=(1.0, 1.0, 1.0)) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, :3] = (np.eye(3) if r is None else r) @ np.diag(scale)
+    m[:3, 3] = t
+    return m
+
+
+def initial_link_poses(scene, robots: dict) -> dict[str, dict[str, np.ndarray]]:
+    """entity -> link -> (4,4) world pose at spawn (vehicle order Rx*Ry*Rz, scaleFactor, jointValues)."""
+    from .robot import joint_values_map, link_transforms
+    w = _world_from_scene(scene)
+    out = {}
+    for v in scene.vehicles:
+        spec = robots.get(v.name)
+        if spec is None:
+            continue
+        root = w @ _transform(_rot_vehicle(v.orientation), v.position, v.scale)
+        rel = link_transforms(spec, joint_values_map(spec, v.joint_values))
+        out[v.name] = {link: root @ np.asarray(m, dtype=float) for link, m in rel.items()}
+    return out
+
+
+def object_world_pose(scene, obj) -> np.ndarray:
+    """(4,4) world pose of an object's frame (position, URDF-order orientation; no scale/offsets)."""
+    return _world_from_scene(scene) @ _transform(_rot_urdf(obj.orientation), obj.position)
+
+
+def object_mesh_local(obj) -> np.ndarray:
+    """(4,4) mesh vertices -> object frame: diag(scale) Rx Ry Rz(offsetr) (x - offsetp)."""
+    r_off = _rot_vehicle(obj.offsetr)  # Rx*Ry*Rz, the same order as the vehicle rotation
+    return _transform(None, (0, 0, 0), obj.scale) @ _transform(r_off) @ _transform(None, -np.asarray(obj.offsetp))
+
+
+# ----------------------------------------------------------------------------------- cameras
+@dataclass(frozen=True)
+class CameraInfo:
+    """sensor_msgs/CameraInfo as UWSim fills it, for an image with a TOP-LEFT pixel origin.
+
+    K (3,3) = [fx 0 cx; 0 fy cy; 0 0 1]; D (4,) zeros (UWSim publishes no distortion); R (3,3)
+    identity; P (3,4) = [fx 0 cx Tx; 0 fy cy 0; 0 0 1 0] with Tx = -fx * baseline. With
+    `parameters`, cx = x0 and cy = height - y0, because UWSim's y0 counts from the BOTTOM row and
+    the image is flipped to a top-left origin. frame_id: the camera's frameId, else its name.
+    """
+    width: int
+    height: int
+    K: np.ndarray
+    D: np.ndarray
+    R: np.ndarray
+    P: np.ndarray
+    frame_id: str
+    distortion_model: str = "plumb_bob"
+
+
+@dataclass(frozen=True)
+class _Camera:
+    name: str
+    kind: str                 # "virtual" | "range" | "main"
+    entity: str | None        # vehicle carrying it (virtual/range)
+    link: str | None
+    local: np.ndarray         # (4,4) camera frame in the link frame (or in the world for "main")
+    width: int
+    height: int
+    projection: np.ndarray    # (4,4) GL projection, bottom-left image origin
+    fx: float
+    fy: float
+    cx: float                 # top-left origin
+    cy: float
+    baseline: float = 0.0
+    grayscale: bool = False
+    std: float = 0.0
+    frame_id: str = ""
+    particles_in_depth: bool = False
+
+
+def perspective(fovy_deg: float, aspect: float, near: float, far: float) -> np.ndarray:
+    """(4,4) OpenGL perspective (gluPerspective)."""
+    f = 1.0 / math.tan(math.radians(fovy_deg) / 2.0)
+    return np.array([[f / aspect, 0, 0, 0], [0, f, 0, 0],
+                     [0, 0, (far + near) / (near - far), 2 * far * near / (near - far)],
+                     [0, 0, -1, 0]], dtype=float)
+
+
+def parameters_projection(p, w: int, h: int) -> np.ndarray:
+    """(4,4) projection from UWSim `parameters` (fx fy x0 y0 f n k) exactly as VirtualCamera builds it."""
+    f, n = p.f, p.n
+    return np.array([[2 * p.fx / w, 2 * p.k / w, 1 - 2 * p.x0 / w, 0],
+                     [0, 2 * p.fy / h, 1 - 2 * p.y0 / h, 0],
+                     [0, 0, (f + n) / (n - f), 2 * f * n / (n - f)],
+                     [0, 0, -1, 0]], dtype=float)
+
+
+def look_at(eye, center, up=(0.0, 0.0, 1.0)) -> np.ndarray:
+    """(4,4) camera-to-world pose looking from eye at center (-Z forward, +Y up)."""
+    eye, center = np.asarray(eye, float), np.asarray(center, float)
+    fwd = center - eye
+    fwd /= np.linalg.norm(fwd)
+    up = np.asarray(up, float)
+    if abs(fwd @ up) > 0.999:
+        up = np.array([0.0, 1.0, 0.0])
+    right = np.cross(fwd, up)
+    right /= np.linalg.norm(right)
+    m = np.eye(4)
+    m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = right, np.cross(right, fwd), -fwd, eye
+    return m
+
+
+def _virtual_camera(vehicle, cam, kind: str, width, height) -> _Camera:
+    w0, h0 = int(cam.resw), int(cam.resh)
+    w, h = int(width or w0), int(height or h0)
+    p = cam.parameters
+    if p is None:
+        proj = perspective(cam.fovy, w / h, VCAM_NEAR, VCAM_FAR)
+        fy = (h / 2.0) / math.tan(math.radians(cam.fovy) / 2.0)
+        fx, cx, cy = fy, w / 2.0, h / 2.0
+    else:
+        sx, sy = w / w0, h / h0  # an override keeps the field of view: intrinsics scale with size
+        p = type(p)(fx=p.fx * sx, fy=p.fy * sy, x0=p.x0 * sx, y0=p.y0 * sy, f=p.f, n=p.n, k=p.k * sx)
+        proj = parameters_projection(p, w, h)
+        fx, fy, cx, cy = p.fx, p.fy, p.x0, h - p.y0
+    local = _transform(_rot_urdf(cam.orientation), cam.position)
+    return _Camera(name=cam.name, kind=kind, entity=vehicle.name, link=cam.relative_to, local=local,
+                   width=w, height=h, projection=proj, fx=fx, fy=fy, cx=cx, cy=cy,
+                   baseline=float(getattr(cam, "baseline", 0.0)),
+                   grayscale=bool(getattr(cam, "grayscale", 0)),
+                   std=float(getattr(cam, "std", 0.0)) if kind == "virtual" else 0.0,
+                   frame_id=cam.frame_id or cam.name,
+                   particles_in_depth=bool(getattr(cam, "underwater_particles", False)))
+
+
+def _main_camera(scene, width, height) -> _Camera:
+    c = scene.camera
+    w, h = int(width or scene.sim.resw), int(height or scene.sim.resh)
+    near = c.near if c.near is not None else MAIN_NEAR
+    far = c.far if c.far is not None else MAIN_FAR
+    proj = perspective(c.fov, c.aspect_ratio, near, far)
+    fy = (h / 2.0) * proj[1, 1]
+    fx = (w / 2.0) * proj[0, 0]
+    return _Camera(name="main", kind="main", entity=None, link=None,
+                   local=look_at(c.position, c.look_at), width=w, height=h, projection=proj,
+                   fx=fx, fy=fy, cx=w / 2.0, cy=h / 2.0, frame_id="main")
+
+
+# ----------------------------------------------------------------------------------- meshes
+@dataclass
+class _MeshData:
+    """CPU geometry: positions (n,3), normals (n,3), uv (n,2), colors (n,4) float, indices (m,3)."""
+    positions: np.ndarray
+    normals: np.ndarray
+    uv: np.ndarray
+    colors: np.ndarray
+    indices: np.ndarray
+    has_vertex_colors: bool = False
+    image: np.ndarray | None = None   # (H,W,4) uint8, row 0 = top
+    base_rgba: tuple | None = None    # the mesh file's own material colour
+
+    def key(self) -> str:
+        h = hashlib.sha1()
+        for a in (self.positions, self.normals, self.uv, self.colors, self.indices):
+            h.update(np.ascontiguousarray(a).tobytes())
+        return h.hexdigest()
+
+
+def _from_trimesh(m, flat: bool = False) -> _MeshData:
+    import trimesh
+    if flat:
+        m = m.copy()
+        m.unmerge_vertices()
+    n = len(m.vertices)
+    uv = np.zeros((n, 2), np.float32)
+    colors = np.ones((n, 4), np.float32)
+    has_vc, image, base = False, None, None
+    vis = getattr(m, "visual", None)
+    if vis is not None and vis.kind == "texture":
+        mat = getattr(vis, "material", None)
+        if vis.uv is not None and len(vis.uv) == n:
+            uv = np.asarray(vis.uv, np.float32)
+            img = getattr(mat, "image", None) or getattr(mat, "baseColorTexture", None)
+            if img is not None:
+                image = np.asarray(img.convert("RGBA"), dtype=np.uint8)
+        col = getattr(mat, "diffuse", None)
+        if col is None:
+            col = getattr(mat, "baseColorFactor", None)
+        if col is not None:
+            base = tuple(float(x) / 255.0 for x in np.asarray(col).ravel()[:4])
+    elif vis is not None and vis.kind in ("vertex", "face"):
+        colors = np.asarray(vis.vertex_colors, np.float32)[:, :4] / 255.0
+        has_vc = True
+    normals = np.asarray(m.vertex_normals, np.float32) if n else np.zeros((0, 3), np.float32)
+    return _MeshData(np.asarray(m.vertices, np.float32), normals, uv, colors,
+                     np.asarray(m.faces, np.uint32), has_vc, image, base)
+
+
+def primitive_mesh(geom) -> _MeshData:
+    """A URDF box / cylinder / sphere as flat-shaded triangles in its own frame."""
+    import trimesh
+    if geom.kind == "box":
+        return _from_trimesh(trimesh.creation.box(extents=geom.size), flat=True)
+    if geom.kind == "cylinder":
+        return _from_trimesh(trimesh.creation.cylinder(radius=geom.radius, height=geom.length,
+                                                       sections=PRIMITIVE_SECTIONS), flat=True)
+    if geom.kind == "sphere":
+        return _from_trimesh(trimesh.creation.icosphere(subdivisions=3, radius=geom.radius))
+    raise ValueError(f"not a primitive: {geom.kind}")
+
+
+def load_mesh_file(path: Path) -> list[_MeshData]:
+    """Every sub-mesh of a mesh file (trimesh + pycollada), in the file's frame. Raises ValueError."""
+    import trimesh
+    loaded = trimesh.load(str(path))
+    if isinstance(loaded, trimesh.Scene):
+        meshes = loaded.dump() if hasattr(loaded, "dump") else list(loaded.geometry.values())
+        if isinstance(meshes, trimesh.Trimesh):
+            meshes = [meshes]
+    else:
+        meshes = [loaded]
+    out = [_from_trimesh(m) for m in meshes if isinstance(m, trimesh.Trimesh) and len(m.faces)]
+    if not out:
+        raise ValueError("no triangles")
+    return out
+
+
+# ----------------------------------------------------------------------------------- shaders
+_VERT = """#version 330 core
+layout(location=0) in vec3 a_pos;
+layout(location=1) in vec3 a_normal;
+layout(location=2) in vec2 a_uv;
+layout(location=3) in vec4 a_color;
+uniform mat4 u_model;
+uniform mat3 u_normal_mat;
+uniform mat4 u_view;
+uniform mat4 u_proj;
+out vec3 v_world; out vec3 v_normal; out vec2 v_uv; out vec4 v_color; out float v_clipz; out float v_eyez;
+void main() {
+    vec4 w = u_model * vec4(a_pos, 1.0);
+    vec4 e = u_view * w;
+    gl_Position = u_proj * e;
+    v_world = w.xyz; v_normal = u_normal_mat * a_normal; v_uv = a_uv; v_color = a_color;
+    v_clipz = gl_Position.z; v_eyez = e.z;
+}
+"""
+
+_PARTICLE_VERT = """#version 330 core
+layout(location=0) in vec3 a_unit;          // seeded uniform in [0,1)^3
+uniform mat4 u_view;
+uniform mat4 u_proj;
+uniform vec3 u_eye;
+uniform vec3 u_drift;                       // current * time (m, world)
+uniform float u_box;
+uniform float u_size;                       // particle diameter (m)
+uniform float u_px_per_m;                   // pixels per metre at unit depth
+uniform float u_surface_z;
+out vec3 v_world; out vec3 v_normal; out vec2 v_uv; out vec4 v_color; out float v_clipz; out float v_eyez;
+out float v_alpha;
+void main() {
+    // world-fixed periodic lattice of particles, wrapped into the cube around the eye: parallax
+    // is exact and the cube never empties when the camera moves
+    vec3 lo = u_eye - 0.5 * u_box;
+    vec3 w = lo + mod(a_unit * u_box + u_drift - lo, u_box);
+    vec4 e = u_view * vec4(w, 1.0);
+    gl_Position = u_proj * e;
+    float px = u_size * u_px_per_m / max(-e.z, 1e-3);
+    gl_PointSize = max(px, 1.0);
+    v_alpha = (w.z > u_surface_z) ? 0.0 : min(px * px, 1.0);   // sub-pixel: coverage as alpha
+    v_world = w; v_normal = vec3(0.0, 0.0, 1.0); v_uv = vec2(0.0); v_color = vec4(1.0);
+    v_clipz = gl_Position.z; v_eyez = e.z;
+}
+"""
+
+_BG_VERT = """#version 330 core
+out vec3 v_world; out vec3 v_normal; out vec2 v_uv; out vec4 v_color; out float v_clipz; out float v_eyez;
+void main() {
+    vec2 p = vec2(float((gl_VertexID & 1) * 4 - 1), float((gl_VertexID & 2) * 2 - 1));
+    gl_Position = vec4(p, 1.0, 1.0);        // on the far plane: drawn only where nothing was hit
+    v_world = vec3(0.0); v_normal = vec3(0.0); v_uv = vec2(0.0); v_color = vec4(1.0);
+    v_clipz = 0.0; v_eyez = 0.0;
+}
+"""
+
+_FRAG = """#version 330 core
+#define MODE %(mode)d            // 0 surface, 1 particle, 2 background, 3 depth
+in vec3 v_world; in vec3 v_normal; in vec2 v_uv; in vec4 v_color; in float v_clipz; in float v_eyez;
+#if MODE == 1
+in float v_alpha;
+#endif
+#if MODE == 3
+out float frag_depth;
+#else
+out vec4 frag;
+#endif
+uniform vec4 u_rgba;
+uniform int u_use_vcolor;
+uniform int u_has_tex;
+uniform sampler2D u_tex;
+uniform vec3 u_eye;
+uniform int u_water;             // 0 uwsim, 1 jerlov
+uniform float u_light_rate;
+uniform float u_fog_density;
+uniform vec3 u_fog_color;
+uniform vec3 u_diffuse;
+uniform vec3 u_att;
+uniform float u_surface_z;
+uniform vec3 u_absorb;
+uniform vec3 u_scatter;
+uniform vec3 u_background;
+uniform float u_noise_std;
+uniform uint u_seed;
+uniform int u_gray;
+uniform float u_particle_grey;
+
+const vec3 SUN = vec3(%(sun)s);
+
+uint pcg(uint v) {
+    uint s = v * 747796405u + 2891336453u;
+    uint w = ((s >> ((s >> 28u) + 4u)) ^ s) * 277803737u;
+    return (w >> 22u) ^ w;
+}
+float u01(inout uint h) { h = pcg(h); return (float(h >> 8u) + 0.5) * (1.0 / 16777216.0); }
+
+vec3 gauss3() {                   // Box-Muller on a per-pixel, per-frame hash
+    uint h = pcg(uint(gl_FragCoord.x) + 8192u * uint(gl_FragCoord.y)) ^ u_seed;
+    float r1 = sqrt(-2.0 * log(u01(h))), a1 = 6.28318530718 * u01(h);
+    float r2 = sqrt(-2.0 * log(u01(h))), a2 = 6.28318530718 * u01(h);
+    return vec3(r1 * cos(a1), r1 * sin(a1), r2 * cos(a2));
+}
+
+vec3 lighting(vec3 albedo, vec3 n, vec3 p) {
+    float ndl = dot(n, SUN);
+    vec3 c = albedo * (%(amb)s + %(dif)s * max(ndl, 0.0));
+    if (ndl > 0.0) {
+        vec3 e = normalize(u_eye - p);
+        vec3 r = reflect(-SUN, n);
+        c += %(spec)s * pow(max(dot(r, e), 0.0), %(spec_exp)s);
+    }
+    return c;
+}
+
+vec3 water(vec3 lit, vec3 p, float clipz) {
+    float d = length(p - u_eye);
+    float h = max(u_surface_z - p.z, 0.0);
+    if (u_water == 0) {
+        vec3 ext = exp(-2.0 * u_att * d);
+        vec3 c = u_light_rate * lit * ext + u_diffuse * (1.0 - ext * exp(-%(kd)s * h));
+        float f = exp(-(u_fog_density * clipz) * (u_fog_density * clipz));
+        return mix(u_fog_color, c, f);
+    }
+    vec3 cc = u_absorb + u_scatter;
+    vec3 t = exp(-cc * d);
+    return lit * u_light_rate * exp(-cc * h) * t + u_background * (1.0 - t);
+}
+
+vec4 finish(vec3 c, float alpha) {
+    if (u_gray == 1) c = vec3(dot(c, vec3(0.299, 0.587, 0.114)));
+    if (u_noise_std > 0.0) {
+        vec3 g = gauss3();
+        c += u_noise_std * ((u_gray == 1) ? vec3(g.x) : g);
+    }
+    return vec4(c, alpha);
+}
+
+void main() {
+#if MODE == 3
+    frag_depth = -v_eyez;
+#elif MODE == 2
+    frag = finish(u_background, 1.0);
+#elif MODE == 1
+    vec2 q = gl_PointCoord * 2.0 - 1.0;
+    if (dot(q, q) > 1.0 && v_alpha >= 1.0) discard;
+    if (v_alpha <= 0.0) discard;
+    frag = finish(water(vec3(u_particle_grey), v_world, v_clipz), v_alpha);
+#else
+    vec4 a = (u_use_vcolor == 1) ? v_color : u_rgba;
+    if (u_has_tex == 1) a *= texture(u_tex, v_uv);
+    vec3 n = normalize(v_normal);
+    frag = finish(water(lighting(a.rgb, n, v_world), v_world, v_clipz), 1.0);
+#endif
+}
+"""
+
+_DEPTH_PARTICLE_FRAG = """#version 330 core
+in float v_eyez; in float v_alpha;
+out float frag_depth;
+void main() {
+    vec2 q = gl_PointCoord * 2.0 - 1.0;
+    if (v_alpha <= 0.0 || dot(q, q) > 1.0) discard;
+    frag_depth = -v_eyez;
+}
+"""
+
+
+def _frag_source(mode: int) -> str:
+    return _FRAG % {"mode": mode, "sun": ", ".join(f"{x:.9f}" for x in SUN_DIRECTION),
+                    "amb": f"{AMBIENT:.9f}", "dif": f"{DIFFUSE:.9f}", "spec": f"{SPECULAR:.9f}",
+                    "spec_exp": f"{SPECULAR_EXPONENT:.3f}", "kd": f"{INSCATTER_DEPTH_K:.6f}"}
+
+
+def _compile(vert: str, frag: str) -> int:
+    prog = GL.glCreateProgram()
+    for src, kind in ((vert, GL.GL_VERTEX_SHADER), (frag, GL.GL_FRAGMENT_SHADER)):
+        sh = GL.glCreateShader(kind)
+        GL.glShaderSource(sh, src)
+        GL.glCompileShader(sh)
+        if not GL.glGetShaderiv(sh, GL.GL_COMPILE_STATUS):
+            raise RuntimeError("shader compile failed: " + GL.glGetShaderInfoLog(sh).decode())
+        GL.glAttachShader(prog, sh)
+        GL.glDeleteShader(sh)
+    GL.glLinkProgram(prog)
+    if not GL.glGetProgramiv(prog, GL.GL_LINK_STATUS):
+        raise RuntimeError("shader link failed: " + GL.glGetProgramInfoLog(prog).decode())
+    return prog
+
+
+class _Program:
+    def __init__(self, vert: str, frag: str):
+        self.id = _compile(vert, frag)
+        self._loc: dict[str, int] = {}
+
+    def loc(self, name: str) -> int:
+        if name not in self._loc:
+            self._loc[name] = GL.glGetUniformLocation(self.id, name)
+        return self._loc[name]
+
+    def mat4(self, name, m):
+        GL.glUniformMatrix4fv(self.loc(name), 1, GL.GL_TRUE, np.asarray(m, np.float32))
+
+    def mat3(self, name, m):
+        GL.glUniformMatrix3fv(self.loc(name), 1, GL.GL_TRUE, np.asarray(m, np.float32))
+
+    def vec3(self, name, v):
+        GL.glUniform3f(self.loc(name), *map(float, v))
+
+    def vec4(self, name, v):
+        GL.glUniform4f(self.loc(name), *map(float, v))
+
+    def f(self, name, x):
+        GL.glUniform1f(self.loc(name), float(x))
+
+    def i(self, name, x):
+        GL.glUniform1i(self.loc(name), int(x))
+
+    def u(self, name, x):
+        GL.glUniform1ui(self.loc(name), int(x) & 0xFFFFFFFF)
+
+
+@dataclass
+class _GpuMesh:
+    vao: int
+    buffers: tuple
+    count: int
+    texture: int
+    has_vertex_colors: bool
+    base_rgba: tuple | None
+
+
+@dataclass
+class _Draw:
+    gpu: _GpuMesh
+    entity: str | None        # vehicle name (posed by link_poses) or None for a fixed object
+    link: str | None
+    local: np.ndarray         # (4,4) mesh -> link frame (or -> world for objects)
+    rgba: tuple
+    use_vertex_colors: bool
+    object_name: str | None = None
+
+
+class _Target:
+    """A framebuffer of one size: RGBA8 colour + R32F metric depth + a depth buffer."""
+
+    def __init__(self, w: int, h: int):
+        self.w, self.h = w, h
+        self.fbo_color = GL.glGenFramebuffers(1)
+        self.fbo_depth = GL.glGenFramebuffers(1)
+        self.rbs = GL.glGenRenderbuffers(4)
+        rb_color, rb_z1, rb_float, rb_z2 = (int(x) for x in self.rbs)
+        for fbo, rb, fmt, rbz in ((self.fbo_color, rb_color, GL.GL_RGBA8, rb_z1),
+                                  (self.fbo_depth, rb_float, GL.GL_R32F, rb_z2)):
+            GL.glBindRenderbuffer(GL.GL_RENDERBUFFER, rb)
+            GL.glRenderbufferStorage(GL.GL_RENDERBUFFER, fmt, w, h)
+            GL.glBindRenderbuffer(GL.GL_RENDERBUFFER, rbz)
+            GL.glRenderbufferStorage(GL.GL_RENDERBUFFER, GL.GL_DEPTH_COMPONENT24, w, h)
+            GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, fbo)
+            GL.glFramebufferRenderbuffer(GL.GL_FRAMEBUFFER, GL.GL_COLOR_ATTACHMENT0, GL.GL_RENDERBUFFER, rb)
+            GL.glFramebufferRenderbuffer(GL.GL_FRAMEBUFFER, GL.GL_DEPTH_ATTACHMENT, GL.GL_RENDERBUFFER, rbz)
+            if GL.glCheckFramebufferStatus(GL.GL_FRAMEBUFFER) != GL.GL_FRAMEBUFFER_COMPLETE:
+                raise RuntimeError(f"incomplete framebuffer {w}x{h}")
+        self.rgb = np.empty((h, w, 3), np.uint8)
+        self.gray = np.empty((h, w), np.uint8)
+        self.depth = np.empty((h, w), np.float32)
+
+    def delete(self):
+        GL.glDeleteFramebuffers(2, [self.fbo_color, self.fbo_depth])
+        GL.glDeleteRenderbuffers(4, self.rbs)
+
+
+def _read_into(arr: np.ndarray, w: int, h: int, fmt, typ) -> np.ndarray:
+    from OpenGL.raw.GL.VERSION.GL_1_0 import glReadPixels as raw_read
+    raw_read(0, 0, w, h, fmt, typ, arr.ctypes.data_as(ctypes.c_void_p))
+    return arr
+
+
+class Renderer:
+    """Renders a scene's cameras at any state. GL 3.3 core on OSMesa; owns every GL resource.
+
+    scene: uwscene.scene.Scene; robots: vehicle name -> RobotSpec (visuals drawn per link);
+    width/height override every camera's resolution (intrinsics scale with it); particles: silt
+    on/off; water_model: "uwsim" (osgOcean's look) or "jerlov" (physically based, see water.py);
+    seed: particle layout and the per-frame noise sequence. Use as a context manager.
+    """
+
+    def __init__(self, scene, robots: dict, *, resolver=None, width: int | None = None,
+                 height: int | None = None, particles: bool = True, water_model: str = "uwsim",
+                 seed: int = 0, diag: Diagnostics | None = None, jerlov_type: float = 0.2):
+        if water_model not in WATER_MODELS:
+            raise SceneError(scene.path, 0, f"unknown water model {water_model!r} (valid: {', '.join(WATER_MODELS)})")
+        self.scene, self.robots, self.resolver = scene, dict(robots), resolver
+        self.diag = diag if diag is not None else Diagnostics()
+        self.water = WaterModel.from_scene(scene, water_model, jerlov_type)
+        self.particles = bool(particles)
+        self.seed = int(seed)
+        self._closed = False
+        self._cameras = self._build_cameras(width, height)
+        self._backend = _backend.OSMesaBackend()
+        self._meshes: dict[str, _GpuMesh] = {}
+        self._file_cache: dict[str, list[_MeshData]] = {}
+        self._targets: dict[tuple[int, int], _Target] = {}
+        self._world = _world_from_scene(scene)
+        self._init_gl()
+        self._draws = self._build_draws()
+        self._initial_poses: dict | None = None
+
+    # ---- set-up
+    def _build_cameras(self, width, height) -> dict[str, _Camera]:
+        cams: dict[str, _Camera] = {}
+        if self.scene.camera is not None:
+            cams["main"] = _main_camera(self.scene, width, height)
+        for v in self.scene.vehicles:
+            spec = self.robots.get(v.name)
+            links = {lk.name for lk in spec.links} if spec is not None else set()
+            for kind, group in (("virtual", v.virtual_cameras), ("range", v.range_images)):
+                for cam in group:
+                    if cam.relative_to not in links:
+                        self.diag.warn(self.scene.path, cam.line,
+                                       f"camera '{cam.name}': vehicle '{v.name}' has no link "
+                                       f"'{cam.relative_to}' (the camera is dropped, as UWSim does)")
+                        continue
+                    cams[cam.name] = _virtual_camera(v, cam, kind, width, height)
+        return cams
+
+    def _init_gl(self) -> None:
+        self._prog = _Program(_VERT, _frag_source(0))
+        self._prog_particle = _Program(_PARTICLE_VERT, _frag_source(1))
+        self._prog_bg = _Program(_BG_VERT, _frag_source(2))
+        self._prog_depth = _Program(_VERT, _frag_source(3))
+        self._prog_depth_particle = _Program(_PARTICLE_VERT, _DEPTH_PARTICLE_FRAG)
+        self._empty_vao = GL.glGenVertexArrays(1)
+        GL.glEnable(GL.GL_DEPTH_TEST)
+        GL.glEnable(GL.GL_PROGRAM_POINT_SIZE)
+        GL.glPixelStorei(GL.GL_PACK_ALIGNMENT, 1)
+        GL.glPixelStorei(GL.GL_UNPACK_ALIGNMENT, 1)
+        rng = np.random.default_rng(self.seed)
+        self._n_particles = int(round(SILT_DENSITY_PER_M3 * SILT_BOX_M ** 3))
+        pts = rng.random((self._n_particles, 3), dtype=np.float64).astype(np.float32)
+        self._particle_vao = GL.glGenVertexArrays(1)
+        GL.glBindVertexArray(self._particle_vao)
+        self._particle_vbo = GL.glGenBuffers(1)
+        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self._particle_vbo)
+        GL.glBufferData(GL.GL_ARRAY_BUFFER, pts.nbytes, pts, GL.GL_STATIC_DRAW)
+        GL.glEnableVertexAttribArray(0)
+        GL.glVertexAttribPointer(0, 3, GL.GL_FLOAT, GL.GL_FALSE, 12, ctypes.c_void_p(0))
+        GL.glBindVertexArray(0)
+
+    def _upload(self, md: _MeshData) -> _GpuMesh:
+        key = md.key() + ("" if md.image is None else hashlib.sha1(md.image.tobytes()).hexdigest())
+        if key in self._meshes:
+            return self._meshes[key]
+        inter = np.hstack([md.positions, md.normals, md.uv, md.colors]).astype(np.float32)
+        idx = np.ascontiguousarray(md.indices, dtype=np.uint32)
+        vao = GL.glGenVertexArrays(1)
+        GL.glBindVertexArray(vao)
+        vbo, ebo = (int(b) for b in GL.glGenBuffers(2))
+        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, vbo)
+        GL.glBufferData(GL.GL_ARRAY_BUFFER, inter.nbytes, inter, GL.GL_STATIC_DRAW)
+        GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, ebo)
+        GL.glBufferData(GL.GL_ELEMENT_ARRAY_BUFFER, idx.nbytes, idx, GL.GL_STATIC_DRAW)
+        stride = 12 * 4
+        for loc, size, off in ((0, 3, 0), (1, 3, 12), (2, 2, 24), (3, 4, 32)):
+            GL.glEnableVertexAttribArray(loc)
+            GL.glVertexAttribPointer(loc, size, GL.GL_FLOAT, GL.GL_FALSE, stride, ctypes.c_void_p(off))
+        GL.glBindVertexArray(0)
+        tex = 0
+        if md.image is not None:
+            tex = int(GL.glGenTextures(1))
+            GL.glBindTexture(GL.GL_TEXTURE_2D, tex)
+            img = np.ascontiguousarray(md.image[::-1])  # GL rows start at the bottom (v = 0)
+            GL.glTexImage2D(GL.GL_TEXTURE_2D, 0, GL.GL_RGBA8, img.shape[1], img.shape[0], 0,
+                            GL.GL_RGBA, GL.GL_UNSIGNED_BYTE, img)
+            GL.glGenerateMipmap(GL.GL_TEXTURE_2D)
+            GL.glTexParameteri(GL.GL_TEXTURE_2D, GL.GL_TEXTURE_MIN_FILTER, GL.GL_LINEAR_MIPMAP_LINEAR)
+            GL.glTexParameteri(GL.GL_TEXTURE_2D, GL.GL_TEXTURE_MAG_FILTER, GL.GL_LINEAR)
+        gm = _GpuMesh(int(vao), (vbo, ebo), int(idx.size), tex, md.has_vertex_colors, md.base_rgba)
+        self._meshes[key] = gm
+        return gm
+
+    def _texture_image(self, name: str | None) -> np.ndarray | None:
+        if not name:
+            return None
+        p = Path(name)
+        if not p.is_file() and self.resolver is not None:
+            p = self.resolver.resolve(name) or p
+        if not p.is_file():
+            return None
+        import cv2
+        img = cv2.imread(str(p), cv2.IMREAD_UNCHANGED)
+        if img is None:
+            return None
+        if img.ndim == 2:
+            img = cv2.cvtColor(img, cv2.COLOR_GRAY2RGBA)
+        elif img.shape[2] == 3:
+            img = cv2.cvtColor(img, cv2.COLOR_BGR2RGBA)
+        else:
+            img = cv2.cvtColor(img, cv2.COLOR_BGRA2RGBA)
+        return img
+
+    def _mesh_file(self, path: Path, where, line: int) -> list[_MeshData]:
+        key = str(path)
+        if key not in self._file_cache:
+            try:
+                if path.suffix.lower() not in MESH_SUFFIXES:
+                    raise ValueError(f"format {path.suffix} is not supported (supported: "
+                                     f"{' '.join(MESH_SUFFIXES)})")
+                self._file_cache[key] = load_mesh_file(path)
+            except Exception as exc:  # a missing/unreadable mesh is a warning (design.md)
+                self.diag.warn(where, line, f"mesh '{path}' not drawn: {exc}")
+                self._file_cache[key] = []
+        return self._file_cache[key]
+
+    def _geometry_draws(self, g, entity: str, link: str, where) -> list[_Draw]:
+        origin = _transform(_rot_urdf(g.origin.rpy), g.origin.xyz)
+        mat = g.material
+        rgba = tuple(mat.rgba) if (mat is not None and mat.rgba is not None) else None
+        image = self._texture_image(mat.texture) if mat is not None else None
+        if g.kind == "mesh":
+            path = Path(g.filename) if g.filename else None
+            if path is None or not path.is_file():
+                self.diag.warn(where, 0, f"link '{link}' of '{entity}': mesh "
+                                         f"'{g.filename_as_written or g.filename}' not found (not drawn)")
+                return []
+            parts = self._mesh_file(path, where, 0)
+            local = origin @ _transform(None, (0, 0, 0), g.scale)
+        else:
+            parts = [primitive_mesh(g)]
+            local = origin
+        out = []
+        for md in parts:
+            if image is not None and md.image is None:
+                md = _MeshData(md.positions, md.normals, md.uv, md.colors, md.indices,
+                               md.has_vertex_colors, image, md.base_rgba)
+            gm = self._upload(md)
+            use_vc = gm.has_vertex_colors and rgba is None
+            color = rgba or gm.base_rgba or (DEFAULT_RGBA if gm.texture == 0 else (1.0, 1.0, 1.0, 1.0))
+            out.append(_Draw(gm, entity, link, local, tuple(color), use_vc))
+        return out
+
+    def _build_draws(self) -> list[_Draw]:
+        draws: list[_Draw] = []
+        for obj in self.scene.objects:
+            if obj.path is None:
+                self.diag.warn(self.scene.path, obj.file_line or obj.line,
+                               f"object '{obj.name}': mesh '{obj.file}' not found (not drawn)")
+                continue
+            local = object_mesh_local(obj)
+            for md in self._mesh_file(Path(obj.path), self.scene.path, obj.file_line or obj.line):
+                gm = self._upload(md)
+                color = gm.base_rgba or (DEFAULT_RGBA if gm.texture == 0 else (1.0, 1.0, 1.0, 1.0))
+                draws.append(_Draw(gm, None, None, local, tuple(color), gm.has_vertex_colors,
+                                   object_name=obj.name))
+        for v in self.scene.vehicles:
+            spec = self.robots.get(v.name)
+            if spec is None:
+                continue
+            for lk in spec.links:
+                for g in lk.visuals:
+                    draws.extend(self._geometry_draws(g, v.name, lk.name, spec.source or v.file))
+        return draws
+
+    # ---- public API
+    @property
+    def camera_names(self) -> tuple[str, ...]:
+        return tuple(self._cameras)
+
+    def _camera(self, name: str) -> _Camera:
+        if name not in self._cameras:
+            valid = ", ".join(self._cameras) or "none (the scene defines no camera)"
+            raise SceneError(self.scene.path, 0, f"unknown camera '{name}' (valid: {valid})")
+        return self._cameras[name]
+
+    def initial_link_poses(self) -> dict[str, dict[str, np.ndarray]]:
+        """entity -> link -> (4,4) world at the scene's initial state (cached)."""
+        if self._initial_poses is None:
+            self._initial_poses = initial_link_poses(self.scene, self.robots)
+        return self._initial_poses
+
+    def camera_pose(self, camera: str, link_poses: dict | None = None) -> np.ndarray:
+        """(4,4) camera frame in the OSG world (-Z forward, +Y up; optical frame = this @ Rx(pi))."""
+        cam = self._camera(camera)
+        if cam.kind == "main":
+            return cam.local.copy()
+        poses = link_poses if link_poses is not None else self.initial_link_poses()
+        return np.asarray(poses[cam.entity][cam.link], dtype=float) @ cam.local
+
+    def projection(self, camera: str) -> np.ndarray:
+        """(4,4) GL projection of a camera (bottom-left image origin, as UWSim builds it)."""
+        return self._camera(camera).projection.copy()
+
+    def camera_info(self, camera: str) -> CameraInfo:
+        """CameraInfo of a camera; see CameraInfo for the conventions (cy = h - y0 after the flip)."""
+        c = self._camera(camera)
+        K = np.array([[c.fx, 0.0, c.cx], [0.0, c.fy, c.cy], [0.0, 0.0, 1.0]])
+        P = np.zeros((3, 4))
+        P[:, :3] = K
+        P[0, 3] = -c.fx * c.baseline
+        return CameraInfo(c.width, c.height, K, np.zeros(4), np.eye(3), P, c.frame_id)
+
+    def _target(self, w: int, h: int) -> _Target:
+        if (w, h) not in self._targets:
+            self._targets[(w, h)] = _Target(w, h)
+        return self._targets[(w, h)]
+
+    def _link_world(self, d: _Draw, poses: dict) -> np.ndarray | None:
+        if d.entity is None:
+            if d.object_name is not None and d.object_name in poses:
+                base = next(iter(poses[d.object_name].values()))
+                return np.asarray(base, float) @ d.local
+            return self._object_world(d.object_name) @ d.local
+        lp = poses.get(d.entity)
+        if lp is None or d.link not in lp:
+            return None
+        return np.asarray(lp[d.link], float) @ d.local
+
+    def _object_world(self, name: str) -> np.ndarray:
+        for o in self.scene.objects:
+            if o.name == name:
+                return object_world_pose(self.scene, o)
+        raise KeyError(name)
+
+    def _begin(self, cam: _Camera, link_poses):
+        if self._closed:
+            raise RuntimeError("the renderer is closed")
+        self._backend.make_current()
+        poses = link_poses if link_poses is not None else self.initial_link_poses()
+        pose = self.camera_pose(cam.name, poses)
+        view = np.linalg.inv(pose)
+        flip = np.diag([1.0, -1.0, 1.0, 1.0])  # top-left image origin straight from glReadPixels
+        return poses, pose, view, flip @ cam.projection
+
+    def _draw_meshes(self, prog: _Program, poses, with_material: bool) -> None:
+        last_vao = None
+        for d in self._draws:
+            m = self._link_world(d, poses)
+            if m is None:
+                continue
+            prog.mat4("u_model", m)
+            if with_material:
+                prog.mat3("u_normal_mat", np.linalg.inv(m[:3, :3]).T)
+                prog.vec4("u_rgba", d.rgba)
+                prog.i("u_use_vcolor", 1 if d.use_vertex_colors else 0)
+                prog.i("u_has_tex", 1 if d.gpu.texture else 0)
+                if d.gpu.texture:
+                    GL.glBindTexture(GL.GL_TEXTURE_2D, d.gpu.texture)
+            if d.gpu.vao != last_vao:
+                GL.glBindVertexArray(d.gpu.vao)
+                last_vao = d.gpu.vao
+            GL.glDrawElements(GL.GL_TRIANGLES, d.gpu.count, GL.GL_UNSIGNED_INT, None)
+
+    def _water_uniforms(self, prog: _Program, cam: _Camera, eye: np.ndarray, seed: int) -> None:
+        w = self.water
+        prog.vec3("u_eye", eye)
+        prog.i("u_water", WATER_MODELS.index(w.kind))
+        prog.f("u_light_rate", w.light_rate)
+        prog.f("u_fog_density", w.fog_density)
+        prog.vec3("u_fog_color", w.fog_color)
+        prog.vec3("u_diffuse", w.diffuse)
+        prog.vec3("u_att", w.attenuation)
+        prog.f("u_surface_z", w.surface_z)
+        prog.vec3("u_absorb", w.absorption)
+        prog.vec3("u_scatter", w.scattering)
+        prog.vec3("u_background", w.background(float(eye[2])))
+        prog.f("u_noise_std", cam.std)
+        prog.u("u_seed", seed)
+        prog.i("u_gray", 1 if cam.grayscale else 0)
+
+    def _particle_uniforms(self, prog: _Program, cam: _Camera, view, proj, eye, time, current):
+        prog.mat4("u_view", view)
+        prog.mat4("u_proj", proj)
+        prog.vec3("u_eye", eye)
+        prog.vec3("u_drift", np.asarray(current, float) * float(time))
+        prog.f("u_box", SILT_BOX_M)
+        prog.f("u_size", SILT_SIZE_M)
+        prog.f("u_px_per_m", abs(proj[1, 1]) * cam.height / 2.0)
+        prog.f("u_surface_z", self.water.surface_z)
+
+    def render(self, camera: str, link_poses: dict | None = None, time: float = 0.0,
+               current=(0.0, 0.0, 0.0)) -> np.ndarray:
+        """Image of `camera`: (h,w,3) uint8 RGB, or (h,w) uint8 for a grayscale camera; row 0 = top.
+
+        link_poses: entity -> link -> (4,4) world (None = initial state); time (s) and current
+        ((3,) m/s world) drift the particles; the noise is seeded by (seed, camera, time).
+        The returned array is reused by the next render of the same size: copy it to keep it.
+        """
+        cam = self._camera(camera)
+        poses, pose, view, proj = self._begin(cam, link_poses)
+        eye = pose[:3, 3]
+        seed = zlib.crc32(struct.pack("<q16sd", self.seed, cam.name.encode()[:16], float(time)))
+        tgt = self._target(cam.width, cam.height)
+        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, tgt.fbo_color)
+        GL.glViewport(0, 0, cam.width, cam.height)
+        GL.glDepthMask(GL.GL_TRUE)
+        GL.glClear(GL.GL_DEPTH_BUFFER_BIT)
+        GL.glDepthFunc(GL.GL_LESS)
+        p = self._prog
+        GL.glUseProgram(p.id)
+        p.mat4("u_view", view)
+        p.mat4("u_proj", proj)
+        p.i("u_tex", 0)
+        self._water_uniforms(p, cam, eye, seed)
+        GL.glActiveTexture(GL.GL_TEXTURE0)
+        self._draw_meshes(p, poses, True)
+        # background on the far plane after the meshes: only pixels nothing covered are shaded
+        bg = self._prog_bg
+        GL.glUseProgram(bg.id)
+        self._water_uniforms(bg, cam, eye, seed)
+        GL.glDepthFunc(GL.GL_LEQUAL)
+        GL.glBindVertexArray(self._empty_vao)
+        GL.glDrawArrays(GL.GL_TRIANGLES, 0, 3)
+        GL.glDepthFunc(GL.GL_LESS)
+        if self.particles and self._n_particles:
+            pp = self._prog_particle
+            GL.glUseProgram(pp.id)
+            self._particle_uniforms(pp, cam, view, proj, eye, time, current)
+            self._water_uniforms(pp, cam, eye, seed ^ 0x9E3779B9)
+            pp.f("u_particle_grey", SILT_GREY)
+            GL.glEnable(GL.GL_BLEND)
+            GL.glBlendFunc(GL.GL_SRC_ALPHA, GL.GL_ONE_MINUS_SRC_ALPHA)
+            GL.glDepthMask(GL.GL_FALSE)
+            GL.glBindVertexArray(self._particle_vao)
+            GL.glDrawArrays(GL.GL_POINTS, 0, self._n_particles)
+            GL.glDepthMask(GL.GL_TRUE)
+            GL.glDisable(GL.GL_BLEND)
+        if cam.grayscale:
+            return _read_into(tgt.gray, cam.width, cam.height, GL.GL_RED, GL.GL_UNSIGNED_BYTE)
+        return _read_into(tgt.rgb, cam.width, cam.height, GL.GL_RGB, GL.GL_UNSIGNED_BYTE)
+
+    def render_depth(self, camera: str, link_poses: dict | None = None, time: float = 0.0,
+                     current=(0.0, 0.0, 0.0)) -> np.ndarray:
+        """(h,w) float32 metric depth: z along the optical axis (m), +inf where nothing is hit.
+
+        Particles are included only for a virtualRangeImage with underwaterParticles="true".
+        The returned array is reused by the next depth render of the same size.
+        """
+        cam = self._camera(camera)
+        poses, pose, view, proj = self._begin(cam, link_poses)
+        tgt = self._target(cam.width, cam.height)
+        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, tgt.fbo_depth)
+        GL.glViewport(0, 0, cam.width, cam.height)
+        GL.glDepthMask(GL.GL_TRUE)
+        GL.glClearBufferfv(GL.GL_COLOR, 0, np.full(4, np.inf, np.float32))
+        GL.glClear(GL.GL_DEPTH_BUFFER_BIT)
+        p = self._prog_depth
+        GL.glUseProgram(p.id)
+        p.mat4("u_view", view)
+        p.mat4("u_proj", proj)
+        self._draw_meshes(p, poses, False)
+        if cam.particles_in_depth and self.particles and self._n_particles:
+            pp = self._prog_depth_particle
+            GL.glUseProgram(pp.id)
+            self._particle_uniforms(pp, cam, view, proj, pose[:3, 3], time, current)
+            GL.glBindVertexArray(self._particle_vao)
+            GL.glDrawArrays(GL.GL_POINTS, 0, self._n_particles)
+        return _read_into(tgt.depth, cam.width, cam.height, GL.GL_RED, GL.GL_FLOAT)
+
+    def close(self) -> None:
+        """Free every GL resource and the context; safe to call twice."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            self._backend.make_current()
+            for t in self._targets.values():
+                t.delete()
+            for gm in self._meshes.values():
+                GL.glDeleteVertexArrays(1, [gm.vao])
+                GL.glDeleteBuffers(2, list(gm.buffers))
+                if gm.texture:
+                    GL.glDeleteTextures(1, [gm.texture])
+            GL.glDeleteBuffers(1, [self._particle_vbo])
+            GL.glDeleteVertexArrays(2, [self._particle_vao, self._empty_vao])
+            for prog in (self._prog, self._prog_particle, self._prog_bg, self._prog_depth,
+                         self._prog_depth_particle):
+                GL.glDeleteProgram(prog.id)
+        finally:
+            self._targets.clear()
+            self._meshes.clear()
+            self._backend.close()
+
+    def __enter__(self) -> "Renderer":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+# ----------------------------------------------------------------------------------- CLI
+def render_command(args, resolver, diag) -> int:
+    """`uwscene render SCENE --camera NAME -o IMAGE.png [--depth D.npy] [--width W --height H]`.
+
+    Renders the initial state. Writes the image with OpenCV (and the depth as .npy) only after
+    both rendered, through temporary files, so a failure leaves nothing behind.
+    """
+    import os
+    import cv2
+    from .robot import load_robot
+    from .scene import parse_scene
+    scene = parse_scene(args.scene, resolver, diag)
+    robots = {}
+    for v in scene.vehicles:
+        if v.path is None:
+            raise SceneError(scene.path, v.file_line or v.line, f"vehicle '{v.name}': robot file '{v.file}' not found")
+        robots[v.name] = load_robot(v.path, resolver, diag)
+    out = Path(args.output)
+    if out.suffix.lower() not in (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".ppm", ".pgm"):
+        raise SceneError(None, 0, f"output '{out}': unknown image type (expected .png, .jpg, .bmp, .tif, .ppm)")
+    with Renderer(scene, robots, resolver=resolver, width=getattr(args, "width", None),
+                  height=getattr(args, "height", None), diag=diag) as r:
+        r._camera(args.camera)  # a bad name is a SceneError listing the valid ones
+        img = r.render(args.camera).copy()
+        depth = r.render_depth(args.camera).copy() if getattr(args, "depth", None) else None
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp_img = out.with_name(f".{out.stem}.tmp{out.suffix}")
+    bgr = img if img.ndim == 2 else cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
+    if not cv2.imwrite(str(tmp_img), bgr):
+        raise SceneError(None, 0, f"cannot write image '{out}'")
+    if depth is not None:
+        dpath = Path(args.depth)
+        dpath.parent.mkdir(parents=True, exist_ok=True)
+        tmp_d = dpath.with_name(f".{dpath.stem}.tmp.npy")
+        np.save(tmp_d, depth)
+        os.replace(tmp_d, dpath)
+    os.replace(tmp_img, out)
+    return 0
