@@ -740,12 +740,8 @@ def load_robot(path: str | Path, resolver=None, diag=None) -> RobotSpec:
 @functools.lru_cache(maxsize=4096)
 def origin_matrix(origin: Origin) -> np.ndarray:
     """(4,4) homogeneous transform of a URDF origin (R = Rz(y) Ry(p) Rx(r)); read-only array."""
-    r, p, y = origin.rpy
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    T = np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr, origin.xyz[0]],
-                  [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr, origin.xyz[1]],
-                  [-sp, cp * sr, cp * cr, origin.xyz[2]],
-                  [0.0, 0.0, 0.0, 1.0]])
+    from .scene import transform, urdf_rotation
+    T = transform(urdf_rotation(origin.rpy), origin.xyz)
     T.setflags(write=False)
     return T
 
