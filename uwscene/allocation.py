@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .robot import RobotSpec
+from .robot import RobotSpec, thruster_matrix
 
 AXES: tuple[str, ...] = ("x", "y", "z", "roll", "pitch", "yaw")
 ZERO_THRESHOLD = 0.07      # freefloating's threshold: |T_ij| below it is treated as 0
@@ -39,8 +39,7 @@ class Allocator:
         fixed = [t for t in robot.thrusters if t.kind == "fixed"]
         self.names: tuple[str, ...] = tuple(t.name for t in fixed)
         n = len(fixed)
-        self.T_raw = (np.array([t.map for t in fixed], dtype=float).T if n
-                      else np.zeros((6, 0)))
+        self.T_raw = thruster_matrix(robot)
         self.T = np.where(np.abs(self.T_raw) < ZERO_THRESHOLD, 0.0, self.T_raw)
         self.umax = np.array([t.effort for t in fixed], dtype=float)
         self.max_wrench = np.abs(self.T) @ self.umax if n else np.zeros(6)

@@ -1,0 +1,419 @@
+"""The low-level PID controller: gains YAML, errors, modes, anti-windup, bumpless switching."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from test_allocation import REPO, UMAX, stand_in_g500
+from uwscene.errors import Diagnostics, SceneError
+from uwscene.pid import (Gains, VehicleController, load_gains, orientation_error, quat_to_rpy,
+                         rotate_inverse, rpy_to_quat, terminal_velocity)
+from uwscene.robot import Inertial, JointSpec, LinkSpec, Origin, RobotSpec, ThrusterSpec
+
+REFERENCE = Path(__file__).resolve().parents[2] / "shared" / "reference" / "freefloating" / "config"
+BODY_YAML = REPO / "robots" / "g500" / "body.yaml"
+JOINTS_YAML = REPO / "robots" / "arm" / "joints.yaml"
+TOL_ROT = 1e-9            # rad, rotation helpers vs scipy
+TOL_BUMP = 1e-6           # N, output continuity at a mode switch (closed form)
+DT = 0.01                 # s, control period
+ARM_JOINTS = ("Slew", "Shoulder", "Elbow", "JawRotate", "JawOpening")
+JOINT_EFFORT = 50.0       # N m, stand-in arm effort limit
+
+
+def stand_in_uvms(steering=False) -> RobotSpec:
+    """The stand-in g500 plus a serial 5-joint arm named like arm5e (no JawOpening2)."""
+    veh = stand_in_g500((ThrusterSpec("nozzle", "steering", 20.0, None, link="Slew_link"),) if steering else ())
+    links = list(veh.links)
+    joints = []
+    parent = "base_link"
+    for name in ARM_JOINTS:
+        links.append(LinkSpec(f"{name}_link", Inertial(1.0, Origin(), 0.01, 0, 0, 0.01, 0, 0.01)))
+        joints.append(JointSpec(name, "revolute", parent, f"{name}_link", axis=(0, 0, 1), lower=-1.5,
+                                upper=1.5, effort=JOINT_EFFORT, velocity=1.0))
+        parent = f"{name}_link"
+    return RobotSpec("g500_arm", tuple(links), tuple(joints), "base_link", "base_link", veh.thrusters,
+                     source="<stand-in uvms>")
+
+
+def write(tmp_path, text, name="gains.yaml") -> Path:
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def gains_for(robot, *texts, tmp_path) -> Gains:
+    paths = [write(tmp_path, t, f"g{k}.yaml") for k, t in enumerate(texts)]
+    return load_gains(paths, robot, Diagnostics())
+
+
+SIMPLE = """controllers:
+  x: {position: {p: 100, i: 5, d: 100}, velocity: {p: 150, i: 100, d: 0}}
+  z: {position: {p: 100, i: 5, d: 100}, velocity: {p: 150, i: 100, d: 0}}
+  pitch: {position: {p: 100, i: 5, d: 100}, velocity: {p: 150, i: 100, d: 0}}
+  yaw: {position: {p: 100, i: 5, d: 40}, velocity: {p: 150, i: 100, d: 0}}
+  y: {position: {p: 100, i: 5, d: 100}, velocity: {p: 150, i: 100, d: 0}}
+  Slew: {position: {p: 10, i: 0.1, d: 0.5}, velocity: {p: 1, i: 0, d: 0}}
+"""
+
+
+def tick(ctrl, pos=(0, 0, 0), quat=(0, 0, 0, 1), v=(0, 0, 0), w=(0, 0, 0), q=None, qd=None):
+    nj = len(ctrl.joint_names)
+    return ctrl.update(DT, np.asarray(pos, float), np.asarray(quat, float), np.asarray(v, float),
+                       np.asarray(w, float), np.zeros(nj) if q is None else np.asarray(q, float),
+                       np.zeros(nj) if qd is None else np.asarray(qd, float))
+
+
+# ------------------------------------------------------------------------------------ rotations
+@pytest.mark.parametrize("rpy", [(0.1, -0.2, 0.3), (2.0, 0.5, -2.5), (-0.4, 1.2, 3.1)])
+def test_rotation_helpers_match_scipy(rpy):
+    ref = Rotation.from_euler("ZYX", rpy[::-1])           # URDF: Rz(y) Ry(p) Rx(r)
+    np.testing.assert_allclose(rpy_to_quat(*rpy), ref.as_quat(), atol=TOL_ROT)
+    np.testing.assert_allclose(quat_to_rpy(*ref.as_quat()), rpy, atol=TOL_ROT)
+    v = (0.3, -1.2, 2.0)
+    np.testing.assert_allclose(rotate_inverse(ref.as_quat(), v), ref.inv().apply(v), atol=TOL_ROT)
+    qd = Rotation.from_euler("ZYX", (0.5, 0.1, -0.3))
+    np.testing.assert_allclose(orientation_error(ref.as_quat(), qd.as_quat()),
+                               (ref.inv() * qd).as_rotvec(), atol=TOL_ROT)
+
+
+def test_position_error_is_in_the_body_frame(tmp_path):
+    ctrl = VehicleController(stand_in_g500(), gains_for(stand_in_g500(), SIMPLE, tmp_path=tmp_path))
+    ctrl.set_body_setpoint("position", {"x": 1.0, "y": 0.0, "z": 0.0, "pitch": 0.0, "yaw": math.pi / 2})
+    out = tick(ctrl, quat=rpy_to_quat(0, 0, math.pi / 2))      # facing +y: scene +x is body -y
+    np.testing.assert_allclose(out.position_error[[0, 1, 2, 4, 5]], [0, -1, 0, 0, 0], atol=TOL_ROT)
+    assert math.isnan(out.position_error[3])                   # roll: no PID
+
+
+def test_uncontrollable_roll_does_not_leak_into_pitch_and_yaw(tmp_path):
+    robot = stand_in_g500()
+    ctrl = VehicleController(robot, gains_for(robot, SIMPLE, tmp_path=tmp_path))
+    ctrl.set_body_setpoint("position", {"pitch": 0.1, "yaw": 0.5})
+    out = tick(ctrl, quat=rpy_to_quat(0.35, 0.1, 0.5))           # rolled 20 deg, pitch/yaw on target
+    np.testing.assert_allclose(out.position_error[[4, 5]], [0, 0], atol=TOL_ROT)
+    # a naive error against the full setpoint (roll 0) would be ~0.35 rad on the roll axis only,
+    # but with yaw off by 0.2 the error is a rotation about the rolled body's axes:
+    out = tick(ctrl, quat=rpy_to_quat(0.35, 0.1, 0.3))
+    ref = (Rotation.from_euler("ZYX", (0.3, 0.1, 0.35)).inv() * Rotation.from_euler("ZYX", (0.5, 0.1, 0.35)))
+    np.testing.assert_allclose(out.position_error[[4, 5]], ref.as_rotvec()[[1, 2]], atol=TOL_ROT)
+
+
+# ------------------------------------------------------------------------------------ gains YAML
+def test_project_gains_load():
+    diag = Diagnostics()
+    g = load_gains([BODY_YAML], stand_in_g500(), diag)
+    assert set(g.body) == {"x", "y", "z", "pitch", "yaw"}
+    assert g.body["z"].position.p > 0 and g.body_cascaded is False
+    assert diag.warnings == []
+
+
+def test_reference_gains_files_load_with_warnings_for_missing_names():
+    if not REFERENCE.is_dir():
+        pytest.skip("../shared/reference is absent")
+    diag = Diagnostics()
+    g = load_gains([REFERENCE / "g500_control.yaml", REFERENCE / "arm5e_control.yaml"], stand_in_uvms(), diag)
+    assert g.body["yaw"].position.d == 100 and g.joints["Slew"].position.p == 10
+    assert set(g.joints) == set(ARM_JOINTS)
+    assert g.joints_cascaded is False
+    assert len(diag.warnings) == 1 and "JawOpening2" in diag.warnings[0]
+    assert "arm5e_control.yaml:" in diag.warnings[0]
+    with pytest.raises(SceneError, match="JawOpening2"):       # strict: the warning is an error
+        load_gains([REFERENCE / "arm5e_control.yaml"], stand_in_uvms(), Diagnostics(strict=True))
+
+
+def test_later_file_overrides_earlier(tmp_path):
+    g = gains_for(stand_in_g500(), SIMPLE, "controllers:\n  z:\n    position: {p: 7}\n", tmp_path=tmp_path)
+    assert (g.body["z"].position.p, g.body["z"].position.i) == (7, 0)
+    assert g.body["z"].velocity.p == 150
+
+
+@pytest.mark.parametrize("text,line,what", [
+    ("controllers:\n  x:\n    position: {p: 1, i: 2\n", 4, "malformed YAML"),
+    ("controllers:\n  x:\n    position:\n      i: 1\n", 4, "missing p"),
+    ("controllers:\n  x:\n    velocity: {p: 1}\n    position: {p: 3, i: -1}\n", 4, "negative"),
+    ("controllers:\n  z:\n    position: {p: fast}\n", 3, "must be a number"),
+    ("controllers:\n  z:\n    postion: {p: 1}\n", 3, "unknown key 'postion'"),
+    ("controllers:\n  config:\n    body: {dynamic_reconfigure: maybe}\n", 3, "True or False"),
+    ("gains:\n  z: {}\n", 1, "controllers"),
+    ("controllers:\n  z:\n\tposition: {p: 1}\n", 3, "malformed YAML"),
+])
+def test_gains_errors_have_file_and_line(tmp_path, text, line, what):
+    path = write(tmp_path, text)
+    with pytest.raises(SceneError) as exc:
+        load_gains([path], stand_in_g500(), Diagnostics())
+    assert exc.value.file == str(path) and exc.value.line == line, str(exc.value)
+    assert what in str(exc.value)
+
+
+def test_missing_gains_file_is_an_error(tmp_path):
+    with pytest.raises(SceneError, match="cannot read"):
+        load_gains([tmp_path / "nope.yaml"], stand_in_g500(), Diagnostics())
+
+
+def test_gains_for_an_uncontrollable_axis_warn(tmp_path):
+    diag = Diagnostics()
+    load_gains([write(tmp_path, "controllers:\n  roll:\n    position: {p: 1}\n")], stand_in_g500(), diag)
+    assert len(diag.warnings) == 1 and ":2: warning: axis 'roll' is not controllable" in diag.warnings[0]
+
+
+# ------------------------------------------------------------------------------------ commands
+def test_roll_command_gives_no_thrust_and_a_warning(tmp_path):
+    robot = stand_in_g500()
+    diag = Diagnostics()
+    ctrl = VehicleController(robot, gains_for(robot, SIMPLE, tmp_path=tmp_path), diag=diag)
+    ctrl.set_body_setpoint("effort", {"tx": 20.0}, file="s.xml", line=9)
+    ctrl.set_body_setpoint("position", {"roll": 0.5}, file="s.xml", line=10)
+    out = tick(ctrl)
+    np.testing.assert_array_equal(out.thruster_efforts, np.zeros(5))
+    np.testing.assert_array_equal(out.body_wrench, np.zeros(6))
+    assert [w.split(": warning:")[0] for w in diag.warnings] == ["s.xml:9", "s.xml:10"]
+    assert all("'roll'" in w and "not controllable" in w for w in diag.warnings)
+
+
+def test_axes_are_uncontrolled_until_their_first_command(tmp_path):
+    robot = stand_in_uvms()
+    ctrl = VehicleController(robot, gains_for(robot, SIMPLE, tmp_path=tmp_path))
+    out = tick(ctrl, pos=(3, 4, -5), v=(0.2, 0, 0), q=[0.3] * 5)
+    assert not out.body_wrench.any() and not out.joint_efforts.any()
+    assert all(ctrl.body_mode(a) == "off" for a in ctrl.body_axes)
+    ctrl.set_body_setpoint("effort", {"fz": 12.0})
+    out = tick(ctrl)
+    np.testing.assert_allclose(out.body_wrench, [0, 0, 12.0, 0, 0, 0], atol=1e-9)
+
+
+def test_effort_mode_is_clamped_to_axis_maximum(tmp_path):
+    robot = stand_in_g500()
+    ctrl = VehicleController(robot, gains_for(robot, SIMPLE, tmp_path=tmp_path), allocation="saturate")
+    ctrl.set_body_setpoint("effort", {"fy": 500.0})
+    out = tick(ctrl)
+    assert out.wrench_demand[1] == UMAX and out.thruster_load[2] == 100.0
+
+
+def test_position_hold_latches_the_measured_pose(tmp_path):
+    robot = stand_in_g500()
+    ctrl = VehicleController(robot, gains_for(robot, SIMPLE, tmp_path=tmp_path))
+    ctrl.set_body_mode("position")
+    out = tick(ctrl, pos=(1, 2, -3), quat=rpy_to_quat(0.1, 0.05, 1.0))
+    np.testing.assert_allclose(out.position_setpoint[[0, 1, 2, 4, 5]], [1, 2, -3, 0.05, 1.0], atol=TOL_ROT)
+    np.testing.assert_allclose(out.position_error[[0, 1, 2, 4, 5]], 0, atol=TOL_ROT)
+
+
+def test_depth_alias(tmp_path):
+    robot = stand_in_g500()
+    ctrl = VehicleController(robot, gains_for(robot, SIMPLE, tmp_path=tmp_path))
+    ctrl.set_depth(-7.0)
+    assert ctrl.body_mode("z") == "position"
+    assert all(ctrl.body_mode(a) == "velocity" for a in ("x", "y", "pitch", "yaw"))
+    out = tick(ctrl, pos=(0, 0, -7.0))
+    assert out.position_setpoint[2] == -7.0 and not out.velocity_setpoint[[0, 1, 4, 5]].any()
+
+
+def test_thruster_mode_and_steering_thrusters(tmp_path):
+    robot = stand_in_uvms(steering=True)
+    ctrl = VehicleController(robot, gains_for(robot, SIMPLE, tmp_path=tmp_path))
+    ctrl.set_body_setpoint("position", {"z": -1.0})
+    ctrl.set_thruster_efforts({"nozzle": -50.0})               # steering: body PIDs keep running
+    assert ctrl.body_mode("z") == "position"
+    out = tick(ctrl)
+    np.testing.assert_allclose(out.link_forces["Slew_link"], [0, 0, 20.0])
+    assert out.thruster_load[5] == -100.0
+    ctrl.set_thruster_efforts({"surge_left": 10.0, "surge_right": 40.0})
+    assert ctrl.body_mode("z") == "thruster"
+    out = tick(ctrl)
+    np.testing.assert_allclose(out.thruster_efforts[:5], [10.0, 30.0, 0, 0, 0])
+    np.testing.assert_allclose(out.body_wrench, [40.0, 0, 0, 0, 0, 0.35 * 20.0], atol=1e-9)
+    with pytest.raises(SceneError, match="surge_left, surge_right"):
+        ctrl.set_thruster_efforts({"main": 1.0})
+
+
+def test_bad_commands_name_the_valid_options(tmp_path):
+    robot = stand_in_uvms()
+    ctrl = VehicleController(robot, gains_for(robot, SIMPLE, tmp_path=tmp_path))
+    with pytest.raises(SceneError, match="position, velocity, effort, thruster"):
+        ctrl.set_body_mode("hover")
+    with pytest.raises(SceneError, match="u, v, w, p, q, r"):
+        ctrl.set_body_setpoint("velocity", {"x": 1.0})
+    with pytest.raises(SceneError, match="Slew, Shoulder"):
+        ctrl.set_joint_setpoint("position", {"Wrist": 0.0})
+
+
+def test_joint_setpoint_outside_limits_is_clamped_with_a_warning(tmp_path):
+    robot = stand_in_uvms()
+    diag = Diagnostics()
+    ctrl = VehicleController(robot, gains_for(robot, SIMPLE, tmp_path=tmp_path), diag=diag)
+    ctrl.set_joint_setpoint("position", {"Slew": 2.0})
+    assert tick(ctrl).joint_setpoint[0] == 1.5
+    assert any("'Slew'" in w and "clamped" in w for w in diag.warnings)
+
+
+def test_joint_effort_is_clamped_to_the_urdf_limit(tmp_path):
+    robot = stand_in_uvms()
+    stiff = "controllers:\n  Slew: {position: {p: 100, i: 1, d: 1}}\n"
+    ctrl = VehicleController(robot, gains_for(robot, SIMPLE, stiff, tmp_path=tmp_path))
+    ctrl.set_joint_setpoint("position", {"Slew": 1.0})
+    for _ in range(300):    # the joint is held (a load it cannot lift): error stays 1 rad
+        out = tick(ctrl)
+    assert out.joint_efforts[0] == JOINT_EFFORT
+    ctrl.set_joint_setpoint("effort", {"Slew": -80.0})
+    assert tick(ctrl).joint_efforts[0] == -JOINT_EFFORT
+
+
+# ------------------------------------------------------------------------------------ PID maths
+def test_terminal_velocity():
+    assert terminal_velocity(60.0, 60.0, 0.0) == 1.0
+    assert terminal_velocity(40.0, 0.0, 10.0) == 2.0
+    v = terminal_velocity(30.0, 10.0, 5.0)
+    assert abs(10 * v + 5 * v * v - 30.0) < 1e-12
+    assert terminal_velocity(30.0, 0.0, 0.0) == math.inf
+
+
+def test_vmax_from_hydro_or_yaml(tmp_path):
+    robot = stand_in_g500()
+    ctrl = VehicleController(robot, gains_for(robot, SIMPLE, tmp_path=tmp_path), controller="cascaded")
+    vmax = {c.name: c.vmax for c in ctrl._body}
+    assert vmax["x"] == pytest.approx(60.0 / 60.0) and vmax["yaw"] == pytest.approx(2 * UMAX * 0.35 / 50.0)
+    g = gains_for(robot, SIMPLE, "controllers:\n  x: {max_velocity: 0.4}\n", tmp_path=tmp_path)
+    ctrl = VehicleController(robot, g, controller="cascaded")
+    ctrl.set_body_setpoint("position", {"x": 50.0})
+    tick(ctrl)
+    assert ctrl._body[0].vref == 0.4             # far setpoint: the velocity reference saturates
+
+
+class Plant1D:
+    """m a = u - l v + bias, integrated exactly enough with 10 sub-steps per control tick."""
+
+    def __init__(self, m, l, bias=0.0):
+        self.m, self.l, self.bias, self.x, self.v = m, l, bias, 0.0, 0.0
+
+    def step(self, u, dt=DT, sub=10):
+        h = dt / sub
+        for _ in range(sub):
+            self.v += (u - self.l * self.v + self.bias) / self.m * h
+            self.x += self.v * h
+
+
+def run_heave(ctrl, plant, n, z_sp=None):
+    zs, fz, integrals = [], [], []
+    if z_sp is not None:
+        ctrl.set_body_setpoint("position", {"z": z_sp})
+    for _ in range(n):
+        out = tick(ctrl, pos=(0, 0, plant.x), v=(0, 0, plant.v))
+        plant.step(out.body_wrench[2])
+        zs.append(plant.x)
+        fz.append(out.wrench_demand[2])
+        integrals.append(ctrl._body_by_name["z"].ip)
+    return np.array(zs), np.array(fz), np.array(integrals)
+
+
+OVERSHOOT_MAX = 0.05     # fraction of the step (issue 5)
+
+
+def test_anti_windup_limits_overshoot_of_a_saturating_step():
+    """3 m heave step of a buoyant 100 kg body (1-D plant) with the project's z gains."""
+    robot = stand_in_g500()
+    ctrl = VehicleController(robot, load_gains([BODY_YAML], robot))
+    zmax = ctrl.axis_max_wrench("z")
+    kp, ki, kd = (getattr(ctrl._body_by_name["z"], "pos"))
+    plant = Plant1D(100.0, 100.0, bias=9.81)
+    zs, fz, integ = run_heave(ctrl, plant, 3000, z_sp=-3.0)
+    assert np.sum(np.abs(fz) >= zmax * 0.999) * DT >= 1.0       # it did saturate
+    assert np.all(np.abs(integ) <= zmax + 1e-9)                 # integral clamped at the axis maximum
+    overshoot = max(0.0, -(zs.min() + 3.0)) / 3.0
+    assert overshoot < OVERSHOOT_MAX, overshoot
+    # the same gains without conditional integration and clamp (a naive PID) overshoot far more
+    x = v = i_naive = 0.0
+    xs = []
+    for _ in range(3000):
+        e = -3.0 - x
+        i_naive += ki * e * DT
+        u = max(-zmax, min(zmax, kp * e + i_naive - kd * v))
+        for _ in range(10):
+            v += (u - 100 * v + 9.81) / 100 * DT / 10
+            x += v * DT / 10
+        xs.append(x)
+    assert -(min(xs) + 3.0) / 3.0 > 3 * overshoot + 0.02
+
+
+def test_parallel_velocity_to_position_switch_is_bumpless(tmp_path):
+    robot = stand_in_g500()
+    ctrl = VehicleController(robot, gains_for(robot, SIMPLE, tmp_path=tmp_path))
+    plant = Plant1D(100.0, 100.0, bias=9.81)
+    ctrl.set_body_setpoint("velocity", {"w": -0.2})
+    for _ in range(300):
+        out = tick(ctrl, pos=(0, 0, plant.x), v=(0, 0, plant.v))
+        plant.step(out.body_wrench[2])
+    before = out.wrench_demand[2]
+    ctrl.set_body_setpoint("position", {"z": plant.x})
+    out = tick(ctrl, pos=(0, 0, plant.x), v=(0, 0, plant.v))
+    assert abs(out.wrench_demand[2] - before) < TOL_BUMP + 5 * DT * abs(plant.v)  # only ki*e*dt-size moves
+    assert ctrl._body_by_name["z"].iv == 0.0                 # the inactive PID is reset
+
+
+@pytest.mark.parametrize("controller", ["parallel", "cascaded"])
+def test_position_to_velocity_switch(tmp_path, controller):
+    robot = stand_in_g500()
+    g = gains_for(robot, SIMPLE, "controllers:\n  z: {position: {p: 1, i: 0.1, d: 0}}\n", tmp_path=tmp_path) \
+        if controller == "cascaded" else gains_for(robot, SIMPLE, tmp_path=tmp_path)
+    ctrl = VehicleController(robot, g, controller=controller)
+    ch = ctrl._body_by_name["z"]
+    kp_v, ki_v, _ = ch.vel
+    plant = Plant1D(100.0, 100.0, bias=9.81)
+    _, fz, _ = run_heave(ctrl, plant, 150, z_sp=-0.5)
+    vref_before, v = ch.vref, plant.v
+    ctrl.set_body_mode("velocity", ["z"])          # velocity setpoint 0 (never set)
+    _, fz2, _ = run_heave(ctrl, plant, 1)
+    if controller == "parallel":    # the velocity PID starts where the position PID left off
+        expected = fz[-1]
+        assert ch.ip == 0.0                        # the inactive PID is reset
+    else:                           # the velocity PID was already running: only its reference moves
+        expected = fz[-1] + kp_v * (0.0 - vref_before)
+    assert abs(fz2[0] - expected) <= ki_v * abs(v) * DT + kp_v * abs(plant.v - v) + TOL_BUMP
+
+
+def test_effort_to_position_switch_continues_the_effort(tmp_path):
+    robot = stand_in_g500()
+    ctrl = VehicleController(robot, gains_for(robot, SIMPLE, tmp_path=tmp_path))
+    ctrl.set_body_setpoint("effort", {"fz": -25.0})
+    tick(ctrl, pos=(0, 0, -2.0))
+    ctrl.set_body_setpoint("position", {"z": -2.3})             # 0.3 m away: P alone would give -30
+    out = tick(ctrl, pos=(0, 0, -2.0))
+    assert abs(out.wrench_demand[2] - (-25.0)) < 100 * 0.3 * 5 * DT + TOL_BUMP   # + one tick of ki*e*dt
+
+
+def test_retuning_the_integral_gain_is_bumpless(tmp_path):
+    robot = stand_in_g500()
+    ctrl = VehicleController(robot, gains_for(robot, SIMPLE, tmp_path=tmp_path))
+    plant = Plant1D(100.0, 100.0, bias=9.81)
+    run_heave(ctrl, plant, 500, z_sp=-1.0)
+    ch = ctrl._body_by_name["z"]
+    e = -1.0 - plant.x
+    ctrl.set_gains("z", "position", i=50.0)
+    i_before = ch.ip
+    run_heave(ctrl, plant, 1)
+    assert abs(ch.ip - i_before) <= 50.0 * abs(e) * DT + 1e-12      # only this tick's integration
+    with pytest.raises(SceneError, match=">= 0"):
+        ctrl.set_gains("z", "position", p=-1.0)
+
+
+def test_retune_unknown_name(tmp_path):
+    robot = stand_in_g500()
+    ctrl = VehicleController(robot, gains_for(robot, SIMPLE, tmp_path=tmp_path))
+    with pytest.raises(SceneError, match="x, y, z, pitch, yaw"):
+        ctrl.set_gains("heave", "position", p=1.0)
+
+
+def test_joint_position_control_on_a_1dof_plant(tmp_path):
+    robot = stand_in_uvms()
+    ctrl = VehicleController(robot, gains_for(robot, SIMPLE, tmp_path=tmp_path))
+    ctrl.set_joint_setpoint("position", {"Slew": 0.8})
+    q = qd = 0.0
+    inertia = 0.05
+    for _ in range(500):
+        out = tick(ctrl, q=[q, 0, 0, 0, 0], qd=[qd, 0, 0, 0, 0])
+        for _ in range(10):
+            qd += (out.joint_efforts[0] - 0.5 * qd) / inertia * DT / 10
+            q += qd * DT / 10
+    assert abs(q - 0.8) < 0.01

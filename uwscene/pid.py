@@ -1,0 +1,754 @@
+"""The paper's low-level PID controller (section 3): per-axis / per-joint PIDs, parallel or cascaded,
+anti-windup, modes, bumpless switching, gains from freefloating-style YAML.
+
+Frames and units (every array is float64):
+- Body position setpoints: scene frame, `x y z` (m) and `roll pitch yaw` (rad, URDF order
+  R = Rz(yaw) Ry(pitch) Rx(roll)). The position error is in the body frame, e_p = R^T (p_d - p);
+  the orientation error is the rotation vector of R^T R_d (body frame, rad), R_d being built with
+  the MEASURED angle on every orientation axis not in position mode (so an uncontrollable roll is
+  replaced by the measured roll and its drift does not leak into pitch and yaw).
+- Body velocity setpoints: body frame `u v w` (m/s), `p q r` (rad/s).
+- Body effort setpoints: body frame `fx fy fz` (N), `tx ty tz` (N m), about the base-link origin.
+- Thruster mode: direct efforts (N) per thruster name (steering thrusters are only driven so).
+- Joints: position (rad or m), velocity, effort, in the robot's movable-joint order.
+
+Semantics (design.md "Control conventions"): parallel = only the active mode's PID acts; cascaded
+position = PID_v(clamp(PID_p(e_p), +-vmax) - v). D acts on the measured velocity (position loop) or
+the measured acceleration (velocity loop): no derivative kick. Integral stored as ki * sum(e dt)
+(bumpless retune), frozen while the output saturates in the error's direction, clamped at the
+loop's output limit. On a mode switch the newly active PID's integral is set so that the output
+is continuous (the closest-to-zero integral that does so); the inactive PID is reset. The first
+command on an uncontrolled axis/joint starts from a zero integral.
+
+Pure numpy + math: no DART import. The tick (`VehicleController.update`) is scalar Python on
+purpose: for 5-10 channels it is faster than numpy's per-call overhead.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Iterable
+
+import numpy as np
+
+from .allocation import AXES, Allocator
+from .errors import Diagnostics, SceneError
+from .robot import RobotSpec
+
+BODY_MODES = ("position", "velocity", "effort", "thruster")
+JOINT_MODES = ("position", "velocity", "effort")
+LOOPS = ("position", "velocity")
+CONTROLLERS = ("parallel", "cascaded")
+SETPOINT_KEYS = {
+    "position": ("x", "y", "z", "roll", "pitch", "yaw"),
+    "velocity": ("u", "v", "w", "p", "q", "r"),
+    "effort": ("fx", "fy", "fz", "tx", "ty", "tz"),
+}
+_OFF, _POS, _VEL, _EFF, _THR = 0, 1, 2, 3, 4
+_MODE_CODE = {"off": _OFF, "position": _POS, "velocity": _VEL, "effort": _EFF, "thruster": _THR}
+_MODE_NAME = {v: k for k, v in _MODE_CODE.items()}
+_INF = math.inf
+
+# YAML keys: accepted PID keys that have no effect here (the clamps are the axis maxima)
+_IGNORED_PID_KEYS = ("i_clamp", "i_clamp_min", "i_clamp_max", "antiwindup", "publish_state")
+_CONFIG_KEYS = ("dynamic_reconfigure", "cascaded_position")
+
+
+# ----------------------------------------------------------------------------------------- gains
+@dataclass
+class LoopGains:
+    """One PID's gains: output = p e + ki sum(e dt) - d dv_measured/dt."""
+    p: float
+    i: float = 0.0
+    d: float = 0.0
+
+
+@dataclass
+class ChannelGains:
+    """Gains of one body axis or joint: either loop may be absent; `max_velocity` (body only)."""
+    position: LoopGains | None = None
+    velocity: LoopGains | None = None
+    max_velocity: float | None = None
+    file: str = ""
+    line: int = 0
+
+
+@dataclass
+class Gains:
+    """Merged gains. `*_cascaded` is the YAML `config/{body,joints}/cascaded_position` (None: absent)."""
+    body: dict[str, ChannelGains] = field(default_factory=dict)
+    joints: dict[str, ChannelGains] = field(default_factory=dict)
+    body_cascaded: bool | None = None
+    joints_cascaded: bool | None = None
+    files: tuple[str, ...] = ()
+
+
+class _YamlDoc:
+    """A composed YAML file: nodes keep their line numbers (yaml marks) for FILE:LINE errors."""
+
+    def __init__(self, path: Path):
+        import yaml  # lazy: only gains loading needs it
+
+        self.path = str(path)
+        try:
+            text = Path(path).read_text()
+        except OSError as exc:
+            raise SceneError(path, 0, f"cannot read gains file ({exc.strerror})") from None
+        self._yaml = yaml
+        self.loader = yaml.SafeLoader(text)
+        try:
+            self.root = self.loader.get_single_node()
+        except yaml.MarkedYAMLError as exc:
+            mark = exc.problem_mark or exc.context_mark
+            msg = " ".join(filter(None, [exc.context, exc.problem]))
+            raise SceneError(path, mark.line + 1 if mark else 0,
+                             f"malformed YAML: {msg} (a freefloating gains file)") from None
+        except yaml.YAMLError as exc:
+            raise SceneError(path, 0, f"malformed YAML: {exc}") from None
+
+    @staticmethod
+    def line(node) -> int:
+        return node.start_mark.line + 1
+
+    def mapping(self, node, what: str) -> list[tuple[str, object, object]]:
+        """[(key, key_node, value_node)] of a mapping node; SceneError when it is not a mapping."""
+        if not isinstance(node, self._yaml.MappingNode):
+            raise SceneError(self.path, self.line(node), f"{what} must be a mapping (key: value)")
+        out = []
+        for k, v in node.value:
+            if not isinstance(k, self._yaml.ScalarNode):
+                raise SceneError(self.path, self.line(k), f"{what}: keys must be names")
+            out.append((str(k.value), k, v))
+        return out
+
+    def value(self, node, what: str):
+        if not isinstance(node, self._yaml.ScalarNode):
+            raise SceneError(self.path, self.line(node), f"{what} must be a single value")
+        return self.loader.construct_object(node)
+
+    def number(self, node, what: str) -> float:
+        val = self.value(node, what)
+        if isinstance(val, bool) or not isinstance(val, (int, float, str)):
+            raise SceneError(self.path, self.line(node), f"{what} must be a number, got '{node.value}'")
+        try:
+            x = float(val)
+        except ValueError:
+            raise SceneError(self.path, self.line(node),
+                             f"{what} must be a number, got '{node.value}'") from None
+        if not math.isfinite(x):
+            raise SceneError(self.path, self.line(node), f"{what} must be finite, got '{node.value}'")
+        return x
+
+    def flag(self, node, what: str) -> bool:
+        val = self.value(node, what)
+        if not isinstance(val, bool):
+            raise SceneError(self.path, self.line(node), f"{what} must be True or False, got '{node.value}'")
+        return val
+
+
+def _parse_loop(doc: _YamlDoc, node, what: str) -> LoopGains:
+    gains: dict[str, float] = {}
+    for key, knode, vnode in doc.mapping(node, what):
+        if key in ("p", "i", "d"):
+            x = doc.number(vnode, f"{what}/{key}")
+            if x < 0:
+                raise SceneError(doc.path, doc.line(vnode), f"{what}/{key} is negative ({x:g}; gains must be >= 0)")
+            gains[key] = x
+        elif key not in _IGNORED_PID_KEYS:
+            raise SceneError(doc.path, doc.line(knode), f"{what}: unknown key '{key}' "
+                             f"(expected p, i, d or one of {', '.join(_IGNORED_PID_KEYS)})")
+    if "p" not in gains:
+        raise SceneError(doc.path, doc.line(node), f"{what}: missing p (p is required; i and d default to 0)")
+    return LoopGains(gains["p"], gains.get("i", 0.0), gains.get("d", 0.0))
+
+
+def _parse_channel(doc: _YamlDoc, node, name: str, old: ChannelGains | None, body: bool) -> ChannelGains:
+    ch = ChannelGains(old.position if old else None, old.velocity if old else None,
+                      old.max_velocity if old else None, doc.path, doc.line(node))
+    valid = LOOPS + (("max_velocity",) if body else ())
+    for key, knode, vnode in doc.mapping(node, f"controllers/{name}"):
+        if key in LOOPS:
+            setattr(ch, key, _parse_loop(doc, vnode, f"controllers/{name}/{key}"))
+        elif key == "max_velocity" and body:
+            x = doc.number(vnode, f"controllers/{name}/max_velocity")
+            if x <= 0:
+                raise SceneError(doc.path, doc.line(vnode), f"controllers/{name}/max_velocity must be > 0")
+            ch.max_velocity = x
+        else:
+            raise SceneError(doc.path, doc.line(knode), f"controllers/{name}: unknown key '{key}' "
+                             f"(expected {', '.join(valid)})")
+    return ch
+
+
+def load_gains(paths: Iterable[str | Path], robot: RobotSpec, diag: Diagnostics | None = None) -> Gains:
+    """Read freefloating-style gains YAML files, merged in order (a later loop block replaces an earlier one).
+
+    Layout: `controllers: {config: {body|joints: {dynamic_reconfigure, cascaded_position}},
+    <axis|joint>: {position: {p, i, d}, velocity: {p, i, d}, max_velocity}}`. Names the robot lacks
+    and uncontrollable axes are warnings; malformed YAML, missing p, negative gains, unknown keys
+    are SceneError(FILE, LINE). `dynamic_reconfigure` is accepted and has no effect.
+    """
+    diag = diag if diag is not None else Diagnostics()
+    alloc = Allocator(robot)
+    joint_names = [j.name for j in robot.movable_joints]
+    gains = Gains()
+    files = []
+    for path in paths:
+        doc = _YamlDoc(Path(path))
+        files.append(doc.path)
+        if doc.root is None:
+            raise SceneError(doc.path, 1, "empty gains file (expected a 'controllers:' mapping)")
+        top = doc.mapping(doc.root, "the gains file")
+        if [k for k, _, _ in top] != ["controllers"]:
+            bad = next(((k, kn) for k, kn, _ in top if k != "controllers"), None)
+            line = doc.line(bad[1]) if bad else doc.line(doc.root)
+            raise SceneError(doc.path, line, "expected exactly one top-level key 'controllers'"
+                             + (f", got '{bad[0]}'" if bad else ""))
+        for name, knode, vnode in doc.mapping(top[0][2], "controllers"):
+            if name == "config":
+                for group, gk, gv in doc.mapping(vnode, "controllers/config"):
+                    if group not in ("body", "joints"):
+                        raise SceneError(doc.path, doc.line(gk), f"controllers/config: unknown key "
+                                         f"'{group}' (expected body, joints)")
+                    for key, kk, kv in doc.mapping(gv, f"controllers/config/{group}"):
+                        if key not in _CONFIG_KEYS:
+                            raise SceneError(doc.path, doc.line(kk), f"controllers/config/{group}: unknown "
+                                             f"key '{key}' (expected {', '.join(_CONFIG_KEYS)})")
+                        flag = doc.flag(kv, f"controllers/config/{group}/{key}")
+                        if key == "cascaded_position":
+                            setattr(gains, f"{group}_cascaded", flag)
+            elif name in AXES:
+                ch = _parse_channel(doc, vnode, name, gains.body.get(name), body=True)
+                if alloc.controllable[AXES.index(name)]:
+                    gains.body[name] = ch
+                else:
+                    diag.warn(doc.path, doc.line(knode), f"axis '{name}' is not controllable on robot "
+                              f"'{robot.name}' (controllable: {', '.join(alloc.axes) or 'none'}): gains ignored")
+            elif name in joint_names:
+                gains.joints[name] = _parse_channel(doc, vnode, name, gains.joints.get(name), body=False)
+            else:
+                # still validated, so a typo in a gains block of an absent joint is caught
+                _parse_channel(doc, vnode, name, None, body=False)
+                diag.warn(doc.path, doc.line(knode), f"robot '{robot.name}' has no axis or movable joint "
+                          f"'{name}' (axes: {', '.join(AXES)}; joints: {', '.join(joint_names) or 'none'}): ignored")
+    gains.files = tuple(files)
+    return gains
+
+
+# ------------------------------------------------------------------------------- rotation helpers
+def quat_to_rpy(qx: float, qy: float, qz: float, qw: float) -> tuple[float, float, float]:
+    """Unit quaternion (x y z w) -> URDF roll, pitch, yaw (R = Rz Ry Rx). Scalar, for the tick."""
+    r21 = 2.0 * (qy * qz + qw * qx)
+    r22 = 1.0 - 2.0 * (qx * qx + qy * qy)
+    r20 = 2.0 * (qx * qz - qw * qy)
+    r10 = 2.0 * (qx * qy + qw * qz)
+    r00 = 1.0 - 2.0 * (qy * qy + qz * qz)
+    return math.atan2(r21, r22), math.asin(max(-1.0, min(1.0, -r20))), math.atan2(r10, r00)
+
+
+def rpy_to_quat(r: float, p: float, y: float) -> tuple[float, float, float, float]:
+    """URDF roll, pitch, yaw -> quaternion (x y z w) of Rz(y) Ry(p) Rx(r)."""
+    cr, sr = math.cos(0.5 * r), math.sin(0.5 * r)
+    cp, sp = math.cos(0.5 * p), math.sin(0.5 * p)
+    cy, sy = math.cos(0.5 * y), math.sin(0.5 * y)
+    return (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy)
+
+
+def orientation_error(q, qd) -> tuple[float, float, float]:
+    """Rotation vector (rad, body frame) of R(q)^T R(qd); both quaternions (x y z w), unit."""
+    x1, y1, z1, w1 = q
+    x2, y2, z2, w2 = qd
+    # conj(q1) * q2
+    w = w1 * w2 + x1 * x2 + y1 * y2 + z1 * z2
+    x = w1 * x2 - x1 * w2 - y1 * z2 + z1 * y2
+    y = w1 * y2 + x1 * z2 - y1 * w2 - z1 * x2
+    z = w1 * z2 - x1 * y2 + y1 * x2 - z1 * w2
+    if w < 0.0:  # shortest rotation
+        w, x, y, z = -w, -x, -y, -z
+    s = math.sqrt(x * x + y * y + z * z)
+    if s < 1e-12:
+        return 2.0 * x, 2.0 * y, 2.0 * z
+    k = 2.0 * math.atan2(s, w) / s
+    return k * x, k * y, k * z
+
+
+def rotate_inverse(q, v) -> tuple[float, float, float]:
+    """R(q)^T v for a unit quaternion q (x y z w) and a 3-vector v."""
+    ux, uy, uz, w = -q[0], -q[1], -q[2], q[3]
+    vx, vy, vz = v
+    tx = 2.0 * (uy * vz - uz * vy)
+    ty = 2.0 * (uz * vx - ux * vz)
+    tz = 2.0 * (ux * vy - uy * vx)
+    return (vx + w * tx + uy * tz - uz * ty, vy + w * ty + uz * tx - ux * tz,
+            vz + w * tz + ux * ty - uy * tx)
+
+
+# ------------------------------------------------------------------------------------ one channel
+def _closest_to_zero(target: float, pd: float, lim: float) -> float:
+    """The integral I nearest 0 with clamp(pd + I, +-lim) == target, itself within +-lim."""
+    lo = hi = target - pd
+    if target >= lim:
+        hi = _INF
+    elif target <= -lim:
+        lo = -_INF
+    i = 0.0 if lo <= 0.0 <= hi else (lo if lo > 0.0 else hi)
+    return max(-lim, min(lim, i))
+
+
+class _Channel:
+    """One body axis or joint: its two PIDs, mode, setpoints and state (all scalars)."""
+
+    __slots__ = ("name", "pos", "vel", "umax", "vmax", "cascaded", "mode", "switched_from",
+                 "ip", "iv", "v_prev", "sp", "vsp", "fsp", "out", "vref")
+
+    def __init__(self, name: str, gains: ChannelGains | None, umax: float, vmax: float, cascaded: bool):
+        self.name = name
+        self.pos = [gains.position.p, gains.position.i, gains.position.d] if gains and gains.position else None
+        self.vel = [gains.velocity.p, gains.velocity.i, gains.velocity.d] if gains and gains.velocity else None
+        self.umax, self.vmax, self.cascaded = umax, vmax, cascaded
+        self.mode = _OFF
+        self.switched_from = None   # old mode code, handled at the next update
+        self.ip = self.iv = 0.0
+        self.v_prev = None
+        self.sp = None              # position setpoint; None = latch the measured value next update
+        self.vsp = 0.0
+        self.fsp = 0.0
+        self.out = 0.0              # last effort demand
+        self.vref = 0.0             # last velocity reference of the velocity loop
+
+    def needs(self, mode: int) -> str | None:
+        """Name of the missing gains loop for `mode`, or None when it can run."""
+        if mode == _POS and (self.pos is None or (self.cascaded and self.vel is None)):
+            return "position" if self.pos is None else "velocity"
+        if mode == _VEL and self.vel is None:
+            return "velocity"
+        return None
+
+    def set_mode(self, mode: int) -> None:
+        if mode != self.mode:
+            if self.switched_from is None:
+                self.switched_from = self.mode
+            self.mode = mode
+
+    def _pid(self, g, e: float, deriv: float, integral: float, lim: float, dt: float):
+        """-> (output clamped to +-lim, new integral): conditional integration + integral clamp."""
+        pd = g[0] * e - g[2] * deriv
+        y = pd + integral
+        if not ((y > lim and e > 0.0) or (y < -lim and e < 0.0)):
+            integral += g[1] * e * dt
+            integral = max(-lim, min(lim, integral))
+            y = pd + integral
+        return max(-lim, min(lim, y)), integral
+
+    def update(self, e: float, v: float, dt: float) -> float:
+        """Effort (N, N m) for position error `e` and measured velocity `v` along this channel."""
+        mode = self.mode
+        acc = 0.0 if self.v_prev is None else (v - self.v_prev) / dt
+        self.v_prev = v
+        if self.switched_from is not None:
+            self._bumpless(self.switched_from, e, v, acc)
+            self.switched_from = None
+        if mode == _OFF:
+            out = 0.0
+        elif mode == _EFF:
+            out = max(-self.umax, min(self.umax, self.fsp))
+        elif mode == _VEL:
+            self.vref = self.vsp
+            out, self.iv = self._pid(self.vel, self.vsp - v, acc, self.iv, self.umax, dt)
+        elif self.cascaded:
+            vref, self.ip = self._pid(self.pos, e, v, self.ip, self.vmax, dt)
+            self.vref = vref
+            out, self.iv = self._pid(self.vel, vref - v, acc, self.iv, self.umax, dt)
+        else:
+            out, self.ip = self._pid(self.pos, e, v, self.ip, self.umax, dt)
+        self.out = out
+        return out
+
+    def _bumpless(self, old: int, e: float, v: float, acc: float) -> None:
+        new = self.mode
+        keep_iv = self.cascaded and ((old == _POS and new == _VEL) or (old == _VEL and new == _POS))
+        self.ip = 0.0
+        if not keep_iv:
+            self.iv = 0.0
+        if old == _OFF or new in (_OFF, _EFF, _THR):
+            return
+        y0 = self.out
+        if new == _VEL:
+            if not keep_iv:
+                g = self.vel
+                self.iv = _closest_to_zero(y0, g[0] * (self.vsp - v) - g[2] * acc, self.umax)
+        elif not self.cascaded:
+            g = self.pos
+            self.ip = _closest_to_zero(y0, g[0] * e - g[2] * v, self.umax)
+        else:
+            # the outer loop continues the previous velocity reference (or the measured velocity)
+            target = self.vref if old == _VEL else v
+            g = self.pos
+            self.ip = _closest_to_zero(target, g[0] * e - g[2] * v, self.vmax)
+            if not keep_iv:
+                gv = self.vel
+                self.iv = _closest_to_zero(y0, gv[0] * (target - v) - gv[2] * acc, self.umax)
+
+    def set_loop(self, loop: str, p: float, i: float, d: float) -> None:
+        setattr(self, "pos" if loop == "position" else "vel", [p, i, d])
+
+
+# -------------------------------------------------------------------------------- the controller
+@dataclass
+class ControlOutput:
+    """One control tick's result (all float64 arrays, new each tick).
+
+    body_wrench (6,): [f; tau] base-link frame, about the base-link origin: T u of the fixed thrusters
+      (what to pass to PhysicsWorld.set_body_wrench).
+    wrench_demand (6,): the PIDs' desired wrench (0 on uncontrollable / uncontrolled axes).
+    thruster_efforts (n,), thruster_load (n,) signed % of max effort: every thruster in robot order.
+    link_forces: steering thruster link -> (3,) force in that link's frame (0, 0, -u).
+    joint_efforts (nj,): movable joints in `joint_names` order (N m or N), clamped to URDF limits.
+    position_setpoint (6,): scene frame x y z roll pitch yaw; NaN on axes not in position mode.
+    position_error (6,): body frame, orientation as rotation-vector components (rad); NaN likewise.
+    velocity_setpoint (6,): body frame u v w p q r; NaN on axes not in velocity mode.
+    joint_setpoint (nj,): position setpoints; NaN for joints not in position mode.
+    """
+    body_wrench: np.ndarray
+    wrench_demand: np.ndarray
+    thruster_efforts: np.ndarray
+    thruster_load: np.ndarray
+    link_forces: dict
+    joint_efforts: np.ndarray
+    joint_names: tuple
+    position_setpoint: np.ndarray
+    position_error: np.ndarray
+    velocity_setpoint: np.ndarray
+    joint_setpoint: np.ndarray
+
+    @property
+    def joint_effort_dict(self) -> dict[str, float]:
+        """{joint: effort} for PhysicsWorld.set_joint_efforts."""
+        return dict(zip(self.joint_names, self.joint_efforts.tolist()))
+
+
+def terminal_velocity(wrench: float, linear: float, quadratic: float) -> float:
+    """Speed where damping l v + q v^2 balances `wrench` (inf without damping)."""
+    if quadratic > 0.0:
+        return (-linear + math.sqrt(linear * linear + 4.0 * quadratic * wrench)) / (2.0 * quadratic)
+    if linear > 0.0:
+        return wrench / linear
+    return _INF
+
+
+class VehicleController:
+    """The low-level controller of one vehicle (body axes + arm joints + thrusters), stepped by `update`.
+
+    allocation: "scale" (eq. 5) or "saturate" (eq. 4); controller: "parallel" or "cascaded" (None:
+    the gains' YAML `cascaded_position` per group, default parallel). Commands take an optional
+    (file, line) for the warnings they may raise (e.g. a command on an uncontrollable axis).
+    """
+
+    def __init__(self, robot: RobotSpec, gains: Gains | None = None, allocation: str = "scale",
+                 controller: str | None = None, diag: Diagnostics | None = None):
+        if controller is not None and controller not in CONTROLLERS:
+            raise ValueError(f"controller '{controller}' unknown (expected {', '.join(CONTROLLERS)})")
+        gains = gains if gains is not None else Gains()
+        self.robot = robot
+        self.diag = diag if diag is not None else Diagnostics()
+        self.allocator = Allocator(robot, allocation)
+        al = self.allocator
+        body_casc = controller == "cascaded" if controller else bool(gains.body_cascaded)
+        joint_casc = controller == "cascaded" if controller else bool(gains.joints_cascaded)
+        hydro = None
+        try:
+            hydro = robot.link(robot.base_link).hydro
+        except KeyError:
+            pass
+        self.body_axes: tuple[str, ...] = al.axes
+        self._body_index = tuple(int(a) for a in al.rows)
+        self._body: list[_Channel] = []
+        for a in self._body_index:
+            g = gains.body.get(AXES[a])
+            vmax = g.max_velocity if g and g.max_velocity else terminal_velocity(
+                al.max_wrench[a], hydro.linear[a] * hydro.density if hydro else 0.0,
+                hydro.quadratic[a] * hydro.density if hydro else 0.0)
+            self._body.append(_Channel(AXES[a], g, float(al.max_wrench[a]), vmax, body_casc))
+        self._body_by_name = {c.name: c for c in self._body}
+        joints = robot.movable_joints
+        self.joint_names: tuple[str, ...] = tuple(j.name for j in joints)
+        self._joint_specs = {j.name: j for j in joints}
+        self._joints: list[_Channel] = []
+        for j in joints:
+            umax = j.effort if j.effort and j.effort > 0 else _INF
+            vmax = j.velocity if j.velocity and j.velocity > 0 else _INF
+            self._joints.append(_Channel(j.name, gains.joints.get(j.name), umax, vmax, joint_casc))
+        self._joint_by_name = {c.name: c for c in self._joints}
+        # thrusters: fixed ones are allocated; steering ones only take direct efforts
+        self.thruster_names: tuple[str, ...] = tuple(t.name for t in robot.thrusters)
+        self._thr = {t.name: t for t in robot.thrusters}
+        self._fixed_idx = np.array([i for i, t in enumerate(robot.thrusters) if t.kind == "fixed"], dtype=int)
+        self._steer = [(i, t.name, t.link, float(t.effort)) for i, t in enumerate(robot.thrusters)
+                       if t.kind != "fixed"]
+        self._steer_u = {name: 0.0 for _, name, _, _ in self._steer}
+        self._direct = np.zeros(al.n)          # fixed thrusters' direct efforts (thruster mode)
+        self.thruster_mode = False
+        self._umax_all = np.array([t.effort for t in robot.thrusters], dtype=float)
+        self._any_pos = False
+        missing = [c.name for c in self._body + self._joints if c.pos is None and c.vel is None]
+        if missing and (gains.body or gains.joints):
+            self.diag.warn(gains.files[0] if gains.files else robot.source, 0,
+                           f"no gains for {', '.join(missing)} of '{robot.name}': only effort mode "
+                           "is available there")
+
+    # ---------------------------------------------------------------------------- commands
+    def _body_channels(self, axes, mode: str, file, line) -> list[_Channel]:
+        names = self.body_axes if axes is None else tuple(axes)
+        out = []
+        for name in names:
+            if name not in AXES:
+                raise SceneError(file, line, f"unknown axis '{name}' (expected one of {', '.join(AXES)})")
+            ch = self._body_by_name.get(name)
+            if ch is None:
+                self.diag.warn(file, line, f"axis '{name}' of '{self.robot.name}' is not controllable "
+                               f"(controllable: {', '.join(self.body_axes) or 'none'}): command ignored")
+                continue
+            missing = ch.needs(_MODE_CODE[mode])
+            if missing:
+                self.diag.warn(file, line, f"no {missing} gains for axis '{name}': {mode} command ignored")
+                continue
+            out.append(ch)
+        return out
+
+    def _leave_thruster_mode(self) -> None:
+        """Axes not named by the command that leaves thruster mode become uncontrolled."""
+        if self.thruster_mode:
+            self.thruster_mode = False
+            self._direct[:] = 0.0
+            for ch in self._body:
+                ch.set_mode(_OFF)
+
+    def set_body_mode(self, mode: str, axes: Iterable[str] | None = None, file=None, line=None) -> None:
+        """Switch body axes (default: all controllable) to `mode` (BODY_MODES), keeping setpoints.
+
+        A position axis without a setpoint holds the pose measured at the next update. "thruster"
+        is vehicle-wide: the PIDs stop and the fixed thrusters take `set_thruster_efforts` values
+        (0 until given); leaving it, axes not named are uncontrolled.
+        """
+        if mode not in BODY_MODES:
+            raise SceneError(file, line, f"unknown body mode '{mode}' (expected one of {', '.join(BODY_MODES)})")
+        if mode == "thruster":
+            self.thruster_mode = True
+            for ch in self._body:
+                ch.set_mode(_THR)
+            return
+        chans = self._body_channels(axes, mode, file, line)
+        self._leave_thruster_mode()
+        for ch in chans:
+            ch.set_mode(_MODE_CODE[mode])
+        self._any_pos = any(c.mode == _POS for c in self._body)
+
+    def set_body_setpoint(self, mode: str, values: dict[str, float], file=None, line=None) -> None:
+        """Command `mode` on the axes named by `values` and set their setpoints.
+
+        Keys: position x y z roll pitch yaw (scene frame, m/rad); velocity u v w p q r (body frame);
+        effort fx fy fz tx ty tz (body frame, N / N m).
+        """
+        keys = SETPOINT_KEYS.get(mode)
+        if keys is None:
+            raise SceneError(file, line, f"unknown setpoint mode '{mode}' (expected one of {', '.join(SETPOINT_KEYS)})")
+        axes = []
+        for key in values:
+            if key not in keys:
+                raise SceneError(file, line, f"unknown {mode} setpoint '{key}' (expected {', '.join(keys)})")
+            axes.append(AXES[keys.index(key)])
+        chans = self._body_channels(axes, mode, file, line)
+        self._leave_thruster_mode()
+        code = _MODE_CODE[mode]
+        for ch in chans:
+            val = float(values[keys[AXES.index(ch.name)]])
+            if code == _POS:
+                ch.sp = val
+            elif code == _VEL:
+                ch.vsp = val
+            else:
+                ch.fsp = val
+            ch.set_mode(code)
+        self._any_pos = any(c.mode == _POS for c in self._body)
+
+    def set_depth(self, z: float, file=None, line=None) -> None:
+        """freefloating's `depth` alias: z in position mode at `z` (scene frame), every other axis
+        in velocity mode with setpoint 0."""
+        self.set_body_setpoint("position", {"z": z}, file, line)
+        rest = {SETPOINT_KEYS["velocity"][AXES.index(a)]: 0.0 for a in self.body_axes if a != "z"}
+        self.set_body_setpoint("velocity", rest, file, line)
+
+    def set_thruster_efforts(self, efforts: dict[str, float], file=None, line=None) -> None:
+        """Direct efforts (N) per thruster name (clamped to +-effort). Naming a fixed thruster
+        puts the body in thruster mode; steering thrusters are always driven this way."""
+        for name, val in efforts.items():
+            t = self._thr.get(name)
+            if t is None:
+                raise SceneError(file, line, f"unknown thruster '{name}' (expected one of "
+                                 f"{', '.join(self.thruster_names) or 'none'})")
+            if t.kind == "fixed":
+                if not self.thruster_mode:
+                    self.set_body_mode("thruster")
+                self._direct[self.allocator.names.index(name)] = float(val)
+            else:
+                self._steer_u[name] = float(val)
+
+    def _joint_channels(self, names, mode: str, file, line) -> list[_Channel]:
+        names = self.joint_names if names is None else tuple(names)
+        out = []
+        for name in names:
+            ch = self._joint_by_name.get(name)
+            if ch is None:
+                raise SceneError(file, line, f"'{self.robot.name}' has no movable joint '{name}' "
+                                 f"(expected one of {', '.join(self.joint_names) or 'none'})")
+            missing = ch.needs(_MODE_CODE[mode])
+            if missing:
+                self.diag.warn(file, line, f"no {missing} gains for joint '{name}': {mode} command ignored")
+                continue
+            out.append(ch)
+        return out
+
+    def set_joint_mode(self, mode: str, joints: Iterable[str] | None = None, file=None, line=None) -> None:
+        """Switch joints (default all movable) to position / velocity / effort, keeping setpoints."""
+        if mode not in JOINT_MODES:
+            raise SceneError(file, line, f"unknown joint mode '{mode}' (expected one of {', '.join(JOINT_MODES)})")
+        for ch in self._joint_channels(joints, mode, file, line):
+            ch.set_mode(_MODE_CODE[mode])
+
+    def set_joint_setpoint(self, mode: str, values: dict[str, float], file=None, line=None) -> None:
+        """Command `mode` on the named joints with setpoints (position clamped to the URDF limits)."""
+        if mode not in JOINT_MODES:
+            raise SceneError(file, line, f"unknown joint mode '{mode}' (expected one of {', '.join(JOINT_MODES)})")
+        code = _MODE_CODE[mode]
+        for ch in self._joint_channels(list(values), mode, file, line):
+            val = float(values[ch.name])
+            if code == _POS:
+                js = self._joint_specs[ch.name]
+                lo = js.lower if js.lower is not None and js.type != "continuous" else -_INF
+                hi = js.upper if js.upper is not None and js.type != "continuous" else _INF
+                if not lo <= val <= hi:
+                    self.diag.warn(file, line, f"joint '{ch.name}' setpoint {val:g} outside its limits "
+                                   f"[{lo:g}, {hi:g}]: clamped")
+                    val = max(lo, min(hi, val))
+                ch.sp = val
+            elif code == _VEL:
+                ch.vsp = val
+            else:
+                ch.fsp = val
+            ch.set_mode(code)
+
+    def set_gains(self, name: str, loop: str, p: float | None = None, i: float | None = None,
+                  d: float | None = None, file=None, line=None) -> None:
+        """Retune one loop of an axis or joint at run time (unspecified gains keep their value).
+
+        Bumpless for i (the integral holds ki * sum(e dt)); a change of p or d changes the output
+        at once, as in the paper's dynamic reconfigure.
+        """
+        if loop not in LOOPS:
+            raise SceneError(file, line, f"unknown gains loop '{loop}' (expected {', '.join(LOOPS)})")
+        ch = self._body_by_name.get(name) or self._joint_by_name.get(name)
+        if ch is None:
+            if name in AXES:
+                self.diag.warn(file, line, f"axis '{name}' is not controllable: gains ignored")
+                return
+            raise SceneError(file, line, f"no axis or joint '{name}' (axes: {', '.join(self.body_axes)}; "
+                             f"joints: {', '.join(self.joint_names) or 'none'})")
+        old = ch.pos if loop == "position" else ch.vel
+        new = list(old) if old else [None, 0.0, 0.0]
+        for k, val in enumerate((p, i, d)):
+            if val is not None:
+                if not (math.isfinite(val) and val >= 0):
+                    raise SceneError(file, line, f"gain {'pid'[k]}={val} invalid (expected a finite value >= 0)")
+                new[k] = float(val)
+        if new[0] is None:
+            raise SceneError(file, line, f"'{name}' has no {loop} gains yet: p is required")
+        ch.set_loop(loop, *new)
+
+    # ------------------------------------------------------------------------------ state views
+    def body_mode(self, axis: str) -> str:
+        """'off' | 'position' | 'velocity' | 'effort' | 'thruster' for a controllable axis."""
+        return "thruster" if self.thruster_mode else _MODE_NAME[self._body_by_name[axis].mode]
+
+    def joint_mode(self, joint: str) -> str:
+        return _MODE_NAME[self._joint_by_name[joint].mode]
+
+    def axis_max_wrench(self, axis: str) -> float:
+        return float(self.allocator.max_wrench[AXES.index(axis)])
+
+    # ------------------------------------------------------------------------------------ tick
+    def update(self, dt: float, position, quaternion_xyzw, v_body, w_body, q=(), qd=()) -> ControlOutput:
+        """One control tick.
+
+        position (3,) scene frame; quaternion_xyzw (4,) body orientation in the scene frame;
+        v_body (3,), w_body (3,) body frame (base-link origin); q, qd (nj,) in `joint_names` order.
+        """
+        nan = math.nan
+        psp = [nan] * 6
+        perr = [nan] * 6
+        vsp = [nan] * 6
+        demand = [0.0] * 6
+        vel = (float(v_body[0]), float(v_body[1]), float(v_body[2]),
+               float(w_body[0]), float(w_body[1]), float(w_body[2]))
+        if self.thruster_mode:
+            u, wrench, load = self.allocator.apply_direct(self._direct)
+            for ch, a in zip(self._body, self._body_index):
+                ch.out = float(wrench[a])   # what a later switch to a PID continues from
+                ch.v_prev = vel[a]
+                ch.switched_from = None     # a later switch starts from thruster mode
+        else:
+            err = (0.0,) * 6
+            if self._any_pos:
+                err = self._pose_error(position, quaternion_xyzw, psp)
+            for ch, a in zip(self._body, self._body_index):
+                demand[a] = ch.update(err[a], vel[a], dt)
+                if ch.mode == _POS:
+                    perr[a] = err[a]
+                elif ch.mode == _VEL:
+                    vsp[a] = ch.vsp
+            u, wrench, load = self.allocator.allocate(np.array(demand))
+        n_all = len(self.thruster_names)
+        if n_all == self.allocator.n:
+            efforts, loads = u, load
+        else:
+            efforts = np.zeros(n_all)
+            efforts[self._fixed_idx] = u
+            loads = np.zeros(n_all)
+            loads[self._fixed_idx] = load
+        link_forces = {}
+        for i, name, link, umax in self._steer:
+            us = max(-umax, min(umax, self._steer_u[name]))
+            efforts[i] = us
+            loads[i] = 100.0 * us / umax
+            link_forces[link] = np.array((0.0, 0.0, -us))
+        nj = len(self._joints)
+        jeff = [0.0] * nj
+        jsp = [nan] * nj
+        for k, ch in enumerate(self._joints):
+            qk = float(q[k])
+            if ch.mode == _POS:
+                if ch.sp is None:
+                    ch.sp = qk
+                jsp[k] = ch.sp
+                jeff[k] = ch.update(ch.sp - qk, float(qd[k]), dt)
+            else:
+                jeff[k] = ch.update(0.0, float(qd[k]), dt)
+        return ControlOutput(wrench, np.array(demand), efforts, loads, link_forces, np.array(jeff),
+                             self.joint_names, np.array(psp), np.array(perr), np.array(vsp), np.array(jsp))
+
+    def _pose_error(self, position, quat, psp: list) -> tuple:
+        """Body-frame pose error (6,) of the position-mode axes; fills `psp` (scene frame setpoints)."""
+        px, py, pz = float(position[0]), float(position[1]), float(position[2])
+        qm = (float(quat[0]), float(quat[1]), float(quat[2]), float(quat[3]))
+        meas = (px, py, pz) + quat_to_rpy(*qm)
+        des = list(meas)
+        for ch, a in zip(self._body, self._body_index):
+            if ch.mode == _POS:
+                if ch.sp is None:
+                    ch.sp = meas[a]
+                des[a] = ch.sp
+                psp[a] = ch.sp
+        el = rotate_inverse(qm, (des[0] - px, des[1] - py, des[2] - pz))
+        ea = orientation_error(qm, rpy_to_quat(des[3], des[4], des[5]))
+        return el + ea
