@@ -410,3 +410,588 @@ class CurrentModel:
                 self._b = self.spec.sigma * math.sqrt(1.0 - self._a * self._a)
             self.value = self.mean + self._a * (self.value - self.mean) + self._b * self.rng.standard_normal(3)
         return self.value
+
+
+# --------------------------------------------------------------------------------------------
+# Progress bar
+# --------------------------------------------------------------------------------------------
+class Progress:
+    """One-line progress with ETA (sim time, real-time factor) on a terminal; silent otherwise."""
+
+    def __init__(self, total: float, stream=None, min_interval: float = 0.2):
+        self.stream = stream if stream is not None else sys.stdout
+        self.enabled = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.total, self.min_interval = total, min_interval
+        self.t0 = _time.perf_counter()
+        self._last = -math.inf
+
+    def update(self, sim_time: float, force: bool = False) -> None:
+        if not self.enabled:
+            return
+        now = _time.perf_counter()
+        if not force and now - self._last < self.min_interval:
+            return
+        self._last = now
+        wall = max(now - self.t0, 1e-9)
+        rtf = sim_time / wall
+        frac = min(sim_time / self.total, 1.0) if self.total > 0 else 1.0
+        eta = (self.total - sim_time) / rtf if rtf > 0 else math.inf
+        bar = "#" * int(frac * 30)
+        self.stream.write(f"\r[{bar:<30}] {sim_time:7.2f}/{self.total:.2f} s  {rtf:5.1f}x real time"
+                          f"  ETA {eta:5.0f} s ")
+        self.stream.flush()
+
+    def close(self, sim_time: float) -> None:
+        if self.enabled:
+            self.update(sim_time, force=True)
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+# --------------------------------------------------------------------------------------------
+# Loading a run's inputs
+# --------------------------------------------------------------------------------------------
+def _root_tag(path: Path) -> tuple[str, int]:
+    if not path.is_file():
+        raise SceneError(path, 0, "file not found (expected a scenario or a UWSim scene file)")
+    if path.name.endswith(".xacro"):
+        return "UWSimScene", 0
+    root = _xml().parse_xml_file(path)
+    return root.tag, root.sourceline or 0
+
+
+def load_run_inputs(path: str | Path, resolver=None, diag: Diagnostics | None = None,
+                    duration: float | None = None):
+    """FILE (scenario or scene) -> (Scenario, Scene, {vehicle: RobotSpec}). Raises SceneError."""
+    from uwscene.resolve import Resolver
+    from uwscene.robot import load_robot
+    from uwscene.scene import parse_scene
+
+    path = Path(path)
+    diag = diag if diag is not None else Diagnostics()
+    tag, line = _root_tag(path)
+    if tag == "scenario":
+        scenario = parse_scenario(path, diag)
+    elif tag == "UWSimScene":
+        scenario = passive_scenario(path)
+    else:
+        raise SceneError(path, line, f"root element is <{tag}> (expected <scenario> or <UWSimScene>)")
+    if duration is not None:
+        if not duration > 0:
+            raise SceneError(None, 0, f"--duration {duration:g} must be a positive number of seconds")
+        scenario = _replace(scenario, duration=float(duration))
+    if not scenario.scene.is_file():
+        raise SceneError(path, 1, f"scene '{scenario.scene}' does not exist")
+    res = resolver.with_scene_dir(scenario.scene.parent) if resolver is not None else Resolver(scenario.scene.parent)
+    scene = parse_scene(scenario.scene, res, diag)
+    robots = {}
+    for v in scene.vehicles:
+        if v.path is None:
+            raise SceneError(scene.path, v.file_line or v.line, f"robot file '{v.file}' of vehicle '{v.name}' not found")
+        robots[v.name] = load_robot(v.path, res, diag)
+    names = [v.name for v in scene.vehicles]
+    for vc in scenario.vehicles:
+        if vc.name not in robots:
+            raise SceneError(scenario.path, vc.line, f"vehicle '{vc.name}' is not in scene '{scene.path.name}' "
+                             f"(vehicles: {', '.join(names) or 'none'})")
+    return scenario, scene, robots, res
+
+
+def _replace(obj, **kw):
+    from dataclasses import replace
+    return replace(obj, **kw)
+
+
+def _step_of(t: float, rate: float) -> int:
+    """Index of the first physics step with step / rate >= t (robust to float rounding)."""
+    return max(0, math.ceil(t * rate - 1e-6))
+
+
+def _build_controllers(scenario: Scenario, robots: dict, diag: Diagnostics) -> dict:
+    from uwscene.pid import VehicleController, load_gains
+    out = {}
+    for vc in scenario.vehicles:
+        robot = robots[vc.name]
+        gains = load_gains(list(vc.gains), robot, diag) if vc.gains else None
+        out[vc.name] = VehicleController(robot, gains, allocation=vc.allocation, controller=vc.controller, diag=diag)
+    return out
+
+
+def _apply_command(cmd, controllers: dict, current: "CurrentModel", file: Path) -> None:
+    """Apply one timeline command (raises SceneError for names the robot lacks)."""
+    if isinstance(cmd, CurrentCommand):
+        current.set(cmd.current)
+        return
+    ctl = controllers.get(cmd.vehicle)
+    if ctl is None:
+        raise SceneError(file, cmd.line, f"vehicle '{cmd.vehicle}' is not controlled: add "
+                         f"<vehicle name='{cmd.vehicle}' gains=...> (controlled: {', '.join(controllers) or 'none'})")
+    line = cmd.line
+    if isinstance(cmd, BodyCommand):
+        if cmd.mode == "depth":
+            ctl.set_depth(cmd.values["z"], file, line)
+            return
+        if cmd.values:
+            keys = {"position": AXES, "velocity": VELOCITY_KEYS, "effort": EFFORT_KEYS}[cmd.mode]
+            ctl.set_body_setpoint(cmd.mode, {keys[AXES.index(a)]: v for a, v in cmd.values.items()}, file, line)
+        if cmd.hold:
+            ctl.set_body_mode(cmd.mode, cmd.hold, file, line)
+    elif isinstance(cmd, JointsCommand):
+        ctl.set_joint_setpoint(cmd.mode, cmd.values, file, line)
+    elif isinstance(cmd, ThrustersCommand):
+        ctl.set_thruster_efforts(cmd.values, file, line)
+    elif isinstance(cmd, GainsCommand):
+        ctl.set_gains(cmd.target, cmd.loop, cmd.p, cmd.i, cmd.d, file, line)
+
+
+def check_scenario(scenario: Scenario, robots: dict, diag: Diagnostics) -> None:
+    """Validate every timeline command against the robots by applying it, in order, to
+    throw-away controllers: a bad name fails before anything runs or is written."""
+    controllers = _build_controllers(scenario, robots, diag)
+    current = CurrentModel(scenario.current, scenario.seed)
+    for at in scenario.timeline:
+        for cmd in at.commands:
+            _apply_command(cmd, controllers, current, scenario.path)
+
+
+# --------------------------------------------------------------------------------------------
+# The simulation: physics + control + timeline + records
+# --------------------------------------------------------------------------------------------
+_DEFAULT_CAMERA_RATE = 10.0  # Hz, UWSim's VirtualCameraToROSImage default
+
+
+class Simulation:
+    """A running scenario (or a passive scene). Model vs state: the Scenario, Scene and RobotSpecs
+    are immutable; this object owns the DART world, the controllers and the open records.
+
+    `step()` advances one control tick (applying due timeline commands first, then the
+    controllers' update, then physics up to the next tick, writing log rows on the way).
+    Setpoints, modes and gains can also be set from Python between ticks, like the paper's
+    `main_control` node. Poses are in the scene frame; body velocities in the base-link frame.
+    """
+
+    def __init__(self, scenario: Scenario, scene, robots: dict, *, outdir: str | Path | None = None,
+                 current: tuple[float, float, float] | None = None, seed: int | None = None,
+                 frames: bool = False, mcap: bool = True, plots: bool = True, resolver=None,
+                 diag: Diagnostics | None = None, validated: bool = False):
+        from uwscene.physics_dart import PhysicsWorld
+
+        self.diag = diag if diag is not None else Diagnostics()
+        if seed is not None:
+            scenario = _replace(scenario, seed=int(seed))
+        if current is not None:
+            scenario = _replace(scenario, current=CurrentSpec(tuple(float(c) for c in current)))
+        if not validated:
+            check_scenario(scenario, robots, self.diag)
+        self.scenario, self.scene, self.robots = scenario, scene, robots
+        self.rate = scenario.physics_rate
+        self.world = PhysicsWorld(scene, robots, physics_rate=self.rate, diag=self.diag, resolver=resolver)
+        # live commands: warnings were reported by the validation pass, do not repeat them
+        self._quiet = Diagnostics()
+        self.controllers = _build_controllers(scenario, robots, self._quiet)
+        self.current = CurrentModel(scenario.current, scenario.seed)
+        self.world.set_current(self.current.value)
+        self.total_steps = max(1, round(scenario.duration * self.rate))
+        self._timeline = [(_step_of(a.time, self.rate), a) for a in scenario.timeline]
+        self._next_cmd = 0
+        self._ctl_index = 0
+        self._last_ctl_step: int | None = None
+        self._log_index = 0
+        self._next_log_step = 0
+        self.outputs: dict = {}
+        self.stop_requested = False
+        self.interrupted = False
+        self.error: str | None = None
+        self._closed = False
+        self._wall = 0.0
+        w2s = np.linalg.inv(self.world.world_from_scene)
+        self._scene_from_world = None if np.allclose(w2s, np.eye(4), atol=0.0) else w2s
+        self.entities = tuple(self.world.entities)
+        self._joint_map = {}
+        for name, ctl in self.controllers.items():
+            phys = tuple(self.world.entity_state(name).joint_names)
+            if phys != tuple(ctl.joint_names):
+                self._joint_map[name] = np.array([phys.index(j) for j in ctl.joint_names], dtype=int)
+        self.layouts = [self._layout(e) for e in self.entities]
+        self.outdir = Path(outdir) if outdir is not None else None
+        self.recorder = None
+        self._plots = plots
+        self._renderer = None
+        self._frame_writers: dict = {}
+        if self.outdir is not None:
+            from uwscene.record import Recorder
+            self.recorder = Recorder(self.outdir, self.layouts, mcap=mcap)
+            if frames:
+                self._open_frames(resolver)
+        self._t_start = _time.perf_counter()
+
+    # ---------------------------------------------------------------- construction helpers
+    @classmethod
+    def from_file(cls, path: str | Path, outdir: str | Path | None = None, *, duration: float | None = None,
+                  current=None, seed: int | None = None, frames: bool = False, data_paths=(),
+                  package_paths=(), strict: bool = False, diag: Diagnostics | None = None,
+                  resolver=None, **kw) -> "Simulation":
+        """Load a scenario (or a scene, run passively) and set the simulation up.
+
+        outdir: where log.csv / log.mcap / run.json / plots go (None: no records).
+        current: (3,) m/s world frame, replaces the scenario's. Raises SceneError on bad input.
+        """
+        from uwscene.resolve import Resolver
+        diag = diag if diag is not None else Diagnostics(strict=strict)
+        path = Path(path)
+        if resolver is None:
+            resolver = Resolver(path.parent, data_paths, package_paths)
+        scenario, scene, robots, res = load_run_inputs(path, resolver, diag, duration)
+        return cls(scenario, scene, robots, outdir=outdir, current=current, seed=seed, frames=frames,
+                   resolver=res, diag=diag, **kw)
+
+    def _layout(self, entity: str):
+        from uwscene.record import EntityLayout
+        robot = self.robots[entity]
+        ctl = self.controllers.get(entity)
+        st = self.world.entity_state(entity)
+        return EntityLayout(
+            name=entity, root_link=robot.root, controlled=ctl is not None,
+            thrusters=tuple(ctl.thruster_names) if ctl is not None else (),
+            joints=tuple(st.joint_names),
+            contact_links=tuple(lk.name for lk in robot.links if lk.collisions),
+            tf_edges=tuple((j.parent, j.child, j.type == "fixed") for j in robot.joints),
+            robot_description=robot.urdf_xml)
+
+    def _open_frames(self, resolver) -> None:
+        from uwscene.record import FrameWriter
+        from uwscene.render_osmesa import Renderer  # lazy: a run without --frames never imports GL
+        self._renderer = Renderer(self.scene, self.robots, resolver=resolver, seed=self.scenario.seed,
+                                  diag=self.diag)
+        self._cams = []
+        for v in self.scene.vehicles:
+            for cam in v.virtual_cameras:
+                rate = self._camera_rate(cam.name)
+                self._frame_writers[cam.name] = FrameWriter(self.outdir / "frames", cam.name, rate)
+                self._cams.append([cam.name, v.name, rate, 0])
+        if not self._cams:
+            self.diag.warn(self.scene.path, 0, "--frames: the scene has no virtualCamera: no frames written")
+
+    def _camera_rate(self, name: str) -> float:
+        for ri in getattr(self.scene, "ros_interfaces", ()):
+            if getattr(ri, "camera", None) == name and getattr(ri, "rate", None):
+                return float(ri.rate)
+        return _DEFAULT_CAMERA_RATE
+
+    # ---------------------------------------------------------------------------- state
+    @property
+    def time(self) -> float:
+        """Simulated time (s) of the current physics step."""
+        return self.world.steps / self.rate
+
+    @property
+    def steps(self) -> int:
+        return self.world.steps
+
+    @property
+    def done(self) -> bool:
+        return self.world.steps >= self.total_steps
+
+    def state(self, entity: str):
+        """EntityState of `entity` (physics_dart): scene-frame pose, body/world velocities, joints."""
+        return self.world.entity_state(entity)
+
+    def controller(self, vehicle: str):
+        try:
+            return self.controllers[vehicle]
+        except KeyError:
+            raise SceneError(self.scenario.path, 0, f"vehicle '{vehicle}' is not controlled "
+                             f"(controlled: {', '.join(self.controllers) or 'none'})") from None
+
+    # ------------------------------------------------------------------------- commands (API)
+    def set_current(self, x: float, y: float, z: float, tau: float | None = None,
+                    sigma: float | None = None) -> None:
+        """Water current (m/s, world frame); with tau and sigma a Gauss-Markov process around it."""
+        self.current.set(CurrentSpec((float(x), float(y), float(z)), tau, sigma))
+        self.world.set_current(self.current.value)
+
+    def set_body_setpoint(self, vehicle: str, mode: str, **values: float) -> None:
+        """mode position (x y z roll pitch yaw, scene frame), velocity (u v w p q r, body frame),
+        effort (fx fy fz tx ty tz, body frame) or depth (z)."""
+        if mode == "depth":
+            self.controller(vehicle).set_depth(values.get("z", values.get("depth")))
+        else:
+            self.controller(vehicle).set_body_setpoint(mode, values)
+
+    def set_body_mode(self, vehicle: str, mode: str, axes=None) -> None:
+        self.controller(vehicle).set_body_mode(mode, axes)
+
+    def set_joint_setpoint(self, vehicle: str, mode: str, values: dict) -> None:
+        self.controller(vehicle).set_joint_setpoint(mode, values)
+
+    def set_joint_mode(self, vehicle: str, mode: str, joints=None) -> None:
+        self.controller(vehicle).set_joint_mode(mode, joints)
+
+    def set_thruster_efforts(self, vehicle: str, values: dict) -> None:
+        self.controller(vehicle).set_thruster_efforts(values)
+
+    def set_gains(self, vehicle: str, name: str, loop: str = "position", p=None, i=None, d=None) -> None:
+        self.controller(vehicle).set_gains(name, loop, p, i, d)
+
+    # ------------------------------------------------------------------------------ the loop
+    def _control_tick(self) -> None:
+        s = self.world.steps
+        while self._next_cmd < len(self._timeline) and self._timeline[self._next_cmd][0] <= s:
+            for cmd in self._timeline[self._next_cmd][1].commands:
+                _apply_command(cmd, self.controllers, self.current, self.scenario.path)
+                if isinstance(cmd, CurrentCommand):
+                    self.world.set_current(self.current.value)
+            self._next_cmd += 1
+        dt = (s - self._last_ctl_step) / self.rate if self._last_ctl_step is not None \
+            else 1.0 / self.scenario.control_rate
+        self._last_ctl_step = s
+        if self.current.spec.tau is not None:
+            self.world.set_current(self.current.advance(dt))
+        world = self.world
+        for name, ctl in self.controllers.items():
+            st = world.entity_state(name)
+            q, qd = st.q, st.qd
+            jm = self._joint_map.get(name)
+            if jm is not None:
+                q, qd = q[jm], qd[jm]
+            out = ctl.update(dt, st.position, st.quaternion_xyzw, st.v_body, st.w_body, q, qd)
+            self.outputs[name] = out
+            world.set_body_wrench(name, out.body_wrench)
+            if len(out.joint_names):
+                world.set_joint_efforts(name, out.joint_effort_dict)
+            for link, f in out.link_forces.items():
+                world.set_link_force(name, link, f)
+        if self._renderer is not None:
+            self._render_due(s)
+
+    def _render_due(self, s: int) -> None:
+        poses = None
+        for cam in self._cams:
+            name, entity, rate, k = cam
+            if s < _step_of(k / rate, self.rate):
+                continue
+            if poses is None:
+                poses = self.world.link_poses()
+            t = s / self.rate
+            img = self._renderer.render(name, poses, time=t, current=tuple(self.current.value))
+            self._frame_writers[name].write(img)
+            if self.recorder is not None:
+                info = self._renderer.camera_info(name)
+                self.recorder.write_camera(f"/{entity}/{name}", t, img, np.asarray(info.K).ravel(),
+                                           np.asarray(info.P).ravel(), info.frame_id,
+                                           list(np.asarray(info.D).ravel()))
+            cam[3] = k + 1
+
+    def _sample(self):
+        from uwscene.record import EntitySample, Sample
+        world = self.world
+        poses = world.link_poses()
+        contacts = world.contact_counts()
+        s2w = self._scene_from_world
+        ents = []
+        for lay in self.layouts:
+            e = lay.name
+            st = world.entity_state(e)
+            lp = poses.get(e, {})
+            if s2w is not None:
+                lp = {k: s2w @ m for k, m in lp.items()}
+            cc = contacts.get(e, {})
+            es = EntitySample(st.position, st.quaternion_xyzw, st.rpy, st.v_world, st.w_world, st.v_body,
+                              st.w_body, st.q, st.qd, st.effort, st.effort_limit,
+                              [cc.get(lk, 0) for lk in lay.contact_links], lp)
+            out = self.outputs.get(e)
+            nan6 = np.full(6, np.nan)
+            if out is not None:
+                jm = self._joint_map.get(e)
+                jsp, jcmd = out.joint_setpoint, out.joint_efforts
+                if jm is not None:   # controller order -> physics (column) order
+                    inv = np.argsort(jm)
+                    jsp, jcmd = jsp[inv], jcmd[inv]
+                es.setpoint, es.error = out.position_setpoint, out.position_error
+                es.velocity_setpoint, es.body_command = out.velocity_setpoint, out.body_wrench
+                es.thruster_load, es.joint_setpoint, es.joint_command = out.thruster_load, jsp, jcmd
+            elif lay.controlled:
+                es.setpoint = es.error = es.velocity_setpoint = nan6
+                es.body_command = np.zeros(6)
+                es.thruster_load = np.zeros(len(lay.thrusters))
+            ents.append(es)
+        return Sample(world.steps / self.rate, self._log_index, ents, np.array(self.current.value, dtype=float))
+
+    def _log(self) -> None:
+        if self.recorder is not None:
+            self.recorder.write(self._sample())
+        self._log_index += 1
+        self._next_log_step = _step_of(self._log_index / self.scenario.log_rate, self.rate)
+
+    def step(self) -> bool:
+        """One control tick: due commands, controller update, physics to the next tick (log rows
+        on the way). Returns False once the duration is reached (nothing more to do)."""
+        if self.done:
+            return False
+        t0 = _time.perf_counter()
+        world = self.world
+        try:
+            self._control_tick()
+            if world.steps == self._next_log_step:
+                self._log()
+            self._ctl_index += 1
+            target = min(_step_of(self._ctl_index / self.scenario.control_rate, self.rate), self.total_steps)
+            while world.steps < target:
+                world.step(min(target, self._next_log_step) - world.steps)
+                if world.steps == self._next_log_step and world.steps < target:
+                    self._log()
+            if world.steps >= self.total_steps and world.steps == self._next_log_step:
+                self._log()   # the last row, when the end falls on a log tick
+        except SimulationError as e:
+            self.error = str(e)
+            raise
+        finally:
+            self._wall += _time.perf_counter() - t0
+        return not self.done
+
+    def run(self, progress: "Progress | None" = None) -> None:
+        """Step until the duration is reached or `stop_requested` is set (then `interrupted`)."""
+        while not self.done:
+            if self.stop_requested:
+                self.interrupted = True
+                break
+            self.step()
+            if progress is not None:
+                progress.update(self.time)
+
+    # ------------------------------------------------------------------------------ records
+    @property
+    def wall_time(self) -> float:
+        """Wall-clock time spent in step() (s)."""
+        return self._wall
+
+    def close(self) -> dict | None:
+        """Finish the records (CSV complete, MCAP finalized, frames encoded, run.json, plots);
+        release the world and the renderer. Safe twice. Returns run.json's content (or None)."""
+        if self._closed:
+            return None
+        self._closed = True
+        info = None
+        try:
+            if self.recorder is not None:
+                from uwscene.record import write_plots, write_run_json
+                self.recorder.close()
+                for fw in self._frame_writers.values():
+                    fw.close()
+                if self._plots and self.recorder.rows:
+                    write_plots(self.outdir / "log.csv", self.outdir / "plots", self.layouts,
+                                self.scenario.key_iterations)
+                extra = {"error": self.error} if self.error else None
+                info = write_run_json(
+                    self.outdir / "run.json", scene=str(self.scene.path),
+                    scenario=str(self.scenario.path) if self.scenario.path != self.scenario.scene else None,
+                    seed=self.scenario.seed, steps=self.world.steps, sim_time=self.time,
+                    wall_time=self._wall, interrupted=self.interrupted, warnings=self.diag.warnings, extra=extra)
+        finally:
+            if self._renderer is not None:
+                self._renderer.close()
+                self._renderer = None
+            close = getattr(self.world, "close", None)
+            if close is not None:
+                close()
+        return info
+
+    def __enter__(self) -> "Simulation":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+# --------------------------------------------------------------------------------------------
+# uwscene run
+# --------------------------------------------------------------------------------------------
+def _parse_current_arg(value) -> tuple[float, float, float] | None:
+    if value is None:
+        return None
+    if isinstance(value, str):
+        parts = value.split(",")
+        try:
+            vals = tuple(float(p) for p in parts)
+        except ValueError:
+            vals = ()
+        if len(vals) != 3 or not all(math.isfinite(v) for v in vals):
+            raise SceneError(None, 0, f"--current '{value}' is not X,Y,Z (three numbers, m/s, world frame)")
+        return vals
+    return tuple(float(v) for v in value)
+
+
+def _install(tmp: Path, outdir: Path) -> None:
+    """Replace OUTDIR as a whole by the finished temp dir (same file system: renames)."""
+    old = None
+    if outdir.exists() or outdir.is_symlink():
+        old = Path(tempfile.mkdtemp(prefix=f".{outdir.name}.old-", dir=outdir.parent))
+        os.rename(outdir, old / "x")
+    os.rename(tmp, outdir)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+class _StopOnSignal:
+    """SIGINT/SIGTERM set `sim.stop_requested`: the loop stops at the current tick, logs close."""
+
+    def __init__(self, sim: Simulation):
+        self.sim, self.old, self.signum = sim, {}, None
+
+    def _handler(self, signum, frame) -> None:
+        self.signum = signum
+        self.sim.stop_requested = True
+
+    def __enter__(self):
+        for s in (signal.SIGINT, signal.SIGTERM):
+            self.old[s] = signal.signal(s, self._handler)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for s, h in self.old.items():
+            signal.signal(s, h)
+
+
+def run_command(args, resolver=None, diag: Diagnostics | None = None) -> int:
+    """`uwscene run FILE [-o OUTDIR] [--duration S] [--current X,Y,Z] [--frames] [--seed N]`.
+
+    Exit 0 on success (OUTDIR replaced as a whole). Bad input raises SceneError before anything
+    is written (exit 2). On a SimulationError the records up to the failing step are finalized
+    and installed in OUTDIR with run.json "error", then the error propagates (exit 3). SIGINT or
+    SIGTERM: records finalized with run.json "interrupted": true, installed, exit 130.
+    """
+    diag = diag if diag is not None else Diagnostics(echo=True)
+    path = Path(getattr(args, "file", None) or getattr(args, "scene"))
+    outdir = Path(getattr(args, "output", None) or getattr(args, "outdir", None) or "out")
+    current = _parse_current_arg(getattr(args, "current", None))
+    seed = getattr(args, "seed", None)
+    if seed is not None and int(seed) < 0:
+        raise SceneError(None, 0, f"--seed {seed} must be >= 0")
+    scenario, scene, robots, res = load_run_inputs(path, resolver, diag, getattr(args, "duration", None))
+    outdir.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{outdir.name}.tmp-", dir=outdir.parent))
+    sim = None
+    try:
+        sim = Simulation(scenario, scene, robots, outdir=tmp, current=current, seed=seed,
+                         frames=bool(getattr(args, "frames", False)), resolver=res, diag=diag)
+        progress = Progress(scenario.duration)
+        try:
+            with _StopOnSignal(sim):
+                sim.run(progress)
+        finally:
+            progress.close(sim.time)
+            sim.close()
+    except SimulationError:
+        if sim is not None and sim.recorder is not None and (tmp / "run.json").exists():
+            _install(tmp, outdir)   # keep the log up to the failing step
+        else:
+            shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    _install(tmp, outdir)
+    if sim.interrupted:
+        print(f"uwscene run: interrupted at t={sim.time:.3f} s; records in {outdir}", file=sys.stderr)
+        return 130
+    return 0
