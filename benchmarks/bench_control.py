@@ -1,0 +1,118 @@
+"""Cost of one control tick (body pose PID + arm joint PIDs + allocation) of the g500 with its arm.
+
+ours: `VehicleController.update` (scalar rotations, per-channel scalar PIDs, one allocation matmul).
+baseline: the same control law written the obvious numpy/scipy way (scipy Rotation for the pose
+error, vectorised numpy PID over all channels), as one would write it without measuring.
+Prints medians of several repeats; last line `bench_control: ...`.
+Goal (issue 5): the control tick at 100 Hz adds little to a 1 kHz physics step: <= 30 us a tick.
+"""
+from __future__ import annotations
+
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from uwscene.errors import Diagnostics  # noqa: E402
+from uwscene.pid import VehicleController, load_gains  # noqa: E402
+
+TICKS = 2000
+REPEATS = 7
+
+
+def load_vehicle():
+    from uwscene.resolve import Resolver
+    from uwscene.robot import load_robot
+    for name in ("g500_arm.xacro", "g500.xacro"):
+        path = REPO / "robots" / "g500" / name
+        if path.exists():
+            return load_robot(path, Resolver(path.parent), Diagnostics())
+    raise SystemExit("robots/g500 is missing")
+
+
+class NaiveController:
+    """Baseline: same law, scipy Rotation + vectorised numpy PID (parallel position mode)."""
+
+    def __init__(self, ctrl: VehicleController):
+        al = ctrl.allocator
+        self.rows = al.rows
+        self.pinv = al._pinv6
+        self.T = al.T_raw
+        self.umax_thr = al.umax
+        chans = ctrl._body + ctrl._joints
+        self.kp = np.array([c.pos[0] if c.pos else 0.0 for c in chans])
+        self.ki = np.array([c.pos[1] if c.pos else 0.0 for c in chans])
+        self.kd = np.array([c.pos[2] if c.pos else 0.0 for c in chans])
+        self.umax = np.array([c.umax for c in chans])
+        self.integral = np.zeros(len(chans))
+        self.sp_pose = np.array([1.0, 2.0, -3.0, 0.0, 0.1, 0.5])
+        self.sp_q = np.array([0.2] * len(ctrl._joints))
+        self.nb = len(ctrl._body)
+
+    def update(self, dt, position, quat, v_body, w_body, q, qd):
+        R = Rotation.from_quat(quat)
+        roll = R.as_euler("ZYX")[2]
+        Rd = Rotation.from_euler("ZYX", [self.sp_pose[5], self.sp_pose[4], roll])
+        e_lin = R.inv().apply(self.sp_pose[:3] - position)
+        e_ang = (R.inv() * Rd).as_rotvec()
+        e6 = np.concatenate([e_lin, e_ang])
+        v6 = np.concatenate([v_body, w_body])
+        e = np.concatenate([e6[self.rows], self.sp_q - q])
+        v = np.concatenate([v6[self.rows], qd])
+        y = self.kp * e + self.integral - self.kd * v
+        free = ~(((y > self.umax) & (e > 0)) | ((y < -self.umax) & (e < 0)))
+        self.integral = np.where(free, np.clip(self.integral + self.ki * e * dt, -self.umax, self.umax),
+                                 self.integral)
+        out = np.clip(self.kp * e + self.integral - self.kd * v, -self.umax, self.umax)
+        w = np.zeros(6)
+        w[self.rows] = out[:self.nb]
+        u = self.pinv @ w
+        ratio = np.max(np.abs(u) / self.umax_thr)
+        if ratio > 1:
+            u = u / ratio
+        return self.T @ u, out[self.nb:], 100 * u / self.umax_thr
+
+
+def time_ticks(fn, args) -> float:
+    t0 = time.perf_counter()
+    for _ in range(TICKS):
+        fn(*args)
+    return (time.perf_counter() - t0) / TICKS * 1e6
+
+
+def main() -> None:
+    robot = load_vehicle()
+    gain_files = [REPO / "robots" / "g500" / "body.yaml"]
+    if (REPO / "robots" / "arm" / "joints.yaml").exists() and robot.movable_joints:
+        gain_files.append(REPO / "robots" / "arm" / "joints.yaml")
+    gains = load_gains(gain_files, robot, Diagnostics())
+    ctrl = VehicleController(robot, gains, diag=Diagnostics())
+    ctrl.set_body_setpoint("position", {"x": 1.0, "y": 2.0, "z": -3.0, "pitch": 0.1, "yaw": 0.5})
+    joints = [j.name for j in robot.movable_joints if ctrl._joint_by_name[j.name].pos]
+    if joints:
+        ctrl.set_joint_setpoint("position", {j: 0.2 for j in joints})
+    naive = NaiveController(ctrl)
+    nj = len(ctrl.joint_names)
+    args = (0.01, np.array([0.9, 2.1, -2.9]), np.array(Rotation.from_euler("ZYX", [0.45, 0.05, 0.1]).as_quat()),
+            np.array([0.1, 0.0, -0.05]), np.array([0.0, 0.01, 0.02]), np.full(nj, 0.1), np.zeros(nj))
+    ours, base = [], []
+    for _ in range(REPEATS):
+        ours.append(time_ticks(ctrl.update, args))
+        base.append(time_ticks(naive.update, args))
+    us, ub = statistics.median(ours), statistics.median(base)
+    per_phys = us / 10.0     # 100 Hz control over a 1 kHz physics step
+    print(f"robot {robot.name}: {len(ctrl.body_axes)} body axes, {nj} joints, {ctrl.allocator.n} thrusters")
+    print(f"ours     {us:8.1f} us/tick (median of {REPEATS} x {TICKS})")
+    print(f"baseline {ub:8.1f} us/tick (scipy Rotation + numpy vector PID)")
+    print(f"bench_control: tick_us={us:.1f} baseline_us={ub:.1f} speedup={ub / us:.2f} "
+          f"per_physics_step_us={per_phys:.2f}")
+
+
+if __name__ == "__main__":
+    main()
