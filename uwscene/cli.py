@@ -1,0 +1,159 @@
+"""The `uwscene` command line: check, sync, run, render (design.md "Command line").
+
+Exit codes: 0 ok; 2 bad input (usage, scene, scenario, URDF, gains); 3 simulation failure;
+130 interrupted. Errors are ONE stderr line; warnings `FILE:LINE: warning: ...` as they come.
+Subcommands other than `check` live in other modules and are imported only when used, so
+`uwscene check` stays light (no dartpy, OpenGL, yourdfpy or trimesh).
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from pathlib import Path
+from typing import Sequence
+
+from .errors import Diagnostics, SceneError, SimulationError
+
+# subcommand -> (module, function) called as function(args, resolver, diag) -> int
+_DISPATCH = {
+    "check": ("uwscene.cli", "check_command"),
+    "sync": ("uwscene.sync", "sync_command"),
+    "run": ("uwscene.scenario", "run_command"),
+    "render": ("uwscene.render_osmesa", "render_command"),
+}
+
+
+class _UsageError(Exception):
+    pass
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports a usage error as one line (exit 2) instead of usage + message."""
+
+    def error(self, message: str):
+        raise _UsageError(f"{self.prog}: error: {message} (see '{self.prog} --help')")
+
+
+def _vec3(text: str) -> tuple[float, float, float]:
+    import math
+    try:
+        v = tuple(float(x) for x in text.split(","))
+    except ValueError:
+        v = ()
+    if len(v) != 3 or not all(math.isfinite(x) for x in v):
+        raise argparse.ArgumentTypeError(f"'{text}' is not X,Y,Z (three finite numbers, m/s)")
+    return v  # type: ignore[return-value]
+
+
+def _positive(kind):
+    def conv(text: str):
+        try:
+            v = kind(text)
+        except ValueError:
+            v = None
+        if v is None or not v > 0 or v != v:
+            raise argparse.ArgumentTypeError(f"'{text}' is not a positive {kind.__name__}")
+        return v
+    conv.__name__ = kind.__name__
+    return conv
+
+
+def build_parser() -> argparse.ArgumentParser:
+    common = _Parser(add_help=False)
+    common.add_argument("--data-path", action="append", default=[], metavar="DIR", type=Path,
+                        help="extra data folder (repeatable); a UWSim root resolves data/scenes/...")
+    common.add_argument("--package-path", action="append", default=[], metavar="DIR", type=Path,
+                        help="ROS package root for package:// and $(find) (repeatable; "
+                             "ROS_PACKAGE_PATH is searched after these)")
+    common.add_argument("--strict", action="store_true", help="warnings become errors")
+
+    p = _Parser(prog="uwscene", description="Dynamic simulation of underwater "
+                "vehicle-manipulators from UWSim scene files.")
+    from . import __version__
+    p.add_argument("--version", action="version", version=f"uwscene {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+
+    c = sub.add_parser("check", parents=[common], help="validate a scene and the robots it names")
+    c.add_argument("scene", type=Path, metavar="SCENE")
+
+    s = sub.add_parser("sync", parents=[common], help="write URDFs, spawn list, launch and world files")
+    s.add_argument("scene", type=Path, metavar="SCENE|LAUNCH")
+    s.add_argument("-o", "--output", type=Path, required=True, metavar="OUTDIR")
+
+    r = sub.add_parser("run", parents=[common], help="simulate a scenario (or a scene, passively)")
+    r.add_argument("file", type=Path, metavar="FILE")
+    r.add_argument("-o", "--output", type=Path, default=Path("out"), metavar="OUTDIR")
+    r.add_argument("--duration", type=_positive(float), default=None, metavar="S",
+                   help="seconds (default: the scenario's duration, 10 s for a scene)")
+    r.add_argument("--current", type=_vec3, default=None, metavar="X,Y,Z",
+                   help="water current, world frame, m/s")
+    r.add_argument("--frames", action="store_true", help="render camera frames (PNG + MP4)")
+    r.add_argument("--seed", type=int, default=None, metavar="N")
+
+    d = sub.add_parser("render", parents=[common], help="render one camera image")
+    d.add_argument("scene", type=Path, metavar="SCENE")
+    d.add_argument("--camera", required=True, metavar="NAME",
+                   help="a virtualCamera name, or 'main' for the scene's <camera>")
+    d.add_argument("-o", "--output", type=Path, required=True, metavar="IMAGE.png")
+    d.add_argument("--depth", type=Path, default=None, metavar="DEPTH.npy")
+    d.add_argument("--width", type=_positive(int), default=None, metavar="W")
+    d.add_argument("--height", type=_positive(int), default=None, metavar="H")
+    return p
+
+
+def make_resolver(args: argparse.Namespace):
+    """The Resolver for the command's input file (its folder first, then the flags)."""
+    from .resolve import Resolver
+    target = getattr(args, "scene", None) or getattr(args, "file", None)
+    scene_dir = Path(target).resolve().parent if target is not None else Path.cwd()
+    return Resolver(scene_dir, data_paths=args.data_path, package_paths=args.package_path)
+
+
+def check_command(args: argparse.Namespace, resolver, diag: Diagnostics) -> int:
+    """`uwscene check SCENE`: parse, load the robots, check joints and references."""
+    from .scene import check_scene
+    scene, robots = check_scene(args.scene, resolver, diag)
+    skipped = [v.name for v in scene.vehicles if v.name not in robots]
+    note = f", robots not checked: {skipped}" if skipped else ""
+    print(f"{args.scene}: ok ({len(scene.vehicles)} vehicles, {len(scene.objects)} objects, "
+          f"{len(scene.ros_interfaces)} ROS interfaces, {len(diag.warnings)} warnings{note})")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; returns the exit code (the console script and `python -m uwscene` exit with it)."""
+    try:
+        args = build_parser().parse_args(argv)
+    except _UsageError as e:
+        print(str(e), file=sys.stderr)
+        return 2
+    diag = Diagnostics(strict=args.strict, echo=True)
+    try:
+        module, func = _DISPATCH[args.command]
+        try:
+            command = getattr(importlib.import_module(module), func)
+        except (ImportError, AttributeError) as e:
+            print(f"uwscene: error: '{args.command}' is not available in this build ({e})",
+                  file=sys.stderr)
+            return 2
+        return int(command(args, make_resolver(args), diag) or 0)
+    except SceneError as e:
+        print(str(e), file=sys.stderr)
+        return 2
+    except SimulationError as e:
+        print(str(e), file=sys.stderr)
+        return 3
+    except KeyboardInterrupt:
+        print("uwscene: interrupted", file=sys.stderr)
+        return 130
+
+
+def console_main() -> None:
+    """Console-script wrapper: exits the process with main()'s code."""
+    sys.exit(main())
+
+
+if __name__ == "__main__":
+    console_main()
