@@ -280,10 +280,9 @@ def object_sdf(obj, mesh: Path, diag, scene_file) -> bytes:
         ine = _sub(link, "inertial")
         _sub(ine, "mass", fmt_float(phys.mass))
         it = _sub(ine, "inertia")
-        for tag, v in zip(("ixx", "iyy", "izz"), phys.inertia):
+        ixx, iyy, izz = phys.inertia
+        for tag, v in (("ixx", ixx), ("ixy", 0), ("ixz", 0), ("iyy", iyy), ("iyz", 0), ("izz", izz)):
             _sub(it, tag, fmt_float(_num(v)))
-        for tag in ("ixy", "ixz", "iyz"):
-            _sub(it, tag, "0")
         if phys.is_kinematic:
             _sub(link, "kinematic", "true")
     scale = np.asarray(obj.scale, dtype=float)

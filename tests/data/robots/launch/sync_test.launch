@@ -1,6 +1,6 @@
 <?xml version="1.0"?>
 <!-- A UWSim launch file as freefloating's script reads it: the uwsim node inside an active group,
-     --dataPath and --configfile built from $(arg ...) with defaults. -->
+     the dataPath and configfile arguments built from $(arg ...) with defaults. -->
 <launch>
   <arg name="parse" default="false"/>
   <arg name="scene" default="scenes/sync_test.xml"/>
