@@ -31,7 +31,7 @@ bench: setup
 	@for b in benchmarks/bench_*.py; do echo "== $$b"; $(VPY) $$b || exit 1; done
 
 golden: setup
-	$(VPY) -m uwscene.golden
+	$(VPY) -m pytest tests/test_render.py --regen-golden -q
 
 clean:
 	rm -rf $(VENV) out .pytest_cache

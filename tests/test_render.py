@@ -1,0 +1,394 @@
+"""uwscene.render_osmesa: a real OSMesa context, analytic checks, golden images, camera poses."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from uwscene.errors import SceneError
+from uwscene.render_osmesa import Renderer, look_at, render_command
+from uwscene.robot import Geometry, LinkSpec, Material, Origin, RobotSpec
+from uwscene.scene import (CameraParameters, Fog, OceanState, Scene, SimParams, Vehicle, VirtualCamera,
+                           VirtualRangeImage, urdf_rotation)
+from uwscene.water import WaterModel, clip_z, shade, to_uint8
+
+from golden.scenes import CLEAR, TURBID, golden_world
+
+GOLDEN = Path(__file__).parent / "golden"
+REFERENCE = Path(__file__).parents[2] / "shared" / "reference"
+TOL_SHADER_LEVELS = 2          # shader vs water.py, uint8 levels per channel
+TOL_DEPTH_M = 0.001
+TOL_POSE = 1e-9
+TOL_PROJECT_PX = 0.75          # centroid of a rendered sphere vs K-projection of its centre
+GOLDEN_MEAN_ABS = 2.0
+GOLDEN_P99 = 10.0
+GREY = (0.5, 0.5, 0.5, 1.0)
+EYE_Z = -10.0
+
+
+def _plate(size=60.0, rgba=GREY) -> RobotSpec:
+    g = Geometry("box", size=(size, size, 0.01), material=Material("m", rgba))
+    return RobotSpec("plate", (LinkSpec("plate", visuals=(g,)),), (), root="plate", base_link="plate")
+
+
+def _carrier() -> RobotSpec:
+    return RobotSpec("carrier", (LinkSpec("base"),), (), root="base", base_link="base")
+
+
+def _flat_world(distance: float, ocean=OceanState(), std=0.0, res=(160, 120), cams=None,
+                ranges=(), plate_size=60.0):
+    """A camera 10 m deep looking straight down (-Z) at a grey plate `distance` m below it."""
+    cams = cams or (VirtualCamera("cam", "base", resw=res[0], resh=res[1], std=std),)
+    plate_top = EYE_Z - distance
+    sc = Scene(path=Path("flat.xml"), ocean=ocean, sim=SimParams(), vehicles=(
+        Vehicle("target", "t.urdf", position=(0.0, 0.0, plate_top - 0.005)),
+        Vehicle("rov", "r.urdf", position=(0.0, 0.0, EYE_Z), virtual_cameras=tuple(cams),
+                range_images=tuple(ranges))))
+    return sc, {"target": _plate(plate_size), "rov": _carrier()}
+
+
+def _expected_flat(r: Renderer, cam: str, distance: float, albedo=GREY[:3]) -> np.ndarray:
+    """water.py's colour at every pixel centre of a down-looking camera over the flat plate."""
+    info = r.camera_info(cam)
+    P, pose = r.projection(cam), r.camera_pose(cam)
+    w, h = info.width, info.height
+    jj, ii = np.meshgrid(np.arange(w), np.arange(h))
+    xn = (jj + 0.5) / w * 2 - 1
+    yn = 1 - (ii + 0.5) / h * 2          # row 0 is the top of the image
+    d_eye = np.stack([xn / P[0, 0], yn / P[1, 1], -np.ones_like(xn)], -1).reshape(-1, 3)
+    d_world = d_eye @ pose[:3, :3].T
+    eye = pose[:3, 3]
+    t = (EYE_Z - distance - eye[2]) / d_world[:, 2]
+    pts = eye + t[:, None] * d_world
+    zc = clip_z(-t, P)                   # eye-space z of the hit is -t (the ray has z_eye = -1)
+    normals = np.tile([0.0, 0.0, 1.0], (len(pts), 1))
+    return to_uint8(shade(np.array(albedo), normals, pts, eye, zc, r.water)).reshape(h, w, 3)
+
+
+# ----------------------------------------------------------------------------- analytic
+@pytest.mark.parametrize("model", ["uwsim", "jerlov"])
+def test_shader_matches_water_py(model):
+    sc, robots = _flat_world(4.0)
+    with Renderer(sc, robots, particles=False, water_model=model) as r:
+        img = r.render("cam").astype(int)
+        ref = _expected_flat(r, "cam", 4.0).astype(int)
+    diff = np.abs(img - ref)
+    assert diff.max() <= TOL_SHADER_LEVELS, f"max diff {diff.max()} levels"
+
+
+def test_grey_target_2m_vs_10m():
+    water = np.array(OceanState().fog.color) * 255
+    centre = {}
+    for d in (2.0, 10.0):
+        sc, robots = _flat_world(d)
+        with Renderer(sc, robots, particles=False) as r:
+            centre[d] = r.render("cam")[60, 80].astype(float)
+    assert np.linalg.norm(centre[10.0] - water) < np.linalg.norm(centre[2.0] - water)
+    # without fog, which is grey, the per-channel extinction shows: red fades faster than blue
+    ocean = OceanState(fog=Fog(0.0, OceanState().fog.color))
+    for d in (2.0, 10.0):
+        sc, robots = _flat_world(d, ocean=ocean)
+        with Renderer(sc, robots, particles=False) as r:
+            centre[d] = r.render("cam")[60, 80].astype(float)
+    assert centre[10.0][0] / centre[2.0][0] < centre[10.0][2] / centre[2.0][2]
+
+
+def test_depth_exact_and_inf():
+    d = 3.7
+    sc, robots = _flat_world(d, plate_size=1.0)   # a 1 m plate: the image corners see nothing
+    with Renderer(sc, robots) as r:
+        depth = r.render_depth("cam")
+        assert depth.dtype == np.float32 and depth.shape == (120, 160)
+        assert abs(float(depth[60, 80]) - d) <= TOL_DEPTH_M
+        assert abs(float(depth[59, 79]) - d) <= TOL_DEPTH_M
+        assert np.isinf(depth[0, 0]) and np.isinf(depth[-1, -1])
+
+
+def test_noise_in_shader_seeded():
+    sc, robots = _flat_world(4.0, std=0.05)
+    with Renderer(sc, robots, particles=False, seed=3) as r:
+        a = r.render("cam", time=0.0).astype(float)
+        a2 = r.render("cam", time=0.0).astype(float)
+        b = r.render("cam", time=0.1).astype(float)
+    sc0, _ = _flat_world(4.0, std=0.0)
+    with Renderer(sc0, robots, particles=False) as r0:
+        clean = r0.render("cam").astype(float)
+    n = a - clean
+    assert np.array_equal(a, a2)                       # same seed and time: same image
+    assert np.abs(a - b).mean() > 1.0                  # the next frame gets fresh noise
+    assert abs(n.mean()) < 0.3
+    assert abs(n.std() / (0.05 * 255) - 1.0) < 0.1     # std in [0,1] units, 8-bit quantised
+
+
+def test_grayscale_camera():
+    cams = (VirtualCamera("rgb", "base", std=0.0), VirtualCamera("mono", "base", std=0.0, grayscale=1))
+    sc, robots = _flat_world(4.0, cams=cams)
+    with Renderer(sc, robots, particles=False) as r:
+        rgb = r.render("rgb").astype(float)
+        mono = r.render("mono")
+    assert mono.shape == (120, 160) and mono.dtype == np.uint8
+    lum = rgb @ np.array([0.299, 0.587, 0.114])
+    assert np.abs(mono - lum).max() <= 1.5
+
+
+def test_particles_drift_and_depth_exclusion():
+    ranges = (VirtualRangeImage("with", "base", underwater_particles=True),
+              VirtualRangeImage("without", "base"))
+    sc, robots = _flat_world(50.0, ranges=ranges, plate_size=0.1)   # open water
+    with Renderer(sc, robots, particles=True, seed=1) as r:
+        a = r.render("cam", time=0.0, current=(0.2, 0.0, 0.0)).copy()
+        b = r.render("cam", time=5.0, current=(0.2, 0.0, 0.0)).copy()
+        assert np.abs(a.astype(int) - b.astype(int)).sum() > 0
+        assert np.isfinite(r.render_depth("with")).sum() > 0
+        assert np.isfinite(r.render_depth("without")).sum() == 0
+        assert np.isfinite(r.render_depth("cam")).sum() == 0   # colour cameras' depth: no silt
+    with Renderer(sc, robots, particles=False) as r:
+        off = r.render("cam")
+        bg = np.round(np.array(OceanState().fog.color) * 255)
+        assert np.abs(off.astype(float) - bg).max() <= 1   # background = fog colour
+        assert np.abs(a.astype(float) - bg).max() > 20     # silt is visible
+
+
+def test_camera_info_and_projection():
+    p = CameraParameters(fx=200.0, fy=210.0, x0=70.0, y0=50.0, f=100.0, n=0.1, k=0.0)
+    cams = (VirtualCamera("fov", "base", resw=160, resh=120, fovy=50.0, baseline=0.12, frame_id="cf", std=0.0),
+            VirtualCamera("par", "base", resw=160, resh=120, parameters=p, std=0.0))
+    sc, robots = _flat_world(4.0, cams=cams)
+    with Renderer(sc, robots, particles=False) as r:
+        ci = r.camera_info("fov")
+        f = 60.0 / math.tan(math.radians(25.0))
+        assert np.allclose(ci.K, [[f, 0, 80], [0, f, 60], [0, 0, 1]])
+        assert np.allclose(ci.P[:, 3], [-f * 0.12, 0, 0]) and ci.frame_id == "cf"
+        assert np.allclose(ci.D, 0) and ci.D.shape == (4,)
+        cp = r.camera_info("par")
+        assert np.allclose(cp.K, [[200, 0, 70], [0, 210, 120 - 50], [0, 0, 1]])
+        assert cp.frame_id == "par"
+        with pytest.raises(SceneError, match="valid: fov, par"):
+            r.camera_info("nope")
+
+
+def test_pixel_projection_matches_camera_info():
+    """A small sphere rendered off-axis lands where K projects its centre in the optical frame."""
+    p = CameraParameters(fx=150.0, fy=150.0, x0=90.0, y0=50.0, f=100.0, n=0.1, k=0.0)
+    cams = (VirtualCamera("par", "base", resw=160, resh=120, parameters=p, std=0.0,
+                          orientation=(0.2, -0.1, 0.4)),
+            VirtualCamera("fov", "base", resw=160, resh=120, std=0.0))
+    ball = RobotSpec("ball", (LinkSpec("b", visuals=(Geometry("sphere", radius=0.05,
+                     material=Material("w", (1, 1, 1, 1))),)),), (), root="b", base_link="b")
+    sc = Scene(path=Path("p.xml"), ocean=OceanState(fog=Fog(0.0, (0, 0, 0)), color=(0, 0, 0)),
+               vehicles=(Vehicle("ball", "b.urdf"), Vehicle("rov", "r.urdf", virtual_cameras=cams)))
+    with Renderer(sc, {"ball": ball, "rov": _carrier()}, particles=False) as r:
+        for name in ("par", "fov"):
+            cam_world = r.camera_pose(name, {"rov": {"base": np.eye(4)}, "ball": {"b": np.eye(4)}})
+            optical = cam_world @ np.diag([1.0, -1.0, -1.0, 1.0])         # Rx(pi)
+            centre_world = cam_world[:3, 3] + cam_world[:3, :3] @ np.array([0.3, -0.2, -3.0])
+            pose = np.eye(4)
+            pose[:3, 3] = centre_world
+            img = r.render(name, {"rov": {"base": np.eye(4)}, "ball": {"b": pose}}).astype(float)
+            pc = np.linalg.inv(optical) @ np.append(centre_world, 1.0)
+            uvw = r.camera_info(name).K @ pc[:3]
+            u, v = uvw[:2] / uvw[2]
+            mask = img.sum(-1) > 30
+            ys, xs = np.nonzero(mask)
+            assert mask.sum() > 5
+            assert abs(xs.mean() + 0.5 - u) < TOL_PROJECT_PX and abs(ys.mean() + 0.5 - v) < TOL_PROJECT_PX
+
+
+def test_mesh_formats_and_buffer_cache(tmp_path):
+    import trimesh
+    box = trimesh.creation.box(extents=(1.0, 0.6, 0.4))
+    paths = []
+    for ext in ("obj", "stl", "ply", "glb", "dae"):
+        pth = tmp_path / f"box.{ext}"
+        box.export(pth)
+        paths.append(pth)
+    imgs = []
+    for pth in paths:
+        g = Geometry("mesh", filename=str(pth), scale=(1.0, 1.0, 2.0), material=Material("r", (0.9, 0.2, 0.1, 1)))
+        # the same mesh on two links: one GPU buffer (cache keyed by mesh content)
+        spec = RobotSpec("m", (LinkSpec("a", visuals=(g,)), LinkSpec("b", visuals=(g,))), (),
+                         root="a", base_link="a")
+        sc, robots = _flat_world(50.0, plate_size=0.01)
+        sc = Scene(path=sc.path, vehicles=sc.vehicles + (Vehicle("m", "m.urdf"),))
+        robots["m"] = spec
+        poses = {"rov": {"base": np.eye(4)}, "m": {"a": _at(0.0, 0.0, -4.0), "b": _at(1.5, 0.0, -4.0)},
+                 "target": {"plate": _at(0, 0, -100.0)}}
+        poses["rov"]["base"][2, 3] = 0.0
+        with Renderer(sc, robots, particles=False) as r:
+            assert not r.diag.warnings, r.diag.warnings
+            n_meshes = len(r._meshes)
+            imgs.append(r.render("cam", poses).astype(float))
+        assert n_meshes == 2   # plate + box (shared by both links), whatever the file format
+    covered = [(im[..., 0] - im[..., 2] > 40).sum() for im in imgs]
+    assert min(covered) > 300
+    for im in imgs[1:]:
+        assert np.abs(im - imgs[0]).mean() < 1.0
+
+
+def _at(x, y, z) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, 3] = (x, y, z)
+    return m
+
+
+def test_texture_orientation(tmp_path):
+    import trimesh
+    from PIL import Image
+    tex = np.zeros((64, 64, 3), np.uint8)
+    tex[:32, :, 0] = 255          # top rows red
+    tex[32:, :, 2] = 255          # bottom rows blue
+    plane = trimesh.Trimesh(vertices=[[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]],
+                            faces=[[0, 1, 2], [0, 2, 3]], process=False)
+    plane.visual = trimesh.visual.TextureVisuals(uv=[[0, 0], [1, 0], [1, 1], [0, 1]],
+                                                 image=Image.fromarray(tex))
+    pth = tmp_path / "tex.glb"
+    plane.export(pth)
+    spec = RobotSpec("t", (LinkSpec("t", visuals=(Geometry("mesh", filename=str(pth)),)),), (), root="t", base_link="t")
+    sc = Scene(path=Path("t.xml"), ocean=OceanState(fog=Fog(0.0, (0, 0, 0)), color=(0, 0, 0)),
+               vehicles=(Vehicle("t", "t.urdf", position=(0, 0, -2.0)),
+                         Vehicle("rov", "r.urdf", virtual_cameras=(VirtualCamera("cam", "base", std=0.0),))))
+    with Renderer(sc, {"t": spec, "rov": _carrier()}, particles=False) as r:
+        img = r.render("cam").astype(float)
+    top, bottom = img[50, 80], img[70, 80]
+    assert top[0] > 3 * top[2] and bottom[2] > 3 * bottom[0]
+
+
+def test_close_twice_and_errors():
+    sc, robots = _flat_world(4.0)
+    r = Renderer(sc, robots)
+    assert r.camera_names == ("cam",)
+    r.close()
+    r.close()
+    with pytest.raises(RuntimeError, match="closed"):
+        r.render("cam")
+    with pytest.raises(SceneError, match="water model"):
+        Renderer(sc, robots, water_model="murky")
+
+
+def test_missing_camera_link_and_mesh_warn():
+    cams = (VirtualCamera("ghost", "no_such_link"),)
+    sc, robots = _flat_world(4.0, cams=cams)
+    robots["target"] = RobotSpec("plate", (LinkSpec("plate", visuals=(Geometry("mesh", filename="/nope/x.osg"),)),),
+                                 (), root="plate", base_link="plate")
+    with Renderer(sc, robots) as r:
+        assert r.camera_names == ()
+        text = " ".join(r.diag.warnings)
+        assert "no_such_link" in text and "x.osg" in text
+
+
+# ----------------------------------------------------------------------------- camera pose
+def test_reference_eye_in_hand_pose():
+    scene_path = REFERENCE / "freefloating" / "scenes" / "g500arm5e_bbox.xml"
+    if not scene_path.is_file():
+        pytest.skip("../shared/reference is absent")
+    from uwscene.errors import Diagnostics
+    from uwscene.resolve import Resolver
+    from uwscene.robot import load_robot
+    from uwscene.scene import parse_scene
+    diag = Diagnostics()
+    resolver = Resolver(scene_path.parent, data_paths=(REFERENCE / "freefloating",))
+    scene = parse_scene(scene_path, resolver, diag)
+    robots = {v.name: load_robot(v.path, resolver, diag) for v in scene.vehicles}
+    with Renderer(scene, robots, particles=False, diag=diag) as r:
+        pose = r.camera_pose("eye_in_hand")
+    # by hand, UWSim's conventions: base_link = vehicle frame, R = Rx(r) Ry(p) Rz(y) = Rx(3.1415),
+    # camera at (-0.5, 1, -0.2) in base_link with identity orientation; no simParams offsets
+    c, s = math.cos(3.1415), math.sin(3.1415)
+    rx = np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+    pos = np.array([3.0, 6.5, -10.0]) + rx @ np.array([-0.5, 1.0, -0.2])
+    assert np.allclose(pose[:3, 3], pos, atol=TOL_POSE)
+    assert np.allclose(pose[:3, :3], rx, atol=TOL_POSE)
+    assert np.allclose(pos, [2.5, 6.5 + c + 0.2 * s, -10.0 + s - 0.2 * c], atol=TOL_POSE)
+
+
+def test_main_camera_look_at():
+    sc, robots = golden_world_cached()
+    m = look_at(sc.camera.position, sc.camera.look_at)
+    fwd = np.asarray(sc.camera.look_at) - np.asarray(sc.camera.position)
+    assert np.allclose(-m[:3, 2], fwd / np.linalg.norm(fwd))
+    assert m[2, 1] > 0           # image up has a world +Z component
+    assert np.allclose(m[:3, :3].T @ m[:3, :3], np.eye(3))
+
+
+_GOLDEN_WORLD = {}
+
+
+def golden_world_cached(ocean=OceanState()):
+    import tempfile
+    key = repr(ocean)
+    if key not in _GOLDEN_WORLD:
+        _GOLDEN_WORLD[key] = golden_world(Path(tempfile.mkdtemp(prefix="uwscene-golden-")), ocean)
+    return _GOLDEN_WORLD[key]
+
+
+# ----------------------------------------------------------------------------- golden images
+GOLDEN_CASES = {
+    "eye_in_hand_box": (OceanState(), "eye_in_hand"),
+    "main_vehicle": (OceanState(), "main"),
+    "clear_eye_in_hand": (CLEAR, "eye_in_hand"),
+    "turbid_eye_in_hand": (TURBID, "eye_in_hand"),
+}
+
+
+def _compare_golden(name: str, img: np.ndarray, regen: bool) -> None:
+    import cv2
+    path = GOLDEN / f"{name}.png"
+    bgr = img if img.ndim == 2 else cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
+    if regen:
+        cv2.imwrite(str(path), bgr)
+        return
+    if not path.is_file():
+        pytest.fail(f"golden image {path.name} missing: run 'make golden'")
+    gold = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    diff = np.abs(gold.astype(int) - bgr.astype(int))
+    mean, p99 = diff.mean(), np.percentile(diff, 99)
+    if mean > GOLDEN_MEAN_ABS or p99 > GOLDEN_P99:
+        cv2.imwrite(str(path.with_name(f"{name}.diff.png")), np.clip(diff * 8, 0, 255).astype(np.uint8))
+        cv2.imwrite(str(path.with_name(f"{name}.actual.png")), bgr)
+        pytest.fail(f"{name}: mean abs diff {mean:.2f} (<= {GOLDEN_MEAN_ABS}), "
+                    f"99th percentile {p99:.1f} (<= {GOLDEN_P99}); diff image written next to the golden")
+
+
+@pytest.mark.parametrize("case", list(GOLDEN_CASES))
+def test_golden(case, request):
+    ocean, camera = GOLDEN_CASES[case]
+    sc, robots = golden_world_cached(ocean)
+    with Renderer(sc, robots, seed=0) as r:
+        assert not r.diag.warnings, r.diag.warnings
+        img = r.render(camera, time=1.0, current=(0.05, 0.0, 0.0))
+        _compare_golden(case, img, request.config.getoption("--regen-golden"))
+
+
+def test_clear_vs_turbid_contrast():
+    """Turbid water: less contrast between the black box and the seabed than clear water."""
+    out = {}
+    for name, ocean in (("clear", CLEAR), ("turbid", TURBID)):
+        sc, robots = golden_world_cached(ocean)
+        with Renderer(sc, robots, particles=False) as r:
+            out[name] = r.render("eye_in_hand").astype(float)
+    assert out["clear"].std() > 1.5 * out["turbid"].std()
+
+
+# ----------------------------------------------------------------------------- CLI
+def test_render_command_bad_camera_and_output(tmp_path):
+    scene_file = Path(__file__).parents[1] / "scenes" / "blackbox_recovery.xml"
+    if not scene_file.is_file():
+        pytest.skip("scenes/blackbox_recovery.xml not there yet")
+    import argparse
+    from uwscene.errors import Diagnostics
+    from uwscene.resolve import Resolver
+    args = argparse.Namespace(scene=str(scene_file), camera="nope", output=str(tmp_path / "o.png"),
+                              depth=str(tmp_path / "d.npy"), width=None, height=None)
+    with pytest.raises(SceneError, match="valid: main"):
+        render_command(args, Resolver(scene_file.parent), Diagnostics())
+    assert not (tmp_path / "o.png").exists()
+    args.camera = "main"
+    args.width, args.height = 160, 120
+    assert render_command(args, Resolver(scene_file.parent), Diagnostics()) == 0
+    import cv2
+    img = cv2.imread(str(tmp_path / "o.png"))
+    assert img.shape == (120, 160, 3)
+    depth = np.load(tmp_path / "d.npy")
+    assert depth.shape == (120, 160) and depth.dtype == np.float32 and np.isfinite(depth).any()
