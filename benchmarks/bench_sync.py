@@ -36,10 +36,9 @@ def _vehicle_robot_files() -> list[Path]:
     from uwscene.errors import Diagnostics
     from uwscene.resolve import Resolver
     from uwscene.scene import parse_scene
-    from uwscene.sync import robot_source
     r = Resolver(SCENE.parent, data_paths=[ROOT])
     scene = parse_scene(SCENE, r, Diagnostics())
-    return [robot_source(v, r, SCENE) for v in scene.vehicles]
+    return [Path(v.source) for v in scene.vehicles]
 
 
 def main() -> None:

@@ -10,8 +10,8 @@ import pytest
 
 from uwscene.errors import Diagnostics, SceneError
 from uwscene.resolve import Resolver
-from uwscene.robot import (VALID_JOINT_TYPES, fixed_chain_transform, joint_values_map,
-                           link_transforms, load_robot, thruster_matrix)
+from uwscene.robot import (VALID_JOINT_TYPES, fixed_chain_transform, link_transforms, load_robot,
+                           thruster_matrix)
 
 DATA = Path(__file__).parent / "data" / "robots"
 REF = Path(__file__).resolve().parents[2] / "shared" / "reference"
@@ -130,17 +130,6 @@ def test_link_transforms_two_link_hand_computed():
     assert np.allclose(link_transforms(spec)["l2"][:3, 3], (1, 0, 0.5), atol=TOL_KIN)
     with pytest.raises(KeyError, match="valid joints"):
         link_transforms(spec, {"nope": 1.0})
-
-
-def test_joint_values_clamped_and_counted():
-    spec, _ = _load("auv.urdf")
-    diag = Diagnostics()
-    vals = joint_values_map(spec, [2.0, 4.0, 0.5], diag, "scene.xml", 7)
-    # j1 limited to +-1.5, j2 continuous without limits -> +-pi (UWSim), rudder missing -> 0
-    assert vals == {"j1": 1.5, "j2": math.pi, "finger": 0.5, "rudder": 0.0}
-    assert len(diag.warnings) == 3 and all(w.startswith("scene.xml:7: warning") for w in diag.warnings)
-    with pytest.raises(SceneError):
-        joint_values_map(spec, [0, 0, 0, 0, 0], Diagnostics(strict=True), "scene.xml", 7)
 
 
 def test_xacro_with_include_and_macros():

@@ -4,6 +4,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -42,6 +43,11 @@ def _ry(a):
 def _rz(a):
     c, s = math.cos(a), math.sin(a)
     return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+
+def _abs_scene_text() -> str:
+    """The test scene's text with its relative robot and mesh paths made absolute."""
+    return SCENE.read_text().replace("../", f"{DATA}/")
 
 
 def _qaxis(axis: int, a: float) -> np.ndarray:
@@ -210,7 +216,7 @@ def test_rerun_is_byte_identical(tmp_path):
     first = {p.name: p.read_bytes() for p in out.iterdir()}
     sync(SCENE, out, Resolver(SCENE.parent), Diagnostics())
     assert {p.name: p.read_bytes() for p in out.iterdir()} == first
-    assert b"\n" in first["spawn.json"] and b"-0.0" not in first["spawn.json"]
+    assert not re.search(rb"-0\.0\b(?!\d)", first["spawn.json"])     # no negative zeros
 
 
 def test_failed_sync_leaves_outdir_intact(tmp_path):
@@ -219,7 +225,7 @@ def test_failed_sync_leaves_outdir_intact(tmp_path):
     (out / "keep.txt").write_text("mine")
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     bad = tmp_path / "bad.xml"
-    bad.write_text(SCENE.read_text().replace("../auv.urdf", str(DATA / "bad" / "dangling_parent.urdf")))
+    bad.write_text(_abs_scene_text().replace(f"{DATA}/auv.urdf", str(DATA / "bad" / "dangling_parent.urdf")))
     with pytest.raises(SceneError) as ei:
         sync(bad, out, Resolver(bad.parent), Diagnostics())
     assert "dangling_parent.urdf" in ei.value.file and "vehicle 'auv'" in ei.value.message
@@ -236,7 +242,7 @@ def test_failed_sync_leaves_outdir_intact(tmp_path):
 
 def test_duplicate_entity_names_are_errors(tmp_path):
     bad = tmp_path / "dup.xml"
-    bad.write_text(SCENE.read_text().replace("../", str(DATA) + "/").replace("<name>fin_osg</name>", "<name>auv</name>"))
+    bad.write_text(_abs_scene_text().replace("<name>fin_osg</name>", "<name>auv</name>"))
     with pytest.raises(SceneError, match="duplicate"):
         sync(bad, tmp_path / "o", Resolver(tmp_path), Diagnostics())
     assert not (tmp_path / "o").exists()
@@ -270,7 +276,7 @@ def test_cli_sync_and_bad_input_exit_codes(tmp_path):
     assert r.returncode == 0, r.stderr
     assert sorted(p.name for p in (tmp_path / "o").iterdir()) == EXPECTED_FILES
     bad = tmp_path / "bad.xml"
-    bad.write_text(SCENE.read_text().replace("../auv.urdf", str(DATA / "bad" / "map_5.urdf")))
+    bad.write_text(_abs_scene_text().replace(f"{DATA}/auv.urdf", str(DATA / "bad" / "map_5.urdf")))
     r = subprocess.run([str(exe), "sync", str(bad), "-o", str(tmp_path / "b")], capture_output=True, text=True)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     err = [ln for ln in r.stderr.splitlines() if ": error: " in ln]

@@ -89,7 +89,7 @@ class Hydro:
     quadratic: tuple[float, ...] = (0.0,) * 6
     added_mass: tuple[float, ...] | None = None
     source: str = "fluid"  # "fluid" | "buoyancy" | "both"
-    line: int = 0
+    line: int = field(default=0, compare=False)   # source line, not part of the value
 
 
 @dataclass(frozen=True)
@@ -99,7 +99,7 @@ class LinkSpec:
     visuals: tuple[Geometry, ...] = ()
     collisions: tuple[Geometry, ...] = ()
     hydro: Hydro | None = None
-    line: int = 0
+    line: int = field(default=0, compare=False)   # source line, not part of the value
 
 
 @dataclass(frozen=True)
@@ -129,7 +129,7 @@ class JointSpec:
     damping: float = 0.0
     friction: float = 0.0
     mimic: Mimic | None = None
-    line: int = 0
+    line: int = field(default=0, compare=False)   # source line, not part of the value
 
     @property
     def movable(self) -> bool:
@@ -149,7 +149,7 @@ class ThrusterSpec:
     effort: float = 100.0
     map: tuple[float, ...] | None = None
     link: str | None = None
-    line: int = 0
+    line: int = field(default=0, compare=False)   # source line, not part of the value
 
 
 @dataclass(frozen=True)
@@ -214,7 +214,6 @@ VALID_JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating",
 MOVABLE_JOINT_TYPES = ("revolute", "continuous", "prismatic")
 CONTROL_PLUGIN = "freefloating_gazebo_control"
 DEFAULT_THRUSTER_EFFORT = 100.0          # N, freefloating's default <effort>
-UNLIMITED_JOINT_RANGE = math.pi          # UWSim clamps joints without limits to +-pi
 _THRUSTER_AXIS = (0.0, 0.0, -1.0)        # a link-named thruster pushes along -z of its link
 
 
@@ -822,29 +821,3 @@ def thruster_matrix(spec: RobotSpec) -> np.ndarray:
     """(6, n_fixed) T of the fixed thrusters in file order (base-link frame, torques about its origin)."""
     cols = [t.map for t in spec.thrusters if t.kind == "fixed"]
     return np.array(cols, dtype=float).T if cols else np.zeros((6, 0))
-
-
-def joint_limits(joint: JointSpec) -> tuple[float, float]:
-    """(lower, upper) as UWSim clamps them: URDF limits, or +-pi for a joint without limits."""
-    if joint.lower is None or joint.upper is None or (joint.type == "continuous" and joint.lower == joint.upper):
-        return -UNLIMITED_JOINT_RANGE, UNLIMITED_JOINT_RANGE
-    return joint.lower, joint.upper
-
-
-def joint_values_map(spec: RobotSpec, values, diag=None, file=None, line: int = 0) -> dict[str, float]:
-    """{movable joint: value} filling spec.movable_joints in order (UWSim's jointValues rule):
-    out-of-limit values clamped and warned, too many or too few values warned (missing -> 0)."""
-    movable = spec.movable_joints
-    vals = list(values)
-    if len(vals) != len(movable) and diag is not None and vals:
-        diag.warn(file, line, f"{len(vals)} jointValues for {len(movable)} movable joints of "
-                  f"'{spec.name}' ({', '.join(j.name for j in movable)}); "
-                  + ("extra values ignored" if len(vals) > len(movable) else "missing ones are 0"))
-    out = {}
-    for j, v in zip(movable, vals + [0.0] * (len(movable) - len(vals))):
-        lo, hi = joint_limits(j)
-        c = min(max(float(v), lo), hi)
-        if c != v and diag is not None:
-            diag.warn(file, line, f"joint '{j.name}' value {v} is outside [{lo}, {hi}]; clamped to {c}")
-        out[j.name] = c
-    return out

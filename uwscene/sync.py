@@ -33,9 +33,9 @@ import numpy as np
 from lxml import etree
 
 from .errors import Diagnostics, SceneError
-from .robot import RobotSpec, joint_values_map, load_robot, resolve_asset
-from .scene import (parse_scene, quat_xyzw, rpy_from_matrix, scene_to_world, transform,
-                    urdf_rotation, vehicle_rotation, write_scene)
+from .robot import RobotSpec, resolve_asset
+from .scene import (check_joint_values, check_scene, quat_xyzw, rpy_from_matrix, scene_to_world,
+                    transform, urdf_rotation, vehicle_rotation, write_scene)
 from .xmlutil import fmt_float, parse_xml_file, parse_xml_string
 
 # file kinds Gazebo (and trimesh) load; UWSim's .osg/.ive are not among them
@@ -181,29 +181,6 @@ def _check_file_name(name: str, file, line) -> None:
 
 
 # -- vehicles ---------------------------------------------------------------------------------
-def robot_source(vehicle, resolver, scene_file) -> Path:
-    """The robot file a vehicle really comes from: `X_uwsim.urdf` traces back to `X.xacro`, then
-    `X.urdf`, beside it (the paper's convention: sync writes X_uwsim.urdf); else the file itself."""
-    written = Path(vehicle.file.strip())
-    if written.name.endswith("_uwsim.urdf"):
-        stem = written.name[: -len("_uwsim.urdf")]
-        for ext in (".xacro", ".urdf"):
-            if vehicle.path is not None:
-                c = Path(vehicle.path).parent / (stem + ext)
-                if c.is_file():
-                    return c.resolve()
-            c = resolver.resolve(str(written.with_name(stem + ext)), file=scene_file,
-                                 line=vehicle.file_line)
-            if c is not None and Path(c).is_file():
-                return Path(c).resolve()
-    if vehicle.path is None or not Path(vehicle.path).is_file():
-        raise SceneError(scene_file, vehicle.file_line or vehicle.line,
-                         f"robot file '{vehicle.file.strip()}' of vehicle '{vehicle.name}' not found"
-                         + (" (nor X.xacro / X.urdf beside it)" if written.name.endswith("_uwsim.urdf")
-                            else " (expected a URDF or xacro file)"))
-    return Path(vehicle.path).resolve()
-
-
 def _uri(path: str | Path) -> str:
     return "file://" + str(path)
 
@@ -339,8 +316,7 @@ def _world(scene) -> bytes:
 
 def build_outputs(scene_path: Path, outdir: Path, resolver, diag) -> dict[str, bytes]:
     """Every output file of a sync of `scene_path` into `outdir` (final, absolute), in memory."""
-    scene = parse_scene(scene_path, resolver, diag)
-    files: dict[str, bytes] = {}
+    scene, robots = check_scene(scene_path, resolver, diag)   # robots loaded and checked
     seen: dict[str, int] = {}
     for ent in (*scene.vehicles, *scene.objects):
         _check_file_name(ent.name, scene_path, ent.line)
@@ -348,16 +324,12 @@ def build_outputs(scene_path: Path, outdir: Path, resolver, diag) -> dict[str, b
             raise SceneError(scene_path, ent.line, f"duplicate entity name '{ent.name}' (first at "
                              f"line {seen[ent.name]}; expected unique vehicle and object names)")
         seen[ent.name] = ent.line
+    files: dict[str, bytes] = {}
     T_sw = scene_to_world(scene.sim)
     entities, vehicles_out, objects_out = [], [], []
     launch = etree.Element("launch")
     for v in scene.vehicles:
-        src = robot_source(v, resolver, scene_path)
-        try:
-            spec = load_robot(src, resolver, diag)
-        except SceneError as e:
-            raise SceneError(e.file, e.line, f"{e.message} (robot of vehicle '{v.name}', "
-                             f"{scene_path}:{v.file_line or v.line})") from None
+        spec, src = robots[v.name], Path(v.source)
         full = full_urdf(spec, src, resolver)
         files[f"{v.name}.urdf"] = full
         files[f"{v.name}_uwsim.urdf"] = lean_urdf(full, v.name)
@@ -366,7 +338,8 @@ def build_outputs(scene_path: Path, outdir: Path, resolver, diag) -> dict[str, b
             "name": v.name, "kind": "vehicle", "urdf": f"{v.name}.urdf",
             "position": _nums(v.position), "rpy": _nums(v.orientation),
             "quaternion_xyzw": quaternion_xyzw(R), "scale": _nums(v.scale),
-            "joints": joint_values_map(spec, v.joint_values, diag, scene_path, v.line),
+            "joints": dict(zip((j.name for j in spec.movable_joints),
+                               check_joint_values(v, spec, diag, scene_path))),
         })
         xyz, rpy = _pose_world(T_sw, v.position, R)
         _spawner_group(launch, v.name, "urdf", outdir / f"{v.name}.urdf", xyz, rpy)
