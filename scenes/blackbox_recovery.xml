@@ -1,0 +1,155 @@
+<?xml version="1.0"?>
+<!DOCTYPE UWSimScene SYSTEM "UWSimScene.dtd">
+<!--
+  The black-box recovery of the paper's section 5, with the project's own robots.
+
+  Frames: the world is z up with the water surface at z = 0 (oceanSurfaceHeight) and simParams
+  has no offsetp/offsetr: the scene frame IS the world frame, so every position below is an ENU
+  world position and the vehicles use REP-103 body frames (x forward, z up) with orientation 0.
+  UWSim's usual offsetr (pi, 0, -pi/2) that turns a NED scene into its z-up world is NOT used.
+
+  The DTD named above is UWSim's; it is not shipped with the project and the parser does not load
+  it. write_scene() output validates against it where ../shared/reference is present.
+
+  Entities: g500 (Girona-500-like vehicle + 3-DOF hook arm) starts 3 m above and 2 m behind the
+  site; the black box rests on the level patch of the seabed (its centre is half its height,
+  0.12 m, above the floor at z = -13.45); the terrain is the generated seabed mesh.
+-->
+<UWSimScene>
+  <oceanState>
+    <windx>0.04</windx>
+    <windy>0.04</windy>
+    <windSpeed>12</windSpeed>
+    <depth>1000</depth>
+    <reflectionDamping>0.35</reflectionDamping>
+    <waveScale>1e-7</waveScale>
+    <isNotChoppy>0</isNotChoppy>
+    <choppyFactor>2.5</choppyFactor>
+    <crestFoamHeight>2.2</crestFoamHeight>
+    <oceanSurfaceHeight>0</oceanSurfaceHeight>
+    <!-- coastal water at 10-13 m: blue-green haze, about 12 m of visibility -->
+    <fog>
+      <density>0.08</density>
+      <color><r>0.02</r><g>0.08</g><b>0.22</b></color>
+    </fog>
+    <color><r>0.02</r><g>0.08</g><b>0.22</b></color>
+    <attenuation><r>0.015</r><g>0.0075</g><b>0.005</b></attenuation>
+  </oceanState>
+
+  <simParams>
+    <disableShaders>0</disableShaders>
+    <resw>800</resw>
+    <resh>600</resh>
+    <!-- identity: scene frame = world frame (z up), see the header -->
+    <offsetp><x>0</x><y>0</y><z>0</z></offsetp>
+    <offsetr><x>0</x><y>0</y><z>0</z></offsetr>
+    <enablePhysics>1</enablePhysics>
+    <gravity><x>0</x><y>0</y><z>-9.81</z></gravity>
+    <physicsFrequency>1000</physicsFrequency>
+    <physicsSubSteps>0</physicsSubSteps>
+    <physicsSolver>Dantzig</physicsSolver>
+    <showTrajectory>
+      <target>g500</target>
+    </showTrajectory>
+    <lightRate>1.0</lightRate>
+  </simParams>
+
+  <!-- the main view: from the port quarter, a little above, onto the recovery site -->
+  <camera>
+    <freeMotion>0</freeMotion>
+    <fov>55</fov>
+    <aspectRatio>1.33</aspectRatio>
+    <near>0.1</near>
+    <far>200</far>
+    <position><x>1.5</x><y>3.0</y><z>-9.8</z></position>
+    <lookAt><x>4.5</x><y>7.0</y><z>-12.3</z></lookAt>
+  </camera>
+
+  <vehicle>
+    <name>g500</name>
+    <!-- absent on disk: sync writes it from g500_arm.xacro beside it (the paper's convention) -->
+    <file>../robots/g500/g500_arm_uwsim.urdf</file>
+    <!-- Slew, Shoulder, Elbow (UWSim order): the arm starts folded forward, clear of the hull -->
+    <jointValues>
+      <joint>0</joint>
+      <joint>0.5</joint>
+      <joint>-1.2</joint>
+    </jointValues>
+    <position><x>3</x><y>6.5</y><z>-10</z></position>
+    <orientation><r>0</r><p>0</p><y>0</y></orientation>
+    <!-- eye-in-hand camera under the bow, looking 60 degrees below the horizon at the hook and the
+         box; image up is the vehicle's forward direction -->
+    <virtualCamera>
+      <name>eye_in_hand</name>
+      <relativeTo>base_link</relativeTo>
+      <resw>320</resw>
+      <resh>240</resh>
+      <position><x>0.55</x><y>0</y><z>-0.43</z></position>
+      <orientation><r>0.5236</r><p>0</p><y>-M_PI_2</y></orientation>
+      <frameId>g500/eye_in_hand</frameId>
+      <fovy>60</fovy>
+      <std>0.005</std>
+    </virtualCamera>
+    <!-- a depth camera beside it, on the same axis -->
+    <virtualRangeImage underwaterParticles="false">
+      <name>eye_range</name>
+      <relativeTo>base_link</relativeTo>
+      <resw>160</resw>
+      <resh>120</resh>
+      <position><x>0.55</x><y>0.05</y><z>-0.43</z></position>
+      <orientation><r>0.5236</r><p>0</p><y>-M_PI_2</y></orientation>
+      <frameId>g500/eye_range</frameId>
+      <fovy>60</fovy>
+    </virtualRangeImage>
+  </vehicle>
+
+  <vehicle>
+    <name>blackbox</name>
+    <file>../robots/blackbox/blackbox_uwsim.urdf</file>
+    <position><x>5</x><y>7</y><z>-13.33</z></position>
+    <orientation><r>0</r><p>0</p><y>0</y></orientation>
+  </vehicle>
+
+  <object>
+    <name>terrain</name>
+    <file>seabed/seabed.obj</file>
+    <position><x>0</x><y>0</y><z>0</z></position>
+    <orientation><r>0</r><p>0</p><y>0</y></orientation>
+    <physics>
+      <mass>0</mass>
+      <collisionShapeType>trimesh</collisionShapeType>
+    </physics>
+  </object>
+
+  <rosInterfaces>
+    <ROSOdomToPAT>
+      <topic>/g500/state</topic>
+      <vehicleName>g500</vehicleName>
+    </ROSOdomToPAT>
+    <ROSOdomToPAT>
+      <topic>/blackbox/state</topic>
+      <vehicleName>blackbox</vehicleName>
+    </ROSOdomToPAT>
+    <WorldToROSTF>
+      <rootName>world</rootName>
+      <enableObjects>1</enableObjects>
+      <rate>30</rate>
+    </WorldToROSTF>
+    <ROSJointStateToArm>
+      <topic>/g500/joint_states</topic>
+      <vehicleName>g500</vehicleName>
+    </ROSJointStateToArm>
+    <VirtualCameraToROSImage>
+      <cameraName>eye_in_hand</cameraName>
+      <imageTopic>/g500/eye_in_hand/image_raw</imageTopic>
+      <infoTopic>/g500/eye_in_hand/camera_info</infoTopic>
+      <rate>10</rate>
+    </VirtualCameraToROSImage>
+    <RangeImageSensorToROSImage>
+      <cameraName>eye_range</cameraName>
+      <imageTopic>/g500/eye_range/image_raw</imageTopic>
+      <infoTopic>/g500/eye_range/camera_info</infoTopic>
+      <rate>10</rate>
+    </RangeImageSensorToROSImage>
+  </rosInterfaces>
+</UWSimScene>

@@ -1,0 +1,51 @@
+"""Generate the small clutter meshes of the project's scenes: scenes/objects/rock.obj, pipe.obj.
+
+rock.obj: an icosphere (2 subdivisions, 320 triangles, radius about 0.5 m) with seeded radial
+noise and a flattened base, so it sits on the seabed. pipe.obj: a 2 m length of 0.3 m pipe
+(outer radius 0.15 m, wall 0.02 m) along x, 32 segments. Both in metres, z up, centred on the
+origin (the rock's base at z = -0.25). Deterministic: same seed, same bytes.
+
+Run from anywhere:  .venv/bin/python scenes/objects/make_objects.py
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+SEED = 11
+HERE = Path(__file__).parent
+
+
+def make_rock(seed: int = SEED) -> trimesh.Trimesh:
+    """A lumpy boulder: vertices (N, 3) m, base flattened at z = -0.25."""
+    rng = np.random.default_rng(seed)
+    sphere = trimesh.creation.icosphere(subdivisions=2, radius=0.5)
+    v = sphere.vertices * rng.uniform(0.8, 1.15, size=(len(sphere.vertices), 1))
+    v[:, 2] = np.maximum(v[:, 2] * 0.7, -0.25)
+    return trimesh.Trimesh(vertices=v, faces=sphere.faces, process=False)
+
+
+def make_pipe() -> trimesh.Trimesh:
+    """A straight pipe section along x: outer radius 0.15 m, inner 0.13 m, length 2 m."""
+    pipe = trimesh.creation.annulus(r_min=0.13, r_max=0.15, height=2.0, sections=32)
+    pipe.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [0, 1, 0]))
+    return pipe
+
+
+def _write(mesh: trimesh.Trimesh, name: str) -> None:
+    text = trimesh.exchange.obj.export_obj(mesh, include_normals=True, include_color=False,
+                                           include_texture=False, digits=4,
+                                           header=f"uwscene {name}: scenes/objects/make_objects.py")
+    (HERE / name).write_text(text)
+    print(f"{HERE / name}: {len(mesh.faces)} triangles")
+
+
+def main() -> None:
+    _write(make_rock(), "rock.obj")
+    _write(make_pipe(), "pipe.obj")
+
+
+if __name__ == "__main__":
+    main()
