@@ -1128,17 +1128,23 @@ def parse_scene(path: str | Path, resolver=None, diag: Diagnostics | None = None
     diag = diag if diag is not None else Diagnostics()
     resolver = resolver if resolver is not None else Resolver(path.parent)
     is_xacro = path.name.endswith(".xacro")
+    if not is_xacro:
+        root = parse_xml_file(path)
+        return _parse_root(root, _Ctx(path, diag, resolver, False), path)
+    text = expand_xacro(path, resolver)   # its errors name the xacro file and its own lines
     try:
-        root = (parse_xml_string(expand_xacro(path, resolver), path) if is_xacro
-                else parse_xml_file(path))
-        if root.tag != "UWSimScene":
-            raise SceneError(path, root.sourceline, f"root element is <{root.tag}> (expected "
-                             "<UWSimScene>: this is not a UWSim scene)")
-        return _parse_UWSimScene(root, _Ctx(path, diag, resolver, is_xacro), path)
+        return _parse_root(parse_xml_string(text, path), _Ctx(path, diag, resolver, True), path)
     except SceneError as e:
-        if is_xacro and e.file == str(path) and "xacro failed" not in e.message and e.line:
+        if e.file == str(path) and e.line:
             raise SceneError(e.file, e.line, e.message + " (line of the xacro-expanded scene)") from None
         raise
+
+
+def _parse_root(root, ctx: _Ctx, path: Path) -> Scene:
+    if root.tag != "UWSimScene":
+        raise SceneError(path, root.sourceline, f"root element is <{root.tag}> (expected "
+                         "<UWSimScene>: this is not a UWSim scene)")
+    return _parse_UWSimScene(root, ctx, path)
 
 
 # --- writing -----------------------------------------------------------------------------------
