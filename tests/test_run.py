@@ -1,0 +1,212 @@
+"""`uwscene run` end to end on the project's own scene: timing of rows and commands, outputs,
+exit codes, byte-identical logs, signals, the Simulation API."""
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+from uwscene.errors import Diagnostics, SceneError
+from uwscene.record import RUN_JSON_KEYS, read_log
+from uwscene.scenario import Simulation
+
+ROOT = Path(__file__).resolve().parents[1]
+PROJECT_SCENE = ROOT / "scenes" / "blackbox_recovery.xml"
+ROBOTS = {"g500": ROOT / "robots" / "g500" / "g500_arm.xacro", "blackbox": ROOT / "robots" / "blackbox" / "blackbox.xacro"}
+UWSCENE = [sys.executable, "-c", "import sys; from uwscene.cli import main; sys.exit(main(sys.argv[1:]))"]
+TOL_T = 1e-12              # row times are step indices / physicsRate
+SIGNAL_WAIT_S = 120.0
+
+pytestmark = pytest.mark.skipif(not all(p.is_file() for p in ROBOTS.values()), reason="project robots missing")
+
+# A small scene of the project's own robots: the g500 with its arm at 10 m depth and the black
+# box 3 m below (no terrain, so the run is fast; the black-box scene has its own test).
+SCENE_XML = """<?xml version="1.0"?>
+<UWSimScene>
+  <oceanState>
+    <windx>1.0</windx><windy>1.0</windy><windSpeed>12</windSpeed><depth>1000</depth>
+    <reflectionDamping>0.35</reflectionDamping><waveScale>1e-8</waveScale><isNotChoppy>0</isNotChoppy>
+    <choppyFactor>-2.5</choppyFactor><crestFoamHeight>2.2</crestFoamHeight><oceanSurfaceHeight>0</oceanSurfaceHeight>
+    <fog><density>0.1</density><color><r>0.017</r><g>0.027</g><b>0.079</b></color></fog>
+    <color><r>0.017</r><g>0.027</g><b>0.079</b></color>
+    <attenuation><r>0.015</r><g>0.0075</g><b>0.005</b></attenuation>
+  </oceanState>
+  <simParams><disableShaders>0</disableShaders><resw>800</resw><resh>600</resh></simParams>
+  <vehicle><name>g500</name><file>{g500}</file>
+    <position><x>3</x><y>6.5</y><z>-10</z></position><orientation><r>0</r><p>0</p><y>0</y></orientation>
+    <virtualCamera><name>eye_in_hand</name><relativeTo>base_link</relativeTo><resw>64</resw><resh>48</resh>
+      <position><x>0.5</x><y>0</y><z>-0.2</z></position></virtualCamera>
+  </vehicle>
+  <vehicle><name>blackbox</name><file>{blackbox}</file>
+    <position><x>5</x><y>7</y><z>-13.25</z></position><orientation><r>0</r><p>0</p><y>0</y></orientation></vehicle>
+</UWSimScene>
+"""
+
+
+@pytest.fixture(scope="module")
+def scene_file(tmp_path_factory):
+    p = tmp_path_factory.mktemp("scene") / "two_vehicles.xml"
+    p.write_text(SCENE_XML.format(**ROBOTS))
+    return p
+
+
+@pytest.fixture
+def SCENE(scene_file):
+    return scene_file
+
+
+def scenario(tmp_path, body="", duration=1.0, name="sc.xml", extra="", scene=None):
+    p = tmp_path / name
+    p.write_text(f"""<scenario scene="{scene}" duration="{duration}" physicsRate="1000" controlRate="100"
+          logRate="30" seed="3" {extra}>
+  <vehicle name="g500" gains="{ROOT / 'robots/g500/body.yaml'} {ROOT / 'robots/arm/joints.yaml'}"
+           controller="parallel" allocation="scale"/>
+  <current x="0" y="0.1" z="0"/>
+  {body}
+</scenario>
+""")
+    return p
+
+
+def run_cli(*argv, **kw):
+    return subprocess.run([*UWSCENE, "run", *map(str, argv)], capture_output=True, text=True, cwd=ROOT, **kw)
+
+
+def test_rows_and_commands_follow_the_design_clock(tmp_path, SCENE):
+    sc = scenario(tmp_path, scene=SCENE, body= """<at iteration="6"><body vehicle="g500" mode="position" z="-1" yaw="0"/></at>""")
+    with Simulation.from_file(sc, tmp_path / "out") as sim:
+        assert sim.layouts[0].controlled
+        ticks = []
+        while sim.step():
+            ticks.append((sim.steps, sim.controller("g500").body_mode("z")))
+    log = read_log(tmp_path / "out" / "log.csv")
+    # row k at the first physics step with t >= k/30
+    expect = [math.ceil(k * 1000 / 30 - 1e-6) / 1000 for k in range(len(log["t"]))]
+    assert np.allclose(log["t"], expect, atol=TOL_T, rtol=0)
+    assert log["iteration"].tolist() == list(range(len(log["t"])))
+    assert len(log["t"]) == 31             # t = 0 ... 1.0 s
+    # the position command of iteration 6 (t = 0.2 s) is applied at the control tick t = 0.2
+    sp = log["g500.sp.z"]
+    first = int(np.argmax(np.isfinite(sp)))
+    assert first == 6 and sp[first] == -1.0
+    assert np.all(np.isnan(sp[:6]))
+    run = json.loads((tmp_path / "out" / "run.json").read_text())
+    assert tuple(run)[:len(RUN_JSON_KEYS)] == RUN_JSON_KEYS
+    assert run["steps"] == 1000 and run["sim_time"] == 1.0 and run["interrupted"] is False
+
+
+def test_cli_run_writes_everything_and_is_byte_identical(tmp_path, SCENE):
+    sc = scenario(tmp_path, scene=SCENE, body= """<at iteration="0"><body vehicle="g500" mode="position" z="-1"/></at>""")
+    a, b = tmp_path / "a", tmp_path / "b"
+    r1 = run_cli(sc, "-o", a)
+    assert r1.returncode == 0, r1.stderr
+    r2 = run_cli(sc, "-o", b)
+    assert r2.returncode == 0, r2.stderr
+    assert (a / "log.csv").read_bytes() == (b / "log.csv").read_bytes()
+    assert {p.name for p in a.iterdir()} >= {"log.csv", "log.mcap", "run.json", "plots"}
+    assert sorted(p.name for p in (a / "plots").iterdir()) == [
+        "g500_joints.png", "g500_orientation_error.png", "g500_position.png", "g500_thruster_load.png"]
+    with open(a / "log.mcap", "rb") as f:
+        n = sum(1 for _ in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages())
+    assert n > 31 * 10
+    assert r1.stdout == ""                  # no progress bar when stdout is not a TTY
+    assert not list(tmp_path.glob(".a.tmp-*"))
+
+
+def test_passive_scene_run_is_byte_identical(tmp_path, SCENE):
+    for out in ("p1", "p2"):
+        r = run_cli(SCENE, "-o", tmp_path / out, "--duration", "0.5", "--current", "0.1,0,0")
+        assert r.returncode == 0, r.stderr
+    assert (tmp_path / "p1" / "log.csv").read_bytes() == (tmp_path / "p2" / "log.csv").read_bytes()
+    log = read_log(tmp_path / "p1" / "log.csv")
+    assert not any(c.startswith("g500.sp.") for c in log)          # passive: no controller columns
+    assert any(c.endswith(".contacts") for c in log)
+    run = json.loads((tmp_path / "p1" / "run.json").read_text())
+    assert run["scenario"] is None and run["steps"] == 500
+
+
+def test_bad_input_exits_2_and_leaves_no_output(tmp_path, SCENE):
+    sc = scenario(tmp_path, scene=SCENE, body= """<at time="0.1"><joints vehicle="g500" mode="position">
+    <joint name="NoSuchJoint" value="0"/></joints></at>""")
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "keep.txt").write_text("old")
+    r = run_cli(sc, "-o", out)
+    assert r.returncode == 2
+    assert "NoSuchJoint" in r.stderr and f"{sc}:6: error:" in r.stderr and "Traceback" not in r.stderr
+    assert [p.name for p in out.iterdir()] == ["keep.txt"]            # untouched
+    assert not list(tmp_path.glob(".o.tmp-*"))
+    bad = scenario(tmp_path, scene=SCENE, body= "", extra='', name="bad.xml")
+    bad.write_text(bad.read_text().replace('name="g500" gains', 'name="g501" gains'))
+    r = run_cli(bad, "-o", tmp_path / "o2")
+    assert r.returncode == 2 and "vehicles: " in r.stderr and not (tmp_path / "o2").exists()
+    r = run_cli(sc, "-o", tmp_path / "o3", "--current", "1,2")
+    assert r.returncode == 2 and "X,Y,Z" in r.stderr
+
+
+def test_success_replaces_outdir_as_a_whole(tmp_path, SCENE):
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "stale.txt").write_text("old")
+    r = run_cli(SCENE, "-o", out, "--duration", "0.1")
+    assert r.returncode == 0, r.stderr
+    assert not (out / "stale.txt").exists() and (out / "log.csv").is_file()
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_signal_stops_and_keeps_readable_logs(tmp_path, sig, SCENE):
+    sc = scenario(tmp_path, scene=SCENE, body= """<at iteration="0"><body vehicle="g500" mode="position" z="-1"/></at>""",
+                  duration=600)
+    out = tmp_path / "o"
+    proc = subprocess.Popen([*UWSCENE, "run", str(sc), "-o", str(out)], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + SIGNAL_WAIT_S
+    rows = 0
+    while time.monotonic() < deadline and rows < 5:
+        for d in tmp_path.glob(".o.tmp-*"):
+            if (d / "log.csv").exists():
+                rows = (d / "log.csv").read_text().count("\n")
+        time.sleep(0.2)
+    assert rows >= 5, "the run did not start logging"
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    run = json.loads((out / "run.json").read_text())
+    assert run["interrupted"] is True and run["sim_time"] < 600
+    text = (out / "log.csv").read_text()
+    assert text.endswith("\n")
+    log = read_log(out / "log.csv")
+    width = len(text.splitlines()[0].split(","))
+    assert all(len(line.split(",")) == width for line in text.splitlines())
+    with open(out / "log.mcap", "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        assert reader.get_summary() is not None                     # finalized: summary present
+        states = [m for _, ch, m, _ in reader.iter_decoded_messages(topics=["/g500/state"])]
+    assert len(states) == len(log["t"])
+
+
+def test_api_with_own_controller(tmp_path, SCENE):
+    """The paper's main_control: a Python loop reading the state and sending setpoints."""
+    sc = scenario(tmp_path, scene=SCENE, body= "", duration=2.0)
+    diag = Diagnostics()
+    with Simulation.from_file(sc, diag=diag) as sim:
+        z0 = sim.state("g500").position[2]
+        sim.set_body_setpoint("g500", "position", z=float(z0) - 0.5, yaw=0.0)
+        sim.set_current(0.0, 0.0, 0.0)
+        while sim.step():
+            if sim.time >= 1.0:
+                sim.set_gains("g500", "z", "position", p=400.0)
+        assert sim.time == 2.0
+        assert sim.state("g500").position[2] < z0 - 0.1
+        with pytest.raises(SceneError):
+            sim.set_body_setpoint("blackbox", "position", z=0.0)
