@@ -49,6 +49,7 @@ _OFF, _POS, _VEL, _EFF, _THR = 0, 1, 2, 3, 4
 _MODE_CODE = {"off": _OFF, "position": _POS, "velocity": _VEL, "effort": _EFF, "thruster": _THR}
 _MODE_NAME = {v: k for k, v in _MODE_CODE.items()}
 _INF = math.inf
+RELAX_S = 1.0   # s, time constant of an integral initialised beyond its clamp relaxing back to it
 
 # YAML keys: accepted PID keys that have no effect here (the clamps are the axis maxima)
 _IGNORED_PID_KEYS = ("i_clamp", "i_clamp_min", "i_clamp_max", "antiwindup", "publish_state")
@@ -287,14 +288,13 @@ def rotate_inverse(q, v) -> tuple[float, float, float]:
 
 # ------------------------------------------------------------------------------------ one channel
 def _closest_to_zero(target: float, pd: float, lim: float) -> float:
-    """The integral I nearest 0 with clamp(pd + I, +-lim) == target, itself within +-lim."""
+    """The integral I nearest 0 with clamp(pd + I, +-lim) == target (may exceed +-lim: see _pid)."""
     lo = hi = target - pd
     if target >= lim:
         hi = _INF
     elif target <= -lim:
         lo = -_INF
-    i = 0.0 if lo <= 0.0 <= hi else (lo if lo > 0.0 else hi)
-    return max(-lim, min(lim, i))
+    return 0.0 if lo <= 0.0 <= hi else (lo if lo > 0.0 else hi)
 
 
 class _Channel:
@@ -333,14 +333,23 @@ class _Channel:
             self.mode = mode
 
     def _pid(self, g, e: float, deriv: float, integral: float, lim: float, dt: float):
-        """-> (output clamped to +-lim, new integral): conditional integration + integral clamp."""
+        """-> (output clamped to +-lim, new integral): conditional integration + integral clamp.
+
+        An integral beyond +-lim only exists after a bumpless initialisation that needed it (a
+        large D term at the switch); it relaxes to the clamp with time constant RELAX_S, so the
+        output stays continuous, and integration cannot push it further out.
+        """
         pd = g[0] * e - g[2] * deriv
         y = pd + integral
+        i_new = integral
         if not ((y > lim and e > 0.0) or (y < -lim and e < 0.0)):
-            integral += g[1] * e * dt
-            integral = max(-lim, min(lim, integral))
-            y = pd + integral
-        return max(-lim, min(lim, y)), integral
+            i_new += g[1] * e * dt
+        if i_new > lim:
+            i_new = lim if integral <= lim else min(i_new, lim + (integral - lim) * max(0.0, 1.0 - dt / RELAX_S))
+        elif i_new < -lim:
+            i_new = -lim if integral >= -lim else max(i_new, -lim + (integral + lim) * max(0.0, 1.0 - dt / RELAX_S))
+        y = pd + i_new
+        return max(-lim, min(lim, y)), i_new
 
     def update(self, e: float, v: float, dt: float) -> float:
         """Effort (N, N m) for position error `e` and measured velocity `v` along this channel."""

@@ -1,0 +1,180 @@
+"""Closed loop on DART: the project's g500 (and g500_arm) with the project's gains (issue 5).
+
+Control at CONTROL_RATE, physics at PHYSICS_RATE, the wrench applied at the base-link origin.
+Each test is its own simulation (xdist-friendly).
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("dartpy")
+
+from uwscene.errors import Diagnostics  # noqa: E402
+from uwscene.pid import VehicleController, load_gains  # noqa: E402
+from uwscene.resolve import Resolver  # noqa: E402
+from uwscene.robot import load_robot  # noqa: E402
+from uwscene.scene import Scene, Vehicle  # noqa: E402
+
+physics_dart = pytest.importorskip("uwscene.physics_dart")
+
+REPO = Path(__file__).resolve().parents[1]
+G500 = REPO / "robots" / "g500" / "g500.xacro"
+G500_ARM = REPO / "robots" / "g500" / "g500_arm.xacro"
+BODY_YAML = REPO / "robots" / "g500" / "body.yaml"
+JOINTS_YAML = REPO / "robots" / "arm" / "joints.yaml"
+PHYSICS_RATE = 500.0
+CONTROL_RATE = 100.0
+START = (0.0, 0.0, -10.0)               # scene frame, well under water (surface at 0)
+
+# issue 5's tolerances
+DEPTH_TOL_15S_M = 0.05
+DEPTH_TOL_30S_M = 0.01
+YAW_TOL_RAD = math.radians(1.0)
+SURGE_TOL_FRAC = 0.02
+SATURATED_LOAD = 99.9
+SATURATION_MIN_S = 1.0
+OVERSHOOT_MAX_FRAC = 0.05
+JOINT_TOL_RAD = 0.01
+SWITCH_TOL_FRAC = 0.01                  # of the axis maximum
+
+
+class Loop:
+    """One vehicle in a PhysicsWorld driven by a VehicleController; records every control tick."""
+
+    def __init__(self, robot_file: Path, gain_files, current=(0.0, 0.0, 0.0)):
+        diag = Diagnostics()
+        self.robot = load_robot(robot_file, Resolver(robot_file.parent), diag)
+        scene = Scene(vehicles=(Vehicle(name="veh", file=robot_file.name, path=robot_file, position=START),))
+        self.world = physics_dart.PhysicsWorld(scene, {"veh": self.robot}, physics_rate=PHYSICS_RATE, diag=diag)
+        self.world.set_current(current)
+        self.ctrl = VehicleController(self.robot, load_gains(gain_files, self.robot, diag), diag=diag)
+        st = self.world.entity_state("veh")
+        self.jidx = [st.joint_names.index(j) for j in self.ctrl.joint_names]
+        self.sub = int(round(PHYSICS_RATE / CONTROL_RATE))
+        self.t, self.states, self.outs = [], [], []
+
+    def run(self, seconds: float) -> None:
+        dt = 1.0 / CONTROL_RATE
+        for _ in range(int(round(seconds * CONTROL_RATE))):
+            st = self.world.entity_state("veh")
+            out = self.ctrl.update(dt, st.position, st.quaternion_xyzw, st.v_body, st.w_body,
+                                   st.q[self.jidx], st.qd[self.jidx])
+            self.world.set_body_wrench("veh", out.body_wrench)
+            if self.ctrl.joint_names:
+                self.world.set_joint_efforts("veh", out.joint_effort_dict)
+            self.t.append(self.world.time)
+            self.states.append(st)
+            self.outs.append(out)
+            self.world.step(self.sub)
+
+    def series(self, attr: str) -> np.ndarray:
+        return np.array([getattr(s, attr) for s in self.states])
+
+    def out_series(self, attr: str) -> np.ndarray:
+        return np.array([getattr(o, attr) for o in self.outs])
+
+
+def hold_all(loop: Loop, **position) -> None:
+    """Every controllable axis in position mode: given values, the rest held where they are."""
+    loop.ctrl.set_body_mode("position")
+    if position:
+        loop.ctrl.set_body_setpoint("position", position)
+
+
+def longest_run(mask: np.ndarray) -> int:
+    best = cur = 0
+    for m in mask:
+        cur = cur + 1 if m else 0
+        best = max(best, cur)
+    return best
+
+
+def test_depth_step_1m():
+    loop = Loop(G500, [BODY_YAML])
+    hold_all(loop, z=START[2] - 1.0)
+    loop.run(30.0)
+    t, z = np.array(loop.t), loop.series("position")[:, 2]
+    err = np.abs(z - (START[2] - 1.0))
+    assert err[t >= 15.0].max() <= DEPTH_TOL_15S_M, err[t >= 15.0].max()
+    assert err[-1] <= DEPTH_TOL_30S_M, err[-1]
+
+
+def test_yaw_step_30deg():
+    loop = Loop(G500, [BODY_YAML])
+    hold_all(loop, yaw=math.radians(30.0))
+    loop.run(20.0)
+    t, yaw = np.array(loop.t), loop.series("rpy")[:, 2]
+    err = np.abs(yaw - math.radians(30.0))
+    assert err[t >= 15.0].max() <= YAW_TOL_RAD, math.degrees(err[t >= 15.0].max())
+
+
+def test_surge_velocity_in_a_cross_current():
+    loop = Loop(G500, [BODY_YAML], current=(0.0, 0.1, 0.0))
+    hold_all(loop)
+    loop.ctrl.set_body_setpoint("velocity", {"u": 0.3, "v": 0.0})
+    loop.run(20.0)
+    t, u = np.array(loop.t), loop.series("v_body")[:, 0]
+    err = np.abs(u - 0.3)
+    assert err[t >= 10.0].max() <= SURGE_TOL_FRAC * 0.3, err[t >= 10.0].max()
+
+
+def test_depth_step_3m_saturates_without_windup():
+    loop = Loop(G500, [BODY_YAML])
+    hold_all(loop, z=START[2] - 3.0)
+    loop.run(25.0)
+    z = loop.series("position")[:, 2]
+    load = loop.out_series("thruster_load")
+    vertical = [i for i, t in enumerate(loop.robot.thrusters) if t.kind == "fixed" and abs(t.map[2]) > 0.5]
+    sat_s = max(longest_run(np.abs(load[:, i]) >= SATURATED_LOAD) for i in vertical) / CONTROL_RATE
+    assert sat_s >= SATURATION_MIN_S, sat_s
+    overshoot = max(0.0, (START[2] - 3.0) - z.min()) / 3.0
+    assert overshoot < OVERSHOOT_MAX_FRAC, overshoot
+
+
+def test_velocity_to_position_switch_is_bumpless():
+    loop = Loop(G500, [BODY_YAML])
+    hold_all(loop)
+    loop.ctrl.set_body_setpoint("velocity", {"w": -0.2, "u": 0.15})
+    loop.run(6.0)
+    st = loop.world.entity_state("veh")
+    loop.ctrl.set_body_setpoint("position", {"x": st.position[0], "z": st.position[2]})
+    loop.run(1.0)
+    k = int(6.0 * CONTROL_RATE)            # first tick after the switch
+    demand = loop.out_series("wrench_demand")
+    for axis in (0, 2):
+        d = np.abs(np.diff(demand[k - 11:k, axis]))          # changes over the 10 ticks before
+        jump = abs(demand[k, axis] - demand[k - 1, axis])
+        allowed = d.max() + SWITCH_TOL_FRAC * loop.ctrl.allocator.max_wrench[axis]
+        assert jump <= allowed, (axis, jump, allowed)
+
+
+def test_arm_joint_position_control():
+    loop = Loop(G500_ARM, [BODY_YAML, JOINTS_YAML])
+    hold_all(loop)
+    target = {"Slew": 0.4, "Shoulder": 0.5, "Elbow": -1.0}
+    loop.ctrl.set_joint_setpoint("position", target)
+    loop.run(5.0)
+    q = loop.states[-1].q[loop.jidx]
+    for name, val in target.items():
+        assert abs(q[loop.ctrl.joint_names.index(name)] - val) <= JOINT_TOL_RAD, (name, q)
+
+
+def test_arm_joint_effort_saturates_at_the_urdf_limit():
+    loop = Loop(G500_ARM, [BODY_YAML, JOINTS_YAML])
+    hold_all(loop)
+    loop.ctrl.set_joint_setpoint("position", {"Slew": 0.0, "Shoulder": 0.3, "Elbow": -1.0})
+    loop.run(2.0)
+    # 40 N down on the hook, ~0.6 m from the shoulder axis: ~24 N m, beyond the 10 N m limit
+    loop.world.set_link_force("veh", "hook", np.array([0.0, 0.0, -40.0]))
+    loop.run(2.0)
+    k = loop.ctrl.joint_names.index("Shoulder")
+    last = loop.states[-1]
+    limit = last.effort_limit[loop.jidx][k]
+    assert abs(loop.outs[-1].joint_efforts[k]) == pytest.approx(limit, rel=1e-12)
+    assert abs(last.effort[loop.jidx][k]) == pytest.approx(limit, rel=1e-12)
+    q = loop.series("q")[:, loop.jidx][:, k]
+    assert abs(q[-1] - 0.3) > 5 * JOINT_TOL_RAD       # the load wins: it cannot hold its setpoint
