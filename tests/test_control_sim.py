@@ -45,13 +45,15 @@ SWITCH_TOL_FRAC = 0.01                  # of the axis maximum
 class Loop:
     """One vehicle in a PhysicsWorld driven by a VehicleController; records every control tick."""
 
-    def __init__(self, robot_file: Path, gain_files, current=(0.0, 0.0, 0.0)):
+    def __init__(self, robot_file: Path, gain_files, current=(0.0, 0.0, 0.0), controller="parallel",
+                 allocation="scale"):
         diag = Diagnostics()
         self.robot = load_robot(robot_file, Resolver(robot_file.parent), diag)
         scene = Scene(vehicles=(Vehicle(name="veh", file=robot_file.name, path=robot_file, position=START),))
         self.world = physics_dart.PhysicsWorld(scene, {"veh": self.robot}, physics_rate=PHYSICS_RATE, diag=diag)
         self.world.set_current(current)
-        self.ctrl = VehicleController(self.robot, load_gains(gain_files, self.robot, diag), diag=diag)
+        self.ctrl = VehicleController(self.robot, load_gains(gain_files, self.robot, diag), allocation=allocation,
+                                      controller=controller, diag=diag)
         st = self.world.entity_state("veh")
         self.jidx = [st.joint_names.index(j) for j in self.ctrl.joint_names]
         self.sub = int(round(PHYSICS_RATE / CONTROL_RATE))
@@ -93,8 +95,9 @@ def longest_run(mask: np.ndarray) -> int:
     return best
 
 
-def test_depth_step_1m():
-    loop = Loop(G500, [BODY_YAML])
+@pytest.mark.parametrize("controller,allocation", [("parallel", "scale"), ("cascaded", "saturate")])
+def test_depth_step_1m(controller, allocation):
+    loop = Loop(G500, [BODY_YAML], controller=controller, allocation=allocation)
     hold_all(loop, z=START[2] - 1.0)
     loop.run(30.0)
     t, z = np.array(loop.t), loop.series("position")[:, 2]

@@ -60,6 +60,7 @@ class Allocator:
         if rows:
             self._pinv6[:, self.rows] = self.pinv
         self._inv_umax = 1.0 / self.umax if n else self.umax
+        self._load_scale = 100.0 * self._inv_umax
 
     @property
     def n(self) -> int:
@@ -76,13 +77,13 @@ class Allocator:
     def apply_direct(self, efforts) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Direct efforts (n,) (thruster mode): clip each to +-umax -> (u, wrench, load)."""
         u = np.minimum(np.maximum(np.asarray(efforts, dtype=float), -self.umax), self.umax)
-        return u, self.T_raw @ u, 100.0 * u * self._inv_umax
+        return u, self.T_raw @ u, u * self._load_scale
 
     def _finish(self, u: np.ndarray):
         if self.mode == "saturate":                      # eq. 4: clip each thruster
             u = np.minimum(np.maximum(u, -self.umax), self.umax)
-        else:                                            # eq. 5: scale all when any saturates
-            ratio = np.max(np.abs(u) * self._inv_umax) if u.size else 0.0
+        elif u.size:                                     # eq. 5: scale all when any saturates
+            ratio = (np.abs(u) * self._inv_umax).max()
             if ratio > 1.0:
                 u = u / ratio
-        return u, self.T_raw @ u, 100.0 * u * self._inv_umax
+        return u, self.T_raw @ u, u * self._load_scale

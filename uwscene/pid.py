@@ -716,7 +716,7 @@ class VehicleController:
                     perr[a] = err[a]
                 elif ch.mode == _VEL:
                     vsp[a] = ch.vsp
-            u, wrench, load = self.allocator.allocate(np.array(demand))
+            u, wrench, load = self.allocator.allocate(demand)
         n_all = len(self.thruster_names)
         if n_all == self.allocator.n:
             efforts, loads = u, load
@@ -743,8 +743,10 @@ class VehicleController:
                 jeff[k] = ch.update(ch.sp - qk, float(qd[k]), dt)
             else:
                 jeff[k] = ch.update(0.0, float(qd[k]), dt)
-        return ControlOutput(wrench, np.array(demand), efforts, loads, link_forces, np.array(jeff),
-                             self.joint_names, np.array(psp), np.array(perr), np.array(vsp), np.array(jsp))
+        # one conversion, then views: each np.array() of a short list costs ~1 us
+        flat = np.array(demand + psp + perr + vsp + jeff + jsp)
+        return ControlOutput(wrench, flat[:6], efforts, loads, link_forces, flat[24:24 + nj],
+                             self.joint_names, flat[6:12], flat[12:18], flat[18:24], flat[24 + nj:])
 
     def _pose_error(self, position, quat, psp: list) -> tuple:
         """Body-frame pose error (6,) of the position-mode axes; fills `psp` (scene frame setpoints)."""
