@@ -332,6 +332,11 @@ class _Channel:
                 self.switched_from = self.mode
             self.mode = mode
 
+    def command(self, mode: int, value: float) -> None:
+        """Switch to `mode` with its setpoint `value` (position, velocity or effort)."""
+        setattr(self, {_POS: "sp", _VEL: "vsp", _EFF: "fsp"}[mode], value)
+        self.set_mode(mode)
+
     def _pid(self, g, e: float, deriv: float, integral: float, lim: float, dt: float):
         """-> (output clamped to +-lim, new integral): conditional integration + integral clamp.
 
@@ -519,12 +524,16 @@ class VehicleController:
                 self.diag.warn(file, line, f"axis '{name}' of '{self.robot.name}' is not controllable "
                                f"(controllable: {', '.join(self.body_axes) or 'none'}): command ignored")
                 continue
-            missing = ch.needs(_MODE_CODE[mode])
-            if missing:
-                self.diag.warn(file, line, f"no {missing} gains for axis '{name}': {mode} command ignored")
-                continue
-            out.append(ch)
+            if self._usable(ch, mode, "axis", file, line):
+                out.append(ch)
         return out
+
+    def _usable(self, ch: _Channel, mode: str, kind: str, file, line) -> bool:
+        """False (with a warning) when `ch` lacks the gains `mode` needs."""
+        missing = ch.needs(_MODE_CODE[mode])
+        if missing:
+            self.diag.warn(file, line, f"no {missing} gains for {kind} '{ch.name}': {mode} command ignored")
+        return not missing
 
     def _leave_thruster_mode(self) -> None:
         """Axes not named by the command that leaves thruster mode become uncontrolled."""
@@ -572,14 +581,7 @@ class VehicleController:
         self._leave_thruster_mode()
         code = _MODE_CODE[mode]
         for ch in chans:
-            val = float(values[keys[AXES.index(ch.name)]])
-            if code == _POS:
-                ch.sp = val
-            elif code == _VEL:
-                ch.vsp = val
-            else:
-                ch.fsp = val
-            ch.set_mode(code)
+            ch.command(code, float(values[keys[AXES.index(ch.name)]]))
         self._any_pos = any(c.mode == _POS for c in self._body)
 
     def set_depth(self, z: float, file=None, line=None) -> None:
@@ -612,11 +614,8 @@ class VehicleController:
             if ch is None:
                 raise SceneError(file, line, f"'{self.robot.name}' has no movable joint '{name}' "
                                  f"(expected one of {', '.join(self.joint_names) or 'none'})")
-            missing = ch.needs(_MODE_CODE[mode])
-            if missing:
-                self.diag.warn(file, line, f"no {missing} gains for joint '{name}': {mode} command ignored")
-                continue
-            out.append(ch)
+            if self._usable(ch, mode, "joint", file, line):
+                out.append(ch)
         return out
 
     def set_joint_mode(self, mode: str, joints: Iterable[str] | None = None, file=None, line=None) -> None:
@@ -641,12 +640,7 @@ class VehicleController:
                     self.diag.warn(file, line, f"joint '{ch.name}' setpoint {val:g} outside its limits "
                                    f"[{lo:g}, {hi:g}]: clamped")
                     val = max(lo, min(hi, val))
-                ch.sp = val
-            elif code == _VEL:
-                ch.vsp = val
-            else:
-                ch.fsp = val
-            ch.set_mode(code)
+            ch.command(code, val)
 
     def set_gains(self, name: str, loop: str, p: float | None = None, i: float | None = None,
                   d: float | None = None, file=None, line=None) -> None:
