@@ -10,13 +10,15 @@ Pure numpy (no DART). The paper's eq. (1)-(3) as freefloating_gazebo codes them
 
 Added mass is parsed (robot.Hydro.added_mass) but not simulated: physics_dart warns.
 
-`link_wrenches` is written with plain array expressions so that the same source runs as numpy
-and, inside the physics step, compiled by numba (`link_wrenches_jit`): one evaluation per step
-for all links of the world.
+`link_wrenches` evaluates all links of the world at once from stacked arrays ((n,3), (n,3,3)):
+one call per step, compiled by numba (a project dependency) and called from physics_dart's
+compiled step.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
+
+import math
 
 import numpy as np
 
@@ -25,16 +27,23 @@ from uwscene.robot import Hydro
 G_STD = 9.81
 
 
+def _k(d: float, r: float) -> float:
+    if d <= -r:
+        return 1.0
+    if d > r:
+        return 0.0
+    return math.cos(math.pi / 4.0 * (d / r + 1.0))
+
+
 def surface_factor(d: np.ndarray, r: np.ndarray) -> np.ndarray:
     """Buoyancy fall-off k(d, r) (n,): 1 deep under, 0 above, cosine in |d| < r; step when r = 0.
 
     d (n,) = z_cob - z_surface (m, > 0 above the surface); r (n,) limit radius (m, >= 0).
     """
-    rs = np.where(r > 0.0, r, 1.0)
-    k = np.cos(np.pi / 4.0 * (d / rs + 1.0))
-    k = np.where(d <= -r, 1.0, k)
-    k = np.where(d > r, 0.0, k)
-    return k
+    out = np.empty(d.shape[0])
+    for i in range(d.shape[0]):
+        out[i] = _k(d[i], r[i])
+    return out
 
 
 def link_wrenches(R: np.ndarray, p: np.ndarray, v: np.ndarray, w: np.ndarray,
@@ -48,32 +57,45 @@ def link_wrenches(R: np.ndarray, p: np.ndarray, v: np.ndarray, w: np.ndarray,
     comp density (N); radius (n,) fall-off radius (m); lin, quad (n,6) damping already scaled
     by density, on (x y z roll pitch yaw) of the link frame; current (3,) world m/s.
     Returns (p_cob (n,3), force (n,3) applied at p_cob, torque (n,3)).
+
+    A plain loop over links: compiled by numba it costs well under a microsecond for a vehicle
+    with its arm, where numpy's per-call overhead would cost tens.
     """
-    rc = (R * cob[:, None, :]).sum(axis=2)                 # R cob, world
-    p_cob = p + rc
-    k = surface_factor(p_cob[:, 2] - surface_z, radius)
-    # v_cob = v + w x (R cob), relative to the water
-    vr = np.empty_like(v)
-    vr[:, 0] = v[:, 0] + w[:, 1] * rc[:, 2] - w[:, 2] * rc[:, 1] - current[0]
-    vr[:, 1] = v[:, 1] + w[:, 2] * rc[:, 0] - w[:, 0] * rc[:, 2] - current[1]
-    vr[:, 2] = v[:, 2] + w[:, 0] * rc[:, 1] - w[:, 1] * rc[:, 0] - current[2]
-    nu_l = (R * vr[:, :, None]).sum(axis=1)                # R^T vr, link frame
-    nu_a = (R * w[:, :, None]).sum(axis=1)                 # R^T w
-    f_l = -(lin[:, :3] * nu_l + quad[:, :3] * nu_l * np.abs(nu_l))
-    t_l = -(lin[:, 3:] * nu_a + quad[:, 3:] * nu_a * np.abs(nu_a))
-    force = (R * f_l[:, None, :]).sum(axis=2)
-    force[:, 2] += buoy * k
-    torque = (R * t_l[:, None, :]).sum(axis=2)
+    n = R.shape[0]
+    p_cob = np.empty((n, 3))
+    force = np.empty((n, 3))
+    torque = np.empty((n, 3))
+    rc = np.empty(3)
+    vr = np.empty(3)
+    fl = np.empty(3)
+    tl = np.empty(3)
+    for i in range(n):
+        for a in range(3):
+            rc[a] = R[i, a, 0] * cob[i, 0] + R[i, a, 1] * cob[i, 1] + R[i, a, 2] * cob[i, 2]
+            p_cob[i, a] = p[i, a] + rc[a]
+        # velocity of the CoB relative to the water, v + w x (R cob) - v_current
+        vr[0] = v[i, 0] + w[i, 1] * rc[2] - w[i, 2] * rc[1] - current[0]
+        vr[1] = v[i, 1] + w[i, 2] * rc[0] - w[i, 0] * rc[2] - current[1]
+        vr[2] = v[i, 2] + w[i, 0] * rc[1] - w[i, 1] * rc[0] - current[2]
+        for a in range(3):   # link frame: nu = R^T vr, w_body = R^T w
+            nl = R[i, 0, a] * vr[0] + R[i, 1, a] * vr[1] + R[i, 2, a] * vr[2]
+            na = R[i, 0, a] * w[i, 0] + R[i, 1, a] * w[i, 1] + R[i, 2, a] * w[i, 2]
+            fl[a] = -(lin[i, a] * nl + quad[i, a] * nl * abs(nl))
+            tl[a] = -(lin[i, 3 + a] * na + quad[i, 3 + a] * na * abs(na))
+        for a in range(3):
+            force[i, a] = R[i, a, 0] * fl[0] + R[i, a, 1] * fl[1] + R[i, a, 2] * fl[2]
+            torque[i, a] = R[i, a, 0] * tl[0] + R[i, a, 1] * tl[1] + R[i, a, 2] * tl[2]
+        force[i, 2] += buoy[i] * _k(p_cob[i, 2] - surface_z, radius[i])
     return p_cob, force, torque
 
 
-try:  # numba compiles the same source for the 1 kHz loop; plain numpy otherwise
+try:  # numba compiles these for the 1 kHz loop (physics_dart calls them from compiled code)
     import numba as _numba
-    surface_factor = _numba.njit(cache=True)(surface_factor)  # link_wrenches calls it by name
-    link_wrenches_jit = _numba.njit(cache=True)(link_wrenches)
-except ImportError:  # pragma: no cover
+    _k = _numba.njit(cache=True)(_k)
+    surface_factor = _numba.njit(cache=True)(surface_factor)
+    link_wrenches = _numba.njit(cache=True)(link_wrenches)
+except ImportError:  # pragma: no cover - plain Python, same results, slow
     _numba = None
-    link_wrenches_jit = link_wrenches
 
 
 @dataclass(frozen=True)

@@ -31,7 +31,9 @@ import numpy as np
 
 from uwscene import hydro as _hydro
 from uwscene.errors import Diagnostics, SceneError, SimulationError
-from uwscene.robot import Geometry, JointSpec, RobotSpec
+from uwscene.robot import Geometry, Hydro, JointSpec, RobotSpec
+from uwscene.scene import (quat_xyzw, rpy_from_matrix, scene_to_world, transform,
+                           urdf_rotation as _rot_urdf, vehicle_rotation as _rot_vehicle)
 
 CONTACT_MEASUREMENT = "filled in below"
 FRICTION = 0.8          # Coulomb coefficient of every collision shape (seabed, hulls, box)
@@ -50,6 +52,14 @@ except ImportError:  # pragma: no cover - numba is a dependency; this keeps the 
 
 
 # ----------------------------------------------------------------------------- compiled step
+@_njit
+def _mul33(A, B, out):
+    """out = A @ B for (3,3) arrays (BLAS dispatch costs more than the product at this size)."""
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
+
+
 @_njit
 def _project(b, point, f, tau, par, jtype, dof, ax, R, p, gen):
     """Add the world wrench (force f at world point, pure torque tau) on body b to gen (J^T w)."""
@@ -85,15 +95,66 @@ def _project(b, point, f, tau, par, jtype, dof, ax, R, p, gen):
 
 
 @_njit
-def _world_step(q, dq, par, jtype, dof, Ro, po, ax, cob, buoy, radius, lin, quad, current,
-                surface_z, ent_base, ent_wrench, lf_body, lf_force, effort,
-                R, p, w, v, gen, lim_p, lim_v):
+def _unpack(fbuf, ibuf):
+    """Views into the two packed buffers (one float64, one int64): the step's only arguments,
+    because numba's per-argument dispatch cost (about 0.5 us an array) dominated otherwise."""
+    nb, ndof, ne, nlf = ibuf[0], ibuf[1], ibuf[2], ibuf[3]
+    o = 0
+    out = []
+    for size in (ndof, ndof, ndof, ndof):
+        out.append(fbuf[o:o + size])
+        o += size
+    q, dq, effort, gen = out[0], out[1], out[2], out[3]
+    Ro = fbuf[o:o + 9 * nb].reshape((nb, 3, 3))
+    o += 9 * nb
+    R = fbuf[o:o + 9 * nb].reshape((nb, 3, 3))
+    o += 9 * nb
+    v3 = []
+    for _ in range(6):
+        v3.append(fbuf[o:o + 3 * nb].reshape((nb, 3)))
+        o += 3 * nb
+    po, ax, cob, p, w, v = v3[0], v3[1], v3[2], v3[3], v3[4], v3[5]
+    buoy = fbuf[o:o + nb]
+    o += nb
+    radius = fbuf[o:o + nb]
+    o += nb
+    lin = fbuf[o:o + 6 * nb].reshape((nb, 6))
+    o += 6 * nb
+    quad = fbuf[o:o + 6 * nb].reshape((nb, 6))
+    o += 6 * nb
+    scal = fbuf[o:o + 6]            # current xyz, surface z, position and speed limits
+    o += 6
+    ent_wrench = fbuf[o:o + 6 * ne].reshape((ne, 6))
+    o += 6 * ne
+    lf_force = fbuf[o:o + 3 * nlf].reshape((nlf, 3))
+    o += 3 * nlf
+    par = ibuf[4:4 + nb]
+    jtype = ibuf[4 + nb:4 + 2 * nb]
+    dof = ibuf[4 + 2 * nb:4 + 3 * nb]
+    ent_base = ibuf[4 + 3 * nb:4 + 3 * nb + ne]
+    lf_body = ibuf[4 + 3 * nb + ne:4 + 3 * nb + ne + nlf]
+    return (q, dq, effort, gen, Ro, R, po, ax, cob, p, w, v, buoy, radius, lin, quad, scal,
+            ent_wrench, lf_force, par, jtype, dof, ent_base, lf_body, o)
+
+
+def _buffer_sizes(nb: int, ndof: int, ne: int, nlf: int) -> tuple[int, int]:
+    return 4 * ndof + 36 * nb + 2 * nb + 12 * nb + 6 + 6 * ne + 3 * nlf, 4 + 3 * nb + ne + nlf
+
+
+@_njit
+def _world_step(fbuf, ibuf):
     """FK of all bodies into R (nb,3,3), p, w, v (nb,3) world; forces into gen (ndof,).
 
     Returns -1, or the index of the first body whose state is non-finite or beyond the limits.
     """
+    (q, dq, effort, gen, Ro, R, po, ax, cob, p, w, v, buoy, radius, lin, quad, scal,
+     ent_wrench, lf_force, par, jtype, dof, ent_base, lf_body, _) = _unpack(fbuf, ibuf)
+    current = scal[0:3]
+    surface_z, lim_p, lim_v = scal[3], scal[4], scal[5]
     nb = par.shape[0]
     bad = -1
+    M = np.empty((3, 3))
+    L = np.empty((3, 3))
     for b in range(nb):
         jt = jtype[b]
         d = dof[b]
@@ -122,7 +183,6 @@ def _world_step(q, dq, par, jtype, dof, Ro, po, ax, cob, buoy, radius, lin, quad
         else:
             a = par[b]
             # local rotation Ro (joint origin) times the joint's own motion
-            L = Ro[b].copy()
             tl0, tl1, tl2 = po[b, 0], po[b, 1], po[b, 2]
             qd = 0.0
             if jt == _REV:
@@ -131,7 +191,6 @@ def _world_step(q, dq, par, jtype, dof, Ro, po, ax, cob, buoy, radius, lin, quad
                 k0, k1, k2 = ax[b, 0], ax[b, 1], ax[b, 2]
                 s, c = math.sin(th), math.cos(th)
                 t = 1.0 - c
-                M = np.empty((3, 3))
                 M[0, 0] = c + k0 * k0 * t
                 M[0, 1] = k0 * k1 * t - k2 * s
                 M[0, 2] = k0 * k2 * t + k1 * s
@@ -141,13 +200,15 @@ def _world_step(q, dq, par, jtype, dof, Ro, po, ax, cob, buoy, radius, lin, quad
                 M[2, 0] = k2 * k0 * t - k1 * s
                 M[2, 1] = k2 * k1 * t + k0 * s
                 M[2, 2] = c + k2 * k2 * t
-                L = Ro[b] @ M
-            elif jt == _PRISM:
+                _mul33(Ro[b], M, L)
+            else:
+                L[:, :] = Ro[b]
+            if jt == _PRISM:
                 qd = dq[d]
                 tl0 += (Ro[b, 0, 0] * ax[b, 0] + Ro[b, 0, 1] * ax[b, 1] + Ro[b, 0, 2] * ax[b, 2]) * q[d]
                 tl1 += (Ro[b, 1, 0] * ax[b, 0] + Ro[b, 1, 1] * ax[b, 1] + Ro[b, 1, 2] * ax[b, 2]) * q[d]
                 tl2 += (Ro[b, 2, 0] * ax[b, 0] + Ro[b, 2, 1] * ax[b, 1] + Ro[b, 2, 2] * ax[b, 2]) * q[d]
-            R[b] = R[a] @ L
+            _mul33(R[a], L, R[b])
             for i in range(3):
                 p[b, i] = p[a, i] + R[a, i, 0] * tl0 + R[a, i, 1] * tl1 + R[a, i, 2] * tl2
             rx, ry, rz = p[b, 0] - p[a, 0], p[b, 1] - p[a, 1], p[b, 2] - p[a, 2]
@@ -173,7 +234,7 @@ def _world_step(q, dq, par, jtype, dof, Ro, po, ax, cob, buoy, radius, lin, quad
     if bad >= 0:
         return bad
     gen[:] = effort
-    p_cob, force, torque = _hydro.link_wrenches_jit(R, p, v, w, cob, buoy, radius, lin, quad,
+    p_cob, force, torque = _hydro.link_wrenches(R, p, v, w, cob, buoy, radius, lin, quad,
                                                     current, surface_z)
     for b in range(nb):
         if buoy[b] != 0.0 or lin[b].any() or quad[b].any():
@@ -204,76 +265,6 @@ def _iso(R: np.ndarray, t) -> "dart.math.Isometry3":
     return dart.math.Isometry3(np.asarray(R, float), np.asarray(t, float))
 
 
-def _rot_urdf(rpy) -> np.ndarray:
-    """R = Rz(y) Ry(p) Rx(r) (URDF order)."""
-    from scipy.spatial.transform import Rotation
-    return Rotation.from_euler("xyz", rpy).as_matrix()
-
-
-def _rot_vehicle(rpy) -> np.ndarray:
-    """R = Rx(r) Ry(p) Rz(y) (UWSim vehicle order)."""
-    from uwscene import scene as sc
-    f = getattr(sc, "vehicle_rotation", None)
-    if f is not None:
-        return np.asarray(f(rpy), float)
-    from scipy.spatial.transform import Rotation
-    return Rotation.from_euler("XYZ", rpy).as_matrix()
-
-
-def _scene_to_world(sim) -> np.ndarray:
-    from uwscene import scene as sc
-    f = getattr(sc, "scene_to_world", None)
-    if f is not None:
-        return np.asarray(f(sim), float)
-    T = np.eye(4)
-    T[:3, :3] = _rot_vehicle(sim.offsetr)   # notes: Rx(or.x) Ry(or.y) Rz(or.z) p + offsetp
-    T[:3, 3] = sim.offsetp
-    return T
-
-
-def _movable_joints(spec: RobotSpec) -> tuple[JointSpec, ...]:
-    try:
-        return spec.movable_joints
-    except NotImplementedError:  # robot.py not landed yet: same rule (depth-first, children by name)
-        out, kids = [], {}
-        for j in spec.joints:
-            kids.setdefault(j.parent, []).append(j)
-
-        def walk(link):
-            for j in sorted(kids.get(link, []), key=lambda j: j.name):
-                if j.movable and j.mimic is None:
-                    out.append(j)
-                walk(j.child)
-        walk(spec.root)
-        return tuple(out)
-
-
-def rpy_from_matrix(R: np.ndarray) -> np.ndarray:
-    """URDF roll, pitch, yaw (R = Rz Ry Rx) of a rotation matrix (3,3)."""
-    pitch = math.atan2(-R[2, 0], math.hypot(R[0, 0], R[1, 0]))
-    return np.array([math.atan2(R[2, 1], R[2, 2]), pitch, math.atan2(R[1, 0], R[0, 0])])
-
-
-def quat_xyzw_from_matrix(R: np.ndarray) -> np.ndarray:
-    """Unit quaternion (x, y, z, w), w >= 0, of a rotation matrix (3,3)."""
-    tr = R[0, 0] + R[1, 1] + R[2, 2]
-    if tr > 0:
-        s = 2.0 * math.sqrt(tr + 1.0)
-        q = [(R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s, 0.25 * s]
-    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
-        q = [0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s, (R[2, 1] - R[1, 2]) / s]
-    elif R[1, 1] > R[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
-        q = [(R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s, (R[0, 2] - R[2, 0]) / s]
-    else:
-        s = 2.0 * math.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
-        q = [(R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s, (R[1, 0] - R[0, 1]) / s]
-    q = np.array(q)
-    q /= np.linalg.norm(q)
-    return -q if q[3] < 0 else q
-
-
 class _MeshCache:
     """Mesh files -> DART MeshShapes: trimesh reads the file, DART loads a temporary STL.
 
@@ -283,8 +274,8 @@ class _MeshCache:
     def __init__(self):
         self._cache: dict = {}
 
-    def shape(self, path: Path, transform: np.ndarray | None = None, key=None):
-        """MeshShape of `path` with vertices mapped by `transform` (4,4), or None if unloadable."""
+    def shape(self, path: Path, vertex_map: np.ndarray | None = None, key=None):
+        """(MeshShape, trimesh) of `path` with vertices mapped by `vertex_map` (4,4); None if unloadable."""
         import trimesh
         k = (str(path), key)
         if k in self._cache:
@@ -296,9 +287,9 @@ class _MeshCache:
         if mesh is None or len(getattr(mesh, "faces", ())) == 0:
             self._cache[k] = None
             return None
-        if transform is not None:
+        if vertex_map is not None:
             mesh = mesh.copy()
-            mesh.apply_transform(transform)
+            mesh.apply_transform(vertex_map)
         with tempfile.TemporaryDirectory(prefix="uwscene_mesh_") as td:
             stl = Path(td) / "m.stl"
             mesh.export(str(stl))
@@ -358,12 +349,12 @@ class PhysicsWorld:
     """
 
     def __init__(self, scene, robots: dict[str, RobotSpec], *, physics_rate: float = 1000.0,
-                 diag: Diagnostics | None = None, resolver=None, collision: str = "bullet"):
+                 diag: Diagnostics | None = None, resolver=None, collision: str = "fcl"):
         self.diag = diag if diag is not None else Diagnostics()
         self.scene = scene
         self.dt = 1.0 / float(physics_rate)
         self.steps = 0
-        self.world_from_scene = _scene_to_world(scene.sim)
+        self.world_from_scene = scene_to_world(scene.sim)
         self._scene_from_world = np.linalg.inv(self.world_from_scene)
         g = scene.sim.gravity
         gvec = np.array(g if g is not None and any(g) else (0.0, 0.0, -9.81), float)
@@ -395,11 +386,12 @@ class PhysicsWorld:
         for veh in scene.vehicles:
             spec = robots.get(veh.name)
             if spec is None:
-                if veh.path is None:
+                src = veh.source or veh.path
+                if src is None:
                     raise SceneError(scene.path, veh.line, f"vehicle '{veh.name}': robot file "
                                      f"'{veh.file}' not found (a URDF or xacro)")
                 from uwscene.robot import load_robot
-                spec = load_robot(veh.path, resolver, self.diag)
+                spec = load_robot(src, resolver, self.diag)
             ent = self._add_robot(veh, spec, ndof)
             ndof = ent.dof1
             if any(lk.hydro is not None and lk.hydro.added_mass is not None for lk in spec.links):
@@ -412,28 +404,13 @@ class PhysicsWorld:
 
         self._ndof = ndof
         nb = len(self._par)
-        self._tab = (np.array(self._par, np.int64), np.array(self._jt, np.int64),
-                     np.array(self._dof, np.int64), np.array(self._Ro, float).reshape(nb, 3, 3),
-                     np.array(self._po, float).reshape(nb, 3), np.array(self._ax, float).reshape(nb, 3))
-        hp = _hydro.HydroParams.stack(self._hyd, float(np.linalg.norm(gvec)))
-        self._hp = (hp.cob, hp.buoy, hp.radius, hp.lin, hp.quad)
-        self._q = np.zeros(ndof)
-        self._dq = np.zeros(ndof)
-        self._effort = np.zeros(ndof)
-        self._gen = np.zeros(ndof)
-        self._R = np.zeros((nb, 3, 3))
-        self._p = np.zeros((nb, 3))
-        self._w = np.zeros((nb, 3))
-        self._v = np.zeros((nb, 3))
-        self._current = np.zeros(3)
-        self._ent_base = np.array([e.base for e in self._ents], np.int64)
-        self._ent_wrench = np.zeros((len(self._ents), 6))
+        self._nb = len(self._par)
+        self._hp = _hydro.HydroParams.stack(self._hyd, float(np.linalg.norm(gvec)))
         self._lf_keys: list[tuple[str, str]] = []
-        self._lf_body = np.zeros(0, np.int64)
-        self._lf_force = np.zeros((0, 3))
+        self._alloc(np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros(3), np.zeros((len(self._ents), 6)),
+                    np.zeros(ndof))
         self._ent_index = {e.name: i for i, e in enumerate(self._ents)}
         self.entities = tuple(e.name for e in self._ents)
-        self._slices = [(e.skel, e.dof0, e.dof1) for e in self._ents]
         self._read()
         self._compute()
 
@@ -590,8 +567,8 @@ class PhysicsWorld:
         skel.disableAdjacentBodyCheck()
         self._blacklist_near(skel, spec, bodies)
         # spawn pose and joint values
-        movable = _movable_joints(spec)
-        T = self.world_from_scene @ _homog(_rot_vehicle(veh.orientation), veh.position)
+        movable = spec.movable_joints
+        T = self.world_from_scene @ transform(_rot_vehicle(veh.orientation), veh.position)
         q = skel.getPositions()
         from scipy.spatial.transform import Rotation
         q[0:3] = Rotation.from_matrix(T[:3, :3]).as_rotvec()
@@ -679,7 +656,7 @@ class PhysicsWorld:
                            "could not be loaded: no collision body")
             return dof0
         mesh_shape, tmesh = got
-        T = self.world_from_scene @ _homog(_rot_urdf(obj.orientation), obj.position)
+        T = self.world_from_scene @ transform(_rot_urdf(obj.orientation), obj.position)
         skel = dart.dynamics.Skeleton(obj.name)
         dynamic = ph is not None and ph.mass > 0 and not ph.is_kinematic
         if not dynamic:
@@ -718,7 +695,6 @@ class PhysicsWorld:
         # UWSim/Bullet damping d shrinks velocity by (1-d) per second: as viscous drag m*(-ln(1-d))
         cl = ph.mass * -math.log(max(1e-9, 1.0 - min(ph.linear_damping, 0.999999)))
         ca = float(np.max(np.diag(I))) * -math.log(max(1e-9, 1.0 - min(ph.angular_damping, 0.999999)))
-        from uwscene.robot import Hydro
         self._hyd.append((Hydro(compensation=0.0, linear=(cl, cl, cl, ca, ca, ca)), ph.mass))
         self._body_owner.append((obj.name, obj.name))
         self._register(_Entity(obj.name, skel, dof0, dof0 + 6, gi, (obj.name,), gi, (),
@@ -740,18 +716,40 @@ class PhysicsWorld:
 
     # ------------------------------------------------------------------ stepping
     def _read(self):
-        q, dq = self._q, self._dq
-        for skel, a, b in self._slices:
-            q[a:b] = skel.getPositions()
-            dq[a:b] = skel.getVelocities()
+        for skel, q, dq in self._qv:
+            q[:] = skel.getPositions()
+            dq[:] = skel.getVelocities()
+
+    def _alloc(self, lf_body, lf_force, current, ent_wrench, effort):
+        """(Re)build the packed buffers of the compiled step and the views the API writes into."""
+        nb, ndof, ne, nlf = self._nb, self._ndof, len(self._ents), len(lf_body)
+        nf, ni = _buffer_sizes(nb, ndof, ne, nlf)
+        self._fbuf, self._ibuf = np.zeros(nf), np.zeros(ni, np.int64)
+        self._ibuf[:4] = nb, ndof, ne, nlf
+        (self._q, self._dq, self._effort, self._gen, Ro, self._R, po, ax, cob, self._p, self._w,
+         self._v, buoy, radius, lin, quad, scal, self._ent_wrench, self._lf_force, par, jt, dof,
+         ent_base, self._lf_body, used) = _unpack(self._fbuf, self._ibuf)
+        assert used == nf
+        Ro[:], po[:], ax[:] = np.reshape(self._Ro, (nb, 3, 3)), np.reshape(self._po, (nb, 3)), \
+            np.reshape(self._ax, (nb, 3))
+        hp = self._hp
+        cob[:], buoy[:], radius[:], lin[:], quad[:] = hp.cob, hp.buoy, hp.radius, hp.lin, hp.quad
+        par[:], jt[:], dof[:] = self._par, self._jt, self._dof
+        ent_base[:] = [e.base for e in self._ents]
+        self._lf_body[:] = lf_body
+        self._lf_force[:] = lf_force
+        self._current = scal[0:3]
+        self._current[:] = current
+        scal[3:] = self.surface_z, DIVERGE_POS_M, DIVERGE_VEL_MS
+        self._ent_wrench[:] = ent_wrench
+        self._effort[:] = effort
+        self._gen_views = [(s, self._gen[a:b]) for s, a, b in
+                           [(e.skel, e.dof0, e.dof1) for e in self._ents]]
+        self._qv = [(e.skel, self._q[e.dof0:e.dof1], self._dq[e.dof0:e.dof1]) for e in self._ents]
+        self._dirty = True
 
     def _compute(self):
-        par, jt, dof, Ro, po, ax = self._tab
-        cob, buoy, radius, lin, quad = self._hp
-        bad = _world_step(self._q, self._dq, par, jt, dof, Ro, po, ax, cob, buoy, radius, lin, quad,
-                          self._current, self.surface_z, self._ent_base, self._ent_wrench,
-                          self._lf_body, self._lf_force, self._effort, self._R, self._p, self._w,
-                          self._v, self._gen, DIVERGE_POS_M, DIVERGE_VEL_MS)
+        bad = _world_step(self._fbuf, self._ibuf)
         self._dirty = False
         if bad >= 0:
             ent, link = self._body_owner[bad]
@@ -764,14 +762,14 @@ class PhysicsWorld:
     def step(self, n: int = 1, callback=None) -> None:
         """Advance n physics steps. `callback(self)` (optional) runs before each step (benchmarks,
         controllers). Raises SimulationError (entity, link, time) on divergence."""
-        world, gen, slices = self.world, self._gen, self._slices
+        world = self.world
         for _ in range(n):
             if callback is not None:
                 callback(self)
             if self._dirty:
                 self._compute()
-            for skel, a, b in slices:
-                skel.setForces(gen[a:b])
+            for skel, gen in self._gen_views:
+                skel.setForces(gen)
             world.step(False)
             self.steps += 1
             self._read()
@@ -807,8 +805,10 @@ class PhysicsWorld:
         key = (entity, link)
         if key not in self._lf_keys:
             self._lf_keys.append(key)
-            self._lf_body = np.append(self._lf_body, ent.body0 + ent.links.index(link)).astype(np.int64)
-            self._lf_force = np.vstack([self._lf_force, np.zeros((1, 3))])
+            self._alloc(np.append(self._lf_body, ent.body0 + ent.links.index(link)),
+                        np.vstack([self._lf_force, np.zeros((1, 3))]), self._current.copy(),
+                        self._ent_wrench.copy(), self._effort.copy())
+            self._read()
         self._lf_force[self._lf_keys.index(key)] = np.asarray(force_local, float)
         self._dirty = True
 
@@ -833,7 +833,7 @@ class PhysicsWorld:
         Rs = Ws[:3, :3] @ R
         pos = Ws[:3, :3] @ self._p[b] + Ws[:3, 3]
         return EntityState(
-            position=pos, quaternion_xyzw=quat_xyzw_from_matrix(Rs), rpy=rpy_from_matrix(Rs),
+            position=pos, quaternion_xyzw=np.array(quat_xyzw(Rs)), rpy=np.array(rpy_from_matrix(Rs)),
             v_world=Ws[:3, :3] @ self._v[b], w_world=Ws[:3, :3] @ self._w[b],
             v_body=R.T @ self._v[b], w_body=R.T @ self._w[b],
             joint_names=ent.joint_names, q=self._q[ent.joint_dofs].copy(),
@@ -864,7 +864,7 @@ class PhysicsWorld:
     def snapshot(self):
         """Opaque copy of the dynamic state and the held inputs."""
         return (self.world.getTime(), self.steps,
-                [(s.getPositions(), s.getVelocities()) for s, _, _ in self._slices],
+                [(s.getPositions(), s.getVelocities()) for s, _, _ in self._qv],
                 self._current.copy(), self._ent_wrench.copy(), self._lf_force.copy(),
                 list(self._lf_keys), self._lf_body.copy(), self._effort.copy())
 
@@ -872,19 +872,10 @@ class PhysicsWorld:
         t, steps, states, cur, wr, lf, keys, lfb, eff = snap
         self.world.setTime(t)
         self.steps = steps
-        for (s, _, _), (q, dq) in zip(self._slices, states):
+        for (s, _, _), (q, dq) in zip(self._qv, states):
             s.setPositions(q)
             s.setVelocities(dq)
-        self._current[:] = cur
-        self._ent_wrench[:] = wr
-        self._lf_force, self._lf_keys, self._lf_body = lf.copy(), list(keys), lfb.copy()
-        self._effort[:] = eff
+        self._lf_keys = list(keys)
+        self._alloc(lfb, lf, cur, wr, eff)
         self._read()
         self._compute()
-
-
-def _homog(R: np.ndarray, t) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, :3] = R
-    T[:3, 3] = t
-    return T
