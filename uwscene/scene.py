@@ -926,6 +926,13 @@ def _parse_raw(e, ctx) -> RawElement:
     return RawElement(tag=e.tag, xml=etree.tostring(c, encoding="unicode"), line=e.sourceline)
 
 
+def _parse_raws(parent, kids, ctx) -> tuple[RawElement, ...]:
+    """The unmodelled children, stably sorted into DTD order (the order write_scene uses)."""
+    order = ELEMENT_ORDER[parent.tag]
+    raws = [c for c in kids if c.tag in _RAW_TAGS]
+    return tuple(_parse_raw(c, ctx) for c in sorted(raws, key=lambda c: order.index(c.tag)))
+
+
 def _canonical(e):
     """A copy of `e` without comments, whitespace-only text or tails (stable serialisation)."""
     from copy import deepcopy
@@ -993,7 +1000,7 @@ def _parse_vehicle(e, ctx) -> Vehicle:
         echo_devices=many("echo", _parse_echo), force_sensors=many("ForceSensor", _parse_ForceSensor),
         dredge_tools=many("DredgeTool", _parse_DredgeTool),
         led_array=None if led is None else _parse_LedArray(led, ctx),
-        raw=tuple(_parse_raw(c, ctx) for c in kids if c.tag in _RAW_TAGS),
+        raw=_parse_raws(e, kids, ctx),
         source=sibling or path, line=e.sourceline, file_line=file_elem.sourceline,
         joint_values_line=0 if jv is None else jv.sourceline)
 
@@ -1112,7 +1119,7 @@ def _parse_UWSimScene(root, ctx, path: Path) -> Scene:
         sim=SimParams() if sim is None else _parse_simParams(sim, ctx),
         camera=None if cam is None else _parse_camera(cam, ctx), vehicles=vehicles,
         objects=objects, ros_interfaces=() if ros is None else _parse_rosInterfaces(ros, ctx),
-        raw=tuple(_parse_raw(c, ctx) for c in kids if c.tag in _RAW_TAGS))
+        raw=_parse_raws(root, kids, ctx))
 
 
 def parse_scene(path: str | Path, resolver=None, diag: Diagnostics | None = None) -> Scene:

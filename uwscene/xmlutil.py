@@ -128,6 +128,8 @@ def parse_float(text: str | None, file: str | Path | None, line: int | None,
     if bare in _CONSTANTS:
         v = _CONSTANTS[bare]
         return -v if neg else v
+    if bare.lower() in ("nan", "inf", "infinity"):
+        raise SceneError(file, line, f"{what}: '{t}' is not finite (expected a finite number)")
     if not _FLOAT_RE.fullmatch(t):
         raise SceneError(file, line, f"{what}: '{t}' is not a number (expected a finite "
                          "decimal number, or M_PI, M_PI_2, M_PI_4 with an optional '-')")
