@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-SCENE = ROOT / "scenes" / "sync_bench_10.xml"
+SCENE = Path(sys.argv[1]).resolve() if len(sys.argv) > 1 else ROOT / "scenes" / "sync_bench_10.xml"
 VENV_BIN = Path(sys.executable).parent
 RUNS = 5
 GOAL_S = 1.0

@@ -259,10 +259,11 @@ def test_launch_file_input(tmp_path):
            json.loads((direct / "spawn.json").read_text())["entities"]
 
 
-def test_sync_imports_no_engine_renderer_or_mesh_library(tmp_path):
+def test_sync_imports_no_engine_renderer_mesh_library_or_scipy(tmp_path):
     code = ("import sys; from uwscene.sync import sync; "
             f"sync({str(SCENE)!r}, {str(tmp_path / 'o')!r}); "
             "bad = [m for m in ('dartpy', 'OpenGL', 'yourdfpy', 'trimesh') if m in sys.modules]; "
+            "bad += [m for m in sys.modules if m.split('.')[0] == 'scipy'][:1]; "
             "print(bad); sys.exit(1 if bad else 0)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 0, r.stdout + r.stderr

@@ -33,9 +33,9 @@ import numpy as np
 from lxml import etree
 
 from .errors import Diagnostics, SceneError
-from .robot import RobotSpec, resolve_asset
-from .scene import (check_joint_values, check_scene, quat_xyzw, rpy_from_matrix, scene_to_world,
-                    transform, urdf_rotation, vehicle_rotation, write_scene)
+from .robot import (RobotSpec, homogeneous, matrix_quaternion, matrix_rpy, resolve_asset,
+                    rpy_rotation)
+from .scene import check_joint_values, check_scene, write_scene
 from .xmlutil import fmt_float, parse_xml_file, parse_xml_string
 
 # file kinds Gazebo (and trimesh) load; UWSim's .osg/.ive are not among them
@@ -156,12 +156,12 @@ def _fmt3(vs) -> str:
 
 def quaternion_xyzw(R: np.ndarray) -> list[float]:
     """(4,) unit quaternion x y z w of a (3,3) rotation, w >= 0."""
-    return _nums(quat_xyzw(R))
+    return _nums(matrix_quaternion(R))
 
 
 def gazebo_rpy(R: np.ndarray) -> list[float]:
     """(3,) roll pitch yaw with R = Rz(y) Ry(p) Rx(r), the order of Gazebo's -R -P -Y."""
-    return _nums(rpy_from_matrix(R))
+    return _nums(matrix_rpy(R))
 
 
 def _xml_bytes(root, header: str) -> bytes:
@@ -263,7 +263,7 @@ def object_sdf(obj, mesh: Path, diag, scene_file) -> bytes:
         if phys.is_kinematic:
             _sub(link, "kinematic", "true")
     scale = np.asarray(obj.scale, dtype=float)
-    Roff = vehicle_rotation(obj.offsetr)
+    Roff = rpy_rotation(obj.offsetr, "vehicle")
     if np.any(obj.offsetr) and not np.allclose(scale, scale[0]):
         diag.warn(scene_file, obj.line, f"object '{obj.name}': a non-uniform scaleFactor with "
                   "offsetr cannot be written exactly in SDF (the scale is applied after the offset)")
@@ -284,7 +284,7 @@ def object_sdf(obj, mesh: Path, diag, scene_file) -> bytes:
 
 # -- the whole scene --------------------------------------------------------------------------
 def _pose_world(T_sw: np.ndarray, position, R: np.ndarray) -> tuple[list[float], list[float]]:
-    Tw = T_sw @ transform(R, position)
+    Tw = T_sw @ homogeneous(R, position)
     return _nums(Tw[:3, 3]), gazebo_rpy(Tw[:3, :3])
 
 
@@ -325,7 +325,8 @@ def build_outputs(scene_path: Path, outdir: Path, resolver, diag) -> dict[str, b
                              f"line {seen[ent.name]}; expected unique vehicle and object names)")
         seen[ent.name] = ent.line
     files: dict[str, bytes] = {}
-    T_sw = scene_to_world(scene.sim)
+    # scene frame -> world: p_w = Rx Ry Rz(offsetr) p + offsetp (scene.scene_to_world, without scipy)
+    T_sw = homogeneous(rpy_rotation(scene.sim.offsetr, "vehicle"), scene.sim.offsetp)
     entities, vehicles_out, objects_out = [], [], []
     launch = etree.Element("launch")
     for v in scene.vehicles:
@@ -333,7 +334,7 @@ def build_outputs(scene_path: Path, outdir: Path, resolver, diag) -> dict[str, b
         full = full_urdf(spec, src, resolver)
         files[f"{v.name}.urdf"] = full
         files[f"{v.name}_uwsim.urdf"] = lean_urdf(full, v.name)
-        R = vehicle_rotation(v.orientation)
+        R = rpy_rotation(v.orientation, "vehicle")
         entities.append({
             "name": v.name, "kind": "vehicle", "urdf": f"{v.name}.urdf",
             "position": _nums(v.position), "rpy": _nums(v.orientation),
@@ -346,7 +347,7 @@ def build_outputs(scene_path: Path, outdir: Path, resolver, diag) -> dict[str, b
         lean = outdir / f"{v.name}_uwsim.urdf"
         vehicles_out.append(dataclasses.replace(v, file=str(lean), path=lean))
     for o in scene.objects:
-        R = urdf_rotation(o.orientation)
+        R = rpy_rotation(o.orientation, "urdf")
         ent = {"name": o.name, "kind": "object", "position": _nums(o.position),
                "rpy": _nums(o.orientation), "quaternion_xyzw": quaternion_xyzw(R),
                "scale": _nums(o.scale), "offsetp": _nums(o.offsetp), "offsetr": _nums(o.offsetr)}
