@@ -417,3 +417,29 @@ def test_joint_position_control_on_a_1dof_plant(tmp_path):
             qd += (out.joint_efforts[0] - 0.5 * qd) / inertia * DT / 10
             q += qd * DT / 10
     assert abs(q - 0.8) < 0.01
+
+
+def test_thruster_mode_to_position_is_bumpless(tmp_path):
+    robot = stand_in_g500()
+    ctrl = VehicleController(robot, gains_for(robot, SIMPLE, tmp_path=tmp_path))
+    ctrl.set_thruster_efforts({"heave_fore": -12.0, "heave_aft": -12.0})
+    out = tick(ctrl, pos=(0, 0, -4.0), v=(0, 0, -0.1))
+    assert out.body_wrench[2] == -24.0
+    ctrl.set_body_setpoint("position", {"z": -4.0})
+    out = tick(ctrl, pos=(0, 0, -4.0), v=(0, 0, -0.1))
+    assert abs(out.wrench_demand[2] - (-24.0)) < TOL_BUMP
+    assert ctrl.body_mode("x") == "off"                  # axes not named leave thruster mode uncontrolled
+
+
+def test_cascaded_velocity_to_position_keeps_the_velocity_reference(tmp_path):
+    robot = stand_in_g500()
+    ctrl = VehicleController(robot, gains_for(robot, SIMPLE, tmp_path=tmp_path), controller="cascaded")
+    plant = Plant1D(100.0, 100.0, bias=9.81)
+    ctrl.set_body_setpoint("velocity", {"w": -0.2})
+    _, fz, _ = run_heave(ctrl, plant, 300)
+    ctrl.set_body_mode("position", ["z"])               # hold where it is (setpoint latched)
+    v = plant.v
+    _, fz2, _ = run_heave(ctrl, plant, 1)
+    assert ctrl._body_by_name["z"].vref == pytest.approx(-0.2, abs=1e-9)
+    kp_v, ki_v, _ = ctrl._body_by_name["z"].vel
+    assert abs(fz2[0] - fz[-1]) <= kp_v * abs(plant.v - v) + ki_v * 0.2 * DT + TOL_BUMP

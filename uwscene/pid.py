@@ -17,8 +17,10 @@ position = PID_v(clamp(PID_p(e_p), +-vmax) - v). D acts on the measured velocity
 the measured acceleration (velocity loop): no derivative kick. Integral stored as ki * sum(e dt)
 (bumpless retune), frozen while the output saturates in the error's direction, clamped at the
 loop's output limit. On a mode switch the newly active PID's integral is set so that the output
-is continuous (the closest-to-zero integral that does so); the inactive PID is reset. The first
-command on an uncontrolled axis/joint starts from a zero integral.
+is continuous (the closest-to-zero integral that does so; when that lies beyond the clamp, e.g.
+a large D term on a moving vehicle, it relaxes back to the clamp over RELAX_S from the next tick);
+the inactive PID is reset. The first command on an uncontrolled axis/joint starts from a zero
+integral.
 
 Pure numpy + math: no DART import. The tick (`VehicleController.update`) is scalar Python on
 purpose: for 5-10 channels it is faster than numpy's per-call overhead.
@@ -337,22 +339,23 @@ class _Channel:
         setattr(self, {_POS: "sp", _VEL: "vsp", _EFF: "fsp"}[mode], value)
         self.set_mode(mode)
 
-    def _pid(self, g, e: float, deriv: float, integral: float, lim: float, dt: float):
+    def _pid(self, g, e: float, deriv: float, integral: float, lim: float, dt: float, relax: bool = True):
         """-> (output clamped to +-lim, new integral): conditional integration + integral clamp.
 
         An integral beyond +-lim only exists after a bumpless initialisation that needed it (a
-        large D term at the switch); it relaxes to the clamp with time constant RELAX_S, so the
-        output stays continuous, and integration cannot push it further out.
+        large D term at the switch); from the tick after the switch (`relax`) it relaxes to the
+        clamp with time constant RELAX_S, and integration cannot push it further out.
         """
+        decay = max(0.0, 1.0 - dt / RELAX_S) if relax else 1.0
         pd = g[0] * e - g[2] * deriv
         y = pd + integral
         i_new = integral
         if not ((y > lim and e > 0.0) or (y < -lim and e < 0.0)):
             i_new += g[1] * e * dt
         if i_new > lim:
-            i_new = lim if integral <= lim else min(i_new, lim + (integral - lim) * max(0.0, 1.0 - dt / RELAX_S))
+            i_new = lim if integral <= lim else min(i_new, lim + (integral - lim) * decay)
         elif i_new < -lim:
-            i_new = -lim if integral >= -lim else max(i_new, -lim + (integral + lim) * max(0.0, 1.0 - dt / RELAX_S))
+            i_new = -lim if integral >= -lim else max(i_new, -lim + (integral + lim) * decay)
         y = pd + i_new
         return max(-lim, min(lim, y)), i_new
 
@@ -361,7 +364,8 @@ class _Channel:
         mode = self.mode
         acc = 0.0 if self.v_prev is None else (v - self.v_prev) / dt
         self.v_prev = v
-        if self.switched_from is not None:
+        relax = self.switched_from is None
+        if not relax:
             self._bumpless(self.switched_from, e, v, acc)
             self.switched_from = None
         if mode == _OFF:
@@ -370,13 +374,13 @@ class _Channel:
             out = max(-self.umax, min(self.umax, self.fsp))
         elif mode == _VEL:
             self.vref = self.vsp
-            out, self.iv = self._pid(self.vel, self.vsp - v, acc, self.iv, self.umax, dt)
+            out, self.iv = self._pid(self.vel, self.vsp - v, acc, self.iv, self.umax, dt, relax)
         elif self.cascaded:
-            vref, self.ip = self._pid(self.pos, e, v, self.ip, self.vmax, dt)
+            vref, self.ip = self._pid(self.pos, e, v, self.ip, self.vmax, dt, relax)
             self.vref = vref
-            out, self.iv = self._pid(self.vel, vref - v, acc, self.iv, self.umax, dt)
+            out, self.iv = self._pid(self.vel, vref - v, acc, self.iv, self.umax, dt, relax)
         else:
-            out, self.ip = self._pid(self.pos, e, v, self.ip, self.umax, dt)
+            out, self.ip = self._pid(self.pos, e, v, self.ip, self.umax, dt, relax)
         self.out = out
         return out
 
