@@ -443,3 +443,20 @@ def test_cascaded_velocity_to_position_keeps_the_velocity_reference(tmp_path):
     assert ctrl._body_by_name["z"].vref == pytest.approx(-0.2, abs=1e-9)
     kp_v, ki_v, _ = ctrl._body_by_name["z"].vel
     assert abs(fz2[0] - fz[-1]) <= kp_v * abs(plant.v - v) + ki_v * 0.2 * DT + TOL_BUMP
+
+
+def test_reference_gains_on_the_project_g500_arm():
+    if not REFERENCE.is_dir():
+        pytest.skip("../shared/reference is absent")
+    from uwscene.resolve import Resolver
+    from uwscene.robot import load_robot
+    path = REPO / "robots" / "g500" / "g500_arm.xacro"
+    robot = load_robot(path, Resolver(path.parent), Diagnostics())
+    diag = Diagnostics()
+    g = load_gains([REFERENCE / "g500_control.yaml", REFERENCE / "arm5e_control.yaml"], robot, diag)
+    assert set(g.joints) == {"Slew", "Shoulder", "Elbow"}
+    missing = sorted(w.split("joint '")[1].split("'")[0] for w in diag.warnings)
+    assert missing == ["JawOpening", "JawOpening2", "JawRotate"]
+    ctrl = VehicleController(robot, g, diag=diag)             # and the controller runs on them
+    ctrl.set_joint_setpoint("position", {"Slew": 0.2})
+    assert tick(ctrl).joint_efforts[ctrl.joint_names.index("Slew")] > 0
