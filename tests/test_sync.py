@@ -286,7 +286,7 @@ def test_cli_sync_and_bad_input_exit_codes(tmp_path):
 
 
 # -- the project's own scenes (always) and the reference scenes (skipped when absent) -----------
-OWN_SCENES = sorted((ROOT / "scenes").glob("*.xml"))
+OWN_SCENES = sorted(p for p in (ROOT / "scenes").glob("*.xml") if "<UWSimScene" in p.read_text())
 
 
 @pytest.mark.parametrize("scene", OWN_SCENES, ids=[p.name for p in OWN_SCENES])
@@ -311,7 +311,8 @@ def _ref_or_skip(rel: str) -> Path:
     return p
 
 
-REF_UWSIM_SCENES = ["cirs.xml", "cirs_stereo.xml", "g500ARM5.xml", "shapesTest.xml"]
+REF_UWSIM_SCENES = (sorted(p.name for p in (REF / "uwsim" / "data" / "scenes").glob("*.xml"))
+                    or ["cirs.xml"])     # the test skips when the reference is absent
 
 
 @pytest.mark.parametrize("name", REF_UWSIM_SCENES)
@@ -338,6 +339,16 @@ def _demo_package(tmp_path) -> Path:
     return pk
 
 
+def test_reference_freefloating_scene_syncs_directly(tmp_path):
+    pk = _demo_package(tmp_path)
+    scene = REF / "freefloating" / "scenes" / "g500arm5e_bbox.xml"
+    r = Resolver(scene.parent, data_paths=[REF / "freefloating"], package_paths=[pk])
+    res = sync(scene, tmp_path / "o", r, Diagnostics())
+    assert "g500arm5e_uwsim.urdf" in res.files and "blackbox_uwsim.urdf" in res.files
+    bb = load_robot(tmp_path / "o" / "blackbox.urdf", Resolver(tmp_path), Diagnostics())
+    assert bb.link("link").inertial.mass == 4.0 and bb.link("link").hydro.compensation == 0.0
+
+
 def test_reference_freefloating_launch_syncs(tmp_path):
     pk = _demo_package(tmp_path)
     launch = REF / "freefloating" / "config" / "g500arm5e.launch"
@@ -362,3 +373,15 @@ def test_reference_freefloating_launch_syncs(tmp_path):
     args = etree.parse(str(tmp_path / "o" / "spawner.launch")).getroot().find("group/node").get("args").split()
     val = {args[i][1:]: float(args[i + 1]) for i in range(5, len(args), 2)}
     assert np.allclose(_rz(val["Y"]) @ _ry(val["P"]) @ _rx(val["R"]), _rx(3.1415), atol=1e-9)
+
+
+def test_outdir_holding_an_input_is_refused(tmp_path):
+    work = tmp_path / "w"
+    (work / "scenes").mkdir(parents=True)
+    scene = work / "scenes" / "s.xml"
+    scene.write_text(_abs_scene_text())
+    before = sorted(p.name for p in work.rglob("*"))
+    for out in (work / "scenes", work):
+        with pytest.raises(SceneError, match="contains the input"):
+            sync(scene, out, Resolver(scene.parent), Diagnostics())
+    assert sorted(p.name for p in work.rglob("*")) == before

@@ -314,8 +314,9 @@ def _world(scene) -> bytes:
                       "surface at z = oceanSurfaceHeight, current on /gazebo/current; do not edit")
 
 
-def build_outputs(scene_path: Path, outdir: Path, resolver, diag) -> dict[str, bytes]:
-    """Every output file of a sync of `scene_path` into `outdir` (final, absolute), in memory."""
+def build_outputs(scene_path: Path, outdir: Path, resolver, diag) -> tuple[dict[str, bytes], list[Path]]:
+    """Every output file of a sync of `scene_path` into `outdir` (final, absolute), in memory,
+    and the input files it read (scene, robot sources, object files that resolved)."""
     scene, robots = check_scene(scene_path, resolver, diag)   # robots loaded and checked
     seen: dict[str, int] = {}
     for ent in (*scene.vehicles, *scene.objects):
@@ -377,7 +378,18 @@ def build_outputs(scene_path: Path, outdir: Path, resolver, diag) -> dict[str, b
         write_scene(dataclasses.replace(scene, vehicles=tuple(vehicles_out),
                                         objects=tuple(objects_out)), out)
         files["scene.xml"] = out.read_bytes()
-    return files
+    inputs = [Path(scene_path), *(Path(v.source) for v in scene.vehicles),
+              *(Path(o.path) for o in scene.objects if o.path is not None)]
+    return files, inputs
+
+
+def _refuse_input_inside(outdir: Path, inputs: list[Path]) -> None:
+    """OUTDIR is replaced as a whole: refuse one that holds (or is) an input file's folder."""
+    for p in inputs:
+        rp = Path(os.path.abspath(p))
+        if rp == outdir or outdir in rp.parents:
+            raise SceneError(outdir, 0, f"output folder contains the input {rp}, which sync would "
+                             "delete when it replaces the folder (expected a separate output folder)")
 
 
 def _replace_dir(files: dict[str, bytes], outdir: Path) -> None:
@@ -424,7 +436,8 @@ def sync(input_path: str | Path, outdir: str | Path, resolver=None,
         scene_path = path
         resolver = resolver.with_scene_dir(path.parent)
     out = Path(os.path.abspath(outdir))
-    files = build_outputs(scene_path, out, resolver, diag)
+    files, inputs = build_outputs(scene_path, out, resolver, diag)
+    _refuse_input_inside(out, [path, *inputs])
     _replace_dir(files, out)
     return SyncResult(out, tuple(sorted(files)), scene_path)
 
