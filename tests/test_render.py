@@ -285,12 +285,10 @@ def test_reference_eye_in_hand_pose():
         pytest.skip("../shared/reference is absent")
     from uwscene.errors import Diagnostics
     from uwscene.resolve import Resolver
-    from uwscene.robot import load_robot
-    from uwscene.scene import parse_scene
+    from uwscene.scene import check_scene
     diag = Diagnostics()
     resolver = Resolver(scene_path.parent, data_paths=(REFERENCE / "freefloating",))
-    scene = parse_scene(scene_path, resolver, diag)
-    robots = {v.name: load_robot(v.path, resolver, diag) for v in scene.vehicles}
+    scene, robots = check_scene(scene_path, resolver, diag)
     with Renderer(scene, robots, particles=False, diag=diag) as r:
         pose = r.camera_pose("eye_in_hand")
     # by hand, UWSim's conventions: base_link = vehicle frame, R = Rx(r) Ry(p) Rz(y) = Rx(3.1415),

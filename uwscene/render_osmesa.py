@@ -69,7 +69,8 @@ def _transform(r: np.ndarray | None = None, t=(0.0, 0.0, 0.0), scale=(1.0, 1.0, 
 
 def initial_link_poses(scene, robots: dict) -> dict[str, dict[str, np.ndarray]]:
     """entity -> link -> (4,4) world pose at spawn (vehicle order Rx*Ry*Rz, scaleFactor, jointValues)."""
-    from .robot import joint_values_map, link_transforms
+    from .robot import link_transforms
+    from .scene import check_joint_values
     w = _world_from_scene(scene)
     out = {}
     for v in scene.vehicles:
@@ -77,7 +78,9 @@ def initial_link_poses(scene, robots: dict) -> dict[str, dict[str, np.ndarray]]:
         if spec is None:
             continue
         root = w @ _transform(_rot_vehicle(v.orientation), v.position, v.scale)
-        rel = link_transforms(spec, joint_values_map(spec, v.joint_values))
+        # clamped as UWSim does; the warnings were given when the scene was checked
+        q = check_joint_values(v, spec, Diagnostics(), scene.path)
+        rel = link_transforms(spec, {j.name: x for j, x in zip(spec.movable_joints, q)})
         out[v.name] = {link: root @ np.asarray(m, dtype=float) for link, m in rel.items()}
     return out
 
@@ -475,6 +478,7 @@ class _Program:
     def __init__(self, vert: str, frag: str):
         self.id = _compile(vert, frag)
         self._loc: dict[str, int] = {}
+        self.static_for: str | None = None   # camera whose constant uniforms are loaded
 
     def loc(self, name: str) -> int:
         if name not in self._loc:
@@ -522,6 +526,8 @@ class _Draw:
     rgba: tuple
     use_vertex_colors: bool
     object_name: str | None = None
+    mesh: _MeshData | None = None   # CPU copy, for exporting the drawn geometry (draw_list)
+    fixed: np.ndarray | None = None  # (4,4) world of a static object's mesh
 
 
 class _Target:
@@ -553,9 +559,17 @@ class _Target:
         GL.glDeleteRenderbuffers(4, self.rbs)
 
 
+from OpenGL.raw.GL.VERSION.GL_1_0 import glReadPixels as _raw_read_pixels  # noqa: E402
+from OpenGL.raw.GL.VERSION.GL_1_1 import glDrawElements as _raw_draw_elements  # noqa: E402
+from OpenGL.raw.GL.VERSION.GL_2_0 import glUniform1i as _raw_uniform_1i  # noqa: E402
+from OpenGL.raw.GL.VERSION.GL_2_0 import glUniform4f as _raw_uniform_4f  # noqa: E402
+from OpenGL.raw.GL.VERSION.GL_2_0 import glUniformMatrix3fv as _raw_uniform_m3  # noqa: E402
+from OpenGL.raw.GL.VERSION.GL_2_0 import glUniformMatrix4fv as _raw_uniform_m4  # noqa: E402
+from OpenGL.raw.GL.VERSION.GL_3_0 import glBindVertexArray as _raw_bind_vao  # noqa: E402
+
+
 def _read_into(arr: np.ndarray, w: int, h: int, fmt, typ) -> np.ndarray:
-    from OpenGL.raw.GL.VERSION.GL_1_0 import glReadPixels as raw_read
-    raw_read(0, 0, w, h, fmt, typ, arr.ctypes.data_as(ctypes.c_void_p))
+    _raw_read_pixels(0, 0, w, h, fmt, typ, arr.ctypes.data_as(ctypes.c_void_p))
     return arr
 
 
@@ -719,7 +733,7 @@ class Renderer:
             gm = self._upload(md)
             use_vc = gm.has_vertex_colors and rgba is None
             color = rgba or gm.base_rgba or (DEFAULT_RGBA if gm.texture == 0 else (1.0, 1.0, 1.0, 1.0))
-            out.append(_Draw(gm, entity, link, local, tuple(color), use_vc))
+            out.append(_Draw(gm, entity, link, local, tuple(color), use_vc, mesh=md))
         return out
 
     def _build_draws(self) -> list[_Draw]:
@@ -730,11 +744,12 @@ class Renderer:
                                f"object '{obj.name}': mesh '{obj.file}' not found (not drawn)")
                 continue
             local = object_mesh_local(obj)
+            fixed = object_world_pose(self.scene, obj) @ local
             for md in self._mesh_file(Path(obj.path), self.scene.path, obj.file_line or obj.line):
                 gm = self._upload(md)
                 color = gm.base_rgba or (DEFAULT_RGBA if gm.texture == 0 else (1.0, 1.0, 1.0, 1.0))
                 draws.append(_Draw(gm, None, None, local, tuple(color), gm.has_vertex_colors,
-                                   object_name=obj.name))
+                                   object_name=obj.name, mesh=md, fixed=fixed))
         for v in self.scene.vehicles:
             spec = self.robots.get(v.name)
             if spec is None:
@@ -769,6 +784,18 @@ class Renderer:
         poses = link_poses if link_poses is not None else self.initial_link_poses()
         return np.asarray(poses[cam.entity][cam.link], dtype=float) @ cam.local
 
+    def draw_list(self, link_poses: dict | None = None) -> list[tuple]:
+        """What is drawn: [(positions (n,3), normals (n,3), indices (m,3), world (4,4), rgba (4,))].
+
+        For handing the same geometry to another renderer (benchmarks) or to inspection."""
+        poses = link_poses if link_poses is not None else self.initial_link_poses()
+        out = []
+        for d in self._draws:
+            m = self._link_world(d, poses)
+            if m is not None:
+                out.append((d.mesh.positions, d.mesh.normals, d.mesh.indices, m, d.rgba))
+        return out
+
     def projection(self, camera: str) -> np.ndarray:
         """(4,4) GL projection of a camera (bottom-left image origin, as UWSim builds it)."""
         return self._camera(camera).projection.copy()
@@ -789,20 +816,13 @@ class Renderer:
 
     def _link_world(self, d: _Draw, poses: dict) -> np.ndarray | None:
         if d.entity is None:
-            if d.object_name is not None and d.object_name in poses:
-                base = next(iter(poses[d.object_name].values()))
-                return np.asarray(base, float) @ d.local
-            return self._object_world(d.object_name) @ d.local
+            if d.object_name in poses:     # an object moved by physics: its frame's pose
+                return np.asarray(next(iter(poses[d.object_name].values())), float) @ d.local
+            return d.fixed
         lp = poses.get(d.entity)
         if lp is None or d.link not in lp:
             return None
         return np.asarray(lp[d.link], float) @ d.local
-
-    def _object_world(self, name: str) -> np.ndarray:
-        for o in self.scene.objects:
-            if o.name == name:
-                return object_world_pose(self.scene, o)
-        raise KeyError(name)
 
     def _begin(self, cam: _Camera, link_poses):
         if self._closed:
@@ -815,27 +835,39 @@ class Renderer:
         return poses, pose, view, flip @ cam.projection
 
     def _draw_meshes(self, prog: _Program, poses, with_material: bool) -> None:
-        last_vao = None
-        for d in self._draws:
-            m = self._link_world(d, poses)
-            if m is None:
-                continue
-            prog.mat4("u_model", m)
+        # matrices for every draw in two numpy calls; the per-draw loop only issues raw GL calls
+        # (PyOpenGL's checked wrappers cost ~10 us each, which is most of a 160x120 frame)
+        todo = [(d, m) for d in self._draws if (m := self._link_world(d, poses)) is not None]
+        if not todo:
+            return
+        models = np.ascontiguousarray(np.stack([m for _, m in todo]), dtype=np.float32)
+        normals = np.ascontiguousarray(np.linalg.inv(models[:, :3, :3]).transpose(0, 2, 1), np.float32)
+        loc_m, loc_n = prog.loc("u_model"), prog.loc("u_normal_mat")
+        loc_c, loc_v, loc_t = prog.loc("u_rgba"), prog.loc("u_use_vcolor"), prog.loc("u_has_tex")
+        last_vao, last_tex = None, None
+        for k, (d, _) in enumerate(todo):
+            _raw_uniform_m4(loc_m, 1, 1, models[k])
             if with_material:
-                prog.mat3("u_normal_mat", np.linalg.inv(m[:3, :3]).T)
-                prog.vec4("u_rgba", d.rgba)
-                prog.i("u_use_vcolor", 1 if d.use_vertex_colors else 0)
-                prog.i("u_has_tex", 1 if d.gpu.texture else 0)
-                if d.gpu.texture:
+                _raw_uniform_m3(loc_n, 1, 1, normals[k])
+                _raw_uniform_4f(loc_c, *d.rgba)
+                _raw_uniform_1i(loc_v, 1 if d.use_vertex_colors else 0)
+                _raw_uniform_1i(loc_t, 1 if d.gpu.texture else 0)
+                if d.gpu.texture and d.gpu.texture != last_tex:
                     GL.glBindTexture(GL.GL_TEXTURE_2D, d.gpu.texture)
+                    last_tex = d.gpu.texture
             if d.gpu.vao != last_vao:
-                GL.glBindVertexArray(d.gpu.vao)
+                _raw_bind_vao(d.gpu.vao)
                 last_vao = d.gpu.vao
-            GL.glDrawElements(GL.GL_TRIANGLES, d.gpu.count, GL.GL_UNSIGNED_INT, None)
+            _raw_draw_elements(GL.GL_TRIANGLES, d.gpu.count, GL.GL_UNSIGNED_INT, None)
 
     def _water_uniforms(self, prog: _Program, cam: _Camera, eye: np.ndarray, seed: int) -> None:
         w = self.water
         prog.vec3("u_eye", eye)
+        prog.vec3("u_background", w.background(float(eye[2])))
+        prog.u("u_seed", seed)
+        if prog.static_for == cam.name:   # the rest only changes with the camera
+            return
+        prog.static_for = cam.name
         prog.i("u_water", WATER_MODELS.index(w.kind))
         prog.f("u_light_rate", w.light_rate)
         prog.f("u_fog_density", w.fog_density)
@@ -845,9 +877,7 @@ class Renderer:
         prog.f("u_surface_z", w.surface_z)
         prog.vec3("u_absorb", w.absorption)
         prog.vec3("u_scatter", w.scattering)
-        prog.vec3("u_background", w.background(float(eye[2])))
         prog.f("u_noise_std", cam.std)
-        prog.u("u_seed", seed)
         prog.i("u_gray", 1 if cam.grayscale else 0)
 
     def _particle_uniforms(self, prog: _Program, cam: _Camera, view, proj, eye, time, current):
@@ -979,14 +1009,8 @@ def render_command(args, resolver, diag) -> int:
     """
     import os
     import cv2
-    from .robot import load_robot
-    from .scene import parse_scene
-    scene = parse_scene(args.scene, resolver, diag)
-    robots = {}
-    for v in scene.vehicles:
-        if v.path is None:
-            raise SceneError(scene.path, v.file_line or v.line, f"vehicle '{v.name}': robot file '{v.file}' not found")
-        robots[v.name] = load_robot(v.path, resolver, diag)
+    from .scene import check_scene
+    scene, robots = check_scene(args.scene, resolver, diag)
     out = Path(args.output)
     if out.suffix.lower() not in (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".ppm", ".pgm"):
         raise SceneError(None, 0, f"output '{out}': unknown image type (expected .png, .jpg, .bmp, .tif, .ppm)")
