@@ -486,3 +486,62 @@ def test_mutated_scenes_raise_only_scene_error(tmp_path, text):
     out = tmp_path / "m_rt.xml"
     write_scene(s, out)
     assert parse_scene(out, res, Diagnostics()) == s
+
+
+# --- reference scenes (skipped when ../shared/reference is absent) -------------------------------
+
+def _reference_scenes():
+    out = []
+    for sub, data in (("uwsim/data/scenes", "uwsim"), ("freefloating/scenes", "freefloating")):
+        for p in sorted((REF / sub).glob("*.xml")):
+            out.append(pytest.param(p, REF / data, id=f"{data}/{p.name}"))
+    return out or [pytest.param(None, None, id="absent")]
+
+
+# the only warnings a reference scene may raise: missing meshes (the UWSim data archive is not
+# here), jointValues that do not fit (clamped, or more values than movable joints: freefloating's
+# scene gives 5 for an arm whose jaw joints are commented out), links without <inertial>
+# (design.md: a warning), and freefloating's camera tracking 'g500/base_link' while the vehicle
+# is named 'g500arm5e' (UWSim silently falls back to a free trackball)
+_ALLOWED_WARNINGS = ("not found", "clamped", "jointValues for", "no <inertial>",
+                     "objectToTrack 'g500/base_link'")
+
+
+@pytest.mark.parametrize("path,data_path", _reference_scenes())
+def test_reference_scene(path, data_path, tmp_path):
+    if path is None:
+        pytest.skip("../shared/reference absent")
+    res = Resolver(path.parent, data_paths=[data_path], env={"HOME": str(tmp_path)})
+    d = Diagnostics()
+    s = parse_scene(path, res, d)
+    out = tmp_path / path.name
+    write_scene(s, out)
+    assert parse_scene(out, res, Diagnostics()) == s
+    dtd = etree.DTD(str(path.parent / "UWSimScene.dtd"))
+    # the newest DTD (UWSim's) validates every rewrite; freefloating ships an older one
+    assert _dtd().validate(etree.fromstring(scene_to_xml(s).encode()))
+    assert dtd.validate(etree.parse(str(path)))
+    _robot()
+    d = Diagnostics()
+    check_scene(path, res, d)
+    bad = [w for w in d.warnings if not any(a in w for a in _ALLOWED_WARNINGS)]
+    assert bad == []
+
+
+def test_reference_cirs_values():
+    f = REF / "uwsim" / "data" / "scenes" / "cirs.xml"
+    if not f.exists():
+        pytest.skip("../shared/reference absent")
+    s, d = _parse(f, resolver=Resolver(f.parent, data_paths=[REF / "uwsim"]))
+    v = s.vehicle("girona500")
+    assert v.joint_values == (0, 0, 2.2, 0, 0.3) and v.path.name == "g500ARM5.urdf"
+    assert [c.name for c in v.virtual_cameras] == ["bowtech1", "bowtech2"]
+    assert s.sim.offsetr == (3.14, 0.0, -1.57) and s.sim.enable_physics == 1
+    assert s.vehicle("girona500").multibeam_sensors[0].angle_incr > 0
+    bb = [o for o in s.objects if o.name == "blackbox"][0]
+    assert bb.physics is not None and bb.physics.mass == 15 and bb.position[2] == 4.7
+    _robot()
+    d = Diagnostics()
+    check_scene(f, Resolver(f.parent, data_paths=[REF / "uwsim"]), d)
+    # UWSim's g500ARM5 Elbow limit is 2.15294: the scene's 2.2 is clamped, as UWSim does
+    assert any("joint 'Elbow' value 2.2" in w and "clamped to 2.15294" in w for w in d.warnings)
