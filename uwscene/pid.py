@@ -288,6 +288,11 @@ def rotate_inverse(q, v) -> tuple[float, float, float]:
             vz + w * tz + ux * ty - uy * tx)
 
 
+def _floats(a) -> tuple:
+    """A short array or sequence as a tuple of Python floats (one call: cheaper than indexing)."""
+    return tuple(np.asarray(a, dtype=float).tolist())
+
+
 # ------------------------------------------------------------------------------------ one channel
 def _closest_to_zero(target: float, pd: float, lim: float) -> float:
     """The integral I nearest 0 with clamp(pd + I, +-lim) == target (may exceed +-lim: see _pid)."""
@@ -696,8 +701,7 @@ class VehicleController:
         perr = [nan] * 6
         vsp = [nan] * 6
         demand = [0.0] * 6
-        vel = (float(v_body[0]), float(v_body[1]), float(v_body[2]),
-               float(w_body[0]), float(w_body[1]), float(w_body[2]))
+        vel = _floats(v_body) + _floats(w_body)
         if self.thruster_mode:
             u, wrench, load = self.allocator.apply_direct(self._direct)
             for ch, a in zip(self._body, self._body_index):
@@ -732,15 +736,16 @@ class VehicleController:
         nj = len(self._joints)
         jeff = [0.0] * nj
         jsp = [nan] * nj
+        if nj:
+            qs, qds = _floats(q), _floats(qd)
         for k, ch in enumerate(self._joints):
-            qk = float(q[k])
             if ch.mode == _POS:
                 if ch.sp is None:
-                    ch.sp = qk
+                    ch.sp = qs[k]
                 jsp[k] = ch.sp
-                jeff[k] = ch.update(ch.sp - qk, float(qd[k]), dt)
+                jeff[k] = ch.update(ch.sp - qs[k], qds[k], dt)
             else:
-                jeff[k] = ch.update(0.0, float(qd[k]), dt)
+                jeff[k] = ch.update(0.0, qds[k], dt)
         # one conversion, then views: each np.array() of a short list costs ~1 us
         flat = np.array(demand + psp + perr + vsp + jeff + jsp)
         return ControlOutput(wrench, flat[:6], efforts, loads, link_forces, flat[24:24 + nj],
@@ -748,8 +753,8 @@ class VehicleController:
 
     def _pose_error(self, position, quat, psp: list) -> tuple:
         """Body-frame pose error (6,) of the position-mode axes; fills `psp` (scene frame setpoints)."""
-        px, py, pz = float(position[0]), float(position[1]), float(position[2])
-        qm = (float(quat[0]), float(quat[1]), float(quat[2]), float(quat[3]))
+        px, py, pz = _floats(position)
+        qm = _floats(quat)
         meas = (px, py, pz) + quat_to_rpy(*qm)
         des = list(meas)
         for ch, a in zip(self._body, self._body_index):
