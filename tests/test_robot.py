@@ -50,6 +50,7 @@ def test_auv_inertial_visuals_materials_and_missing_mesh_warning():
     cyl, fin, lost = base.visuals
     assert (cyl.kind, cyl.radius, cyl.length) == ("cylinder", 0.2, 1.4)
     assert cyl.material.name == "yellow" and cyl.material.rgba == (1.0, 0.8, 0.0, 1.0)  # global
+    assert cyl.material.texture == str((DATA / "meshes" / "hull.png").resolve())
     assert fin.material.rgba == (0.5, 0.5, 0.5, 1.0)                                   # inline
     assert fin.filename == str((DATA / "meshes" / "fin.stl").resolve())
     assert fin.filename_as_written == "meshes/fin.stl" and fin.scale == (2.0, 2.0, 2.0)

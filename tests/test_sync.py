@@ -94,6 +94,8 @@ def test_full_urdf_keeps_everything_with_absolute_meshes(synced):
     meshes = [m.get("filename") for m in root.iter("mesh")]
     assert "file://" + str((DATA / "meshes" / "fin.stl").resolve()) in meshes
     assert "meshes/not_there.dae" in meshes              # unresolved: kept as written
+    tex = root.find("material/texture").get("filename")
+    assert tex == "file://" + str((DATA / "meshes" / "hull.png").resolve())
     spec_full = load_robot(out / "auv.urdf", Resolver(out), Diagnostics())
     spec_src = load_robot(DATA / "auv.urdf", Resolver(DATA), Diagnostics())
     assert spec_full.thrusters == spec_src.thrusters

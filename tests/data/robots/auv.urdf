@@ -1,7 +1,7 @@
 <?xml version="1.0"?>
 <!-- Test robot: every feature robot.py reads. Numbers are chosen to be hand-checkable. -->
 <robot name="auv">
-  <material name="yellow"><color rgba="1 0.8 0 1"/></material>
+  <material name="yellow"><color rgba="1 0.8 0 1"/><texture filename="meshes/hull.png"/></material>
 
   <gazebo>
     <plugin name="freefloating_gazebo_control" filename="libfreefloating_gazebo_control.so">
