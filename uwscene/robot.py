@@ -221,7 +221,7 @@ class _Reader:
     """Per-file parsing context: error locations, number parsing, asset resolution.
 
     For a xacro-expanded file the expanded text has no useful line numbers (xacro writes one
-    line), so `line(elem)` looks the element up in the xacro source (and its relative includes)
+    line), so `where(elem)` looks the element up in the xacro source (and its relative includes)
     by the `name` of its nearest named ancestor; the error then names that source file.
     """
 
@@ -249,8 +249,10 @@ class _Reader:
 
     # -- numbers ------------------------------------------------------------------------------
     def float_text(self, text: str | None, elem, what: str) -> float:
-        f, line = self.where(elem)
-        return parse_float(text, f, line, what)
+        try:   # locate only on failure: a xacro lookup per number would be slow
+            return parse_float(text, None, 0, what)
+        except SceneError as e:
+            raise self.error(elem, e.message) from None
 
     def floats(self, text: str | None, elem, what: str, n: int | None = None) -> tuple[float, ...]:
         toks = (text or "").split()
