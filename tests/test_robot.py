@@ -175,6 +175,7 @@ BAD = {
     "thruster_empty.urdf": r"neither <map> nor <name>",
     "dangling.xacro": r"parent link 'nowhere'",
     "mass_xacro.xacro": r"mass 0(\.0)? kg is not positive",
+    "no_geometry.xacro": r"<visual> lacks its required child <geometry>",
 }
 
 

@@ -276,6 +276,13 @@ class _Reader:
     def elem_float(self, elem) -> float:
         return self.float_text(text_of(elem), elem, f"<{elem.tag}>")
 
+    def require(self, elem, tag: str):
+        """The first child `tag` of `elem`, or a SceneError at `elem` (xmlutil.require, relocated)."""
+        try:
+            return require(elem, tag, None)
+        except SceneError as e:
+            raise self.error(elem, e.message) from None
+
     def name_attr(self, elem) -> str:
         name = (elem.get("name") or "").strip()
         if not name:
@@ -367,7 +374,7 @@ def _parse_origin(rd: _Reader, elem) -> Origin:
 
 
 def _parse_inertial(rd: _Reader, elem) -> Inertial:
-    mass_e = require(elem, "mass", rd.where(elem)[0])
+    mass_e = rd.require(elem, "mass")
     mass = rd.float_attr(mass_e, "value", None)
     if mass is None:
         raise rd.error(mass_e, "<mass> has no value attribute (expected value=\"kg\")")
@@ -396,8 +403,7 @@ def _parse_material(rd: _Reader, elem, materials: dict[str, Material]) -> Materi
 
 
 def _parse_geometry(rd: _Reader, elem, materials: dict[str, Material], visual: bool) -> Geometry:
-    file = rd.where(elem)[0]
-    geo_e = require(elem, "geometry", file)
+    geo_e = rd.require(elem, "geometry")
     shapes = children(geo_e)
     if len(shapes) != 1 or shapes[0].tag not in ("box", "cylinder", "sphere", "mesh"):
         raise rd.error(geo_e, "<geometry> needs exactly one of <box>, <cylinder>, <sphere>, <mesh> "
@@ -516,10 +522,9 @@ def _parse_joint(rd: _Reader, elem) -> JointSpec:
     if jtype not in VALID_JOINT_TYPES:
         raise rd.error(elem, f"joint '{name}' has type '{jtype}' (expected one of "
                        f"{', '.join(VALID_JOINT_TYPES)})")
-    file = rd.where(elem)[0]
     ends = {}
     for tag in ("parent", "child"):
-        e = require(elem, tag, file)
+        e = rd.require(elem, tag)
         ends[tag] = (e.get("link") or "").strip()
         if not ends[tag]:
             raise rd.error(e, f"<{tag}> of joint '{name}' has no link attribute (expected link=\"...\")")
