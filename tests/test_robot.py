@@ -176,6 +176,8 @@ BAD = {
     "dangling.xacro": r"parent link 'nowhere'",
     "mass_xacro.xacro": r"mass 0(\.0)? kg is not positive",
     "no_geometry.xacro": r"<visual> lacks its required child <geometry>",
+    "density_negative.urdf": r"density -1.0 is negative",
+    "damping_negative.urdf": r"<damping> has a negative coefficient",
 }
 
 

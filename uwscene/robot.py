@@ -440,6 +440,8 @@ def _required_attr(rd: _Reader, elem, attr: str) -> float:
 def _parse_damping(rd: _Reader, elem) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """(linear, quadratic) (6,) from a <damping>/<drag xyz rpy type>; no type = quadratic."""
     d = rd.vec3_attr(elem, "xyz", (0.0, 0.0, 0.0)) + rd.vec3_attr(elem, "rpy", (0.0, 0.0, 0.0))
+    if min(d) < 0.0:   # negative damping would feed energy into the body
+        raise rd.error(elem, f"<{elem.tag}> has a negative coefficient {d} (expected >= 0)")
     kind = (elem.get("type") or "").strip()
     zero = (0.0,) * 6
     return (d, zero) if kind == "linear" else (zero, d)
@@ -467,6 +469,9 @@ def _parse_hydro_block(rd: _Reader, elem, out: dict) -> None:
         dens = find_child(elem, "density")
         if dens is not None:
             out["density"] = rd.elem_float(dens)
+            if out["density"] < 0.0:
+                raise rd.error(dens, f"density {out['density']} is negative (expected >= 0: a "
+                               "multiplier of buoyancy, drag and added mass)")
     if buoy is not None:
         comp = find_child(buoy, "compensation")
         if comp is not None:
