@@ -161,3 +161,18 @@ def test_reference_robot_xacro_expands():
     root = parse_xml_string(expand_xacro(src, Resolver(src.parent)), src)
     assert root.get("name") == "g500arm5e"
     assert len(root.findall("link")) == 9 and len(root.findall("joint")) == 8
+
+
+def test_expand_xacro_warnings_go_to_diag(tmp_path, capsys):
+    from uwscene.errors import Diagnostics
+    f = _touch(tmp_path / "w.xacro", '<?xml version="1.0"?>\n<robot xmlns:xacro='
+               '"http://www.ros.org/wiki/xacro" name="w">\n<xacro:property name="sin" value="1"/>\n'
+               '<xacro:property name="pi" value="3.14159"/>\n<link name="l${sin}"/>\n</robot>')
+    r = Resolver(tmp_path, env={"HOME": str(tmp_path)})
+    d = Diagnostics()
+    assert 'name="l1"' in expand_xacro(f, r, diag=d)
+    assert len(d.warnings) == 1     # redefining `pi` (UWSim's common.xacro does) is dropped
+    assert d.warnings[0].startswith(f"{f}:0: warning: xacro: redefining global symbol: sin")
+    assert capsys.readouterr().err == ""
+    expand_xacro(f, r)               # without diag: xacro's own text on stderr, as xacro prints it
+    assert "redefining global symbol: sin" in capsys.readouterr().err

@@ -545,3 +545,52 @@ def test_reference_cirs_values():
     check_scene(f, Resolver(f.parent, data_paths=[REF / "uwsim"]), d)
     # UWSim's g500ARM5 Elbow limit is 2.15294: the scene's 2.2 is clamped, as UWSim does
     assert any("joint 'Elbow' value 2.2" in w and "clamped to 2.15294" in w for w in d.warnings)
+
+
+def test_network_dtd_in_scene_never_fetched(tmp_path):
+    import socket
+    srv = socket.socket()
+    srv.bind(("127.0.0.1", 0))
+    srv.listen(1)
+    srv.settimeout(0.2)
+    f = _write(tmp_path, f'<?xml version="1.0"?>\n<!DOCTYPE UWSimScene SYSTEM "http://127.0.0.1:'
+                         f'{srv.getsockname()[1]}/UWSimScene.dtd">\n<UWSimScene/>')
+    try:
+        assert _parse(f)[0] == Scene(path=f)
+        with pytest.raises(socket.timeout):
+            srv.accept()
+    finally:
+        srv.close()
+
+
+COMMS = f"""<?xml version="1.0"?>
+<UWSimScene>
+  <nedOrigin><lat>1</lat><lon>2</lon></nedOrigin>
+  <AcousticCommsChannel><id>2</id><bandwidth>5</bandwidth></AcousticCommsChannel>
+  <CustomCommsChannel><id>1</id><minPropTime>3</minPropTime></CustomCommsChannel>
+  <vehicle>
+    <name>rov</name><file>{ROV}</file>
+    <fdm>fdm1</fdm>
+    <vr>vr1</vr>
+    <CustomCommsDevice><dccommsId>d</dccommsId><txChannelId>1</txChannelId><rxChannelId>1</rxChannelId>
+      <relativeTo>base_link</relativeTo><mac>7</mac><bitrate>100</bitrate>
+      <txPacketBuilder><className>A</className></txPacketBuilder>
+      <rxPacketBuilder><className>B</className></rxPacketBuilder></CustomCommsDevice>
+  </vehicle>
+  <rosInterfaces><CustomCommsDeviceROS><name>d</name><topic>/d</topic></CustomCommsDeviceROS></rosInterfaces>
+</UWSimScene>
+"""
+
+
+def test_unmodelled_networking_elements_kept_in_dtd_order(tmp_path):
+    s, d = _parse(_write(tmp_path, COMMS))   # its two channels are out of DTD order on purpose
+    assert len(d.warnings) == 1 and "<CustomCommsChannel> is out of order" in d.warnings[0]
+    assert [r.tag for r in s.raw] == ["nedOrigin", "CustomCommsChannel", "AcousticCommsChannel"]
+    assert [r.tag for r in s.vehicles[0].raw] == ["fdm", "vr", "CustomCommsDevice"]
+    assert s.ros_interfaces == (SensorTopicInterface("CustomCommsDeviceROS", "d", "/d"),)
+    out = tmp_path / "rt.xml"
+    write_scene(s, out)
+    assert _parse(out)[0] == s
+    if REF_DTD.exists():
+        dtd = _dtd()
+        assert dtd.validate(etree.parse(str(out))), dtd.error_log.filter_from_errors()

@@ -9,8 +9,10 @@ fallback: the basename alone in the same folders.
 from __future__ import annotations
 
 import contextlib
+import io
 import os
 import re
+import sys
 from pathlib import Path
 from typing import Iterator, Sequence
 
@@ -207,16 +209,43 @@ def _xacro_with_resolver(resolver: Resolver, top: Path) -> Iterator:
         xacro.parse, sa._eval_find, sa._eval_dict["find"] = orig_parse, orig_find, orig_dict
 
 
-def expand_xacro(path: str | Path, resolver: Resolver, mappings: dict[str, str] | None = None) -> str:
+# xacro warns when a macro library defines `pi`, which xacro already provides; UWSim's own
+# common.xacro does so on purpose, so this one warning is dropped
+_HARMLESS_XACRO_WARNINGS = ("redefining global symbol: pi",)
+
+
+def _xacro_warnings(text: str, path: Path, diag) -> None:
+    """Route xacro's stderr chatter: each `warning: ...` block (with its 'when processing file'
+    lines) becomes one diag warning on `path`; without diag the text goes to stderr unchanged."""
+    if not text.strip():
+        return
+    if diag is None:
+        sys.stderr.write(text)
+        return
+    blocks: list[list[str]] = []
+    for line in text.splitlines():
+        if line.startswith("warning: ") or not blocks:
+            blocks.append([line.removeprefix("warning: ")])
+        elif line.strip():
+            blocks[-1].append(line.strip())
+    for head, *where in blocks:
+        if head.strip() and not head.startswith(_HARMLESS_XACRO_WARNINGS):
+            diag.warn(path, 0, f"xacro: {head}" + (f" ({'; '.join(where)})" if where else ""))
+
+
+def expand_xacro(path: str | Path, resolver: Resolver, mappings: dict[str, str] | None = None,
+                 diag=None) -> str:
     """Expand a xacro file to XML text; $(find pkg) goes through `resolver`.
 
     Raises SceneError(path, line, xacro's own message) on any xacro failure; the line is the
-    failing element's line when xacro's message names one, else 0.
+    failing element's line when xacro's message names one, else 0. xacro's warnings go to
+    `diag` (a uwscene.errors.Diagnostics) when given, else to stderr.
     """
     path = Path(path)
     from .xmlutil import parse_xml_file
     parse_xml_file(path)   # refuse hostile input before xacro (minidom/expat) sees it
-    with _xacro_with_resolver(resolver, path) as xacro:
+    chatter = io.StringIO()
+    with _xacro_with_resolver(resolver, path) as xacro, contextlib.redirect_stderr(chatter):
         try:
             doc = xacro.process_file(str(path), mappings=dict(mappings or {}))
             text = doc.toxml()
@@ -235,4 +264,5 @@ def expand_xacro(path: str | Path, resolver: Resolver, mappings: dict[str, str] 
         finally:
             xacro.filestack = []
             xacro.macrostack = []
+    _xacro_warnings(chatter.getvalue(), path, diag)
     return text

@@ -1138,7 +1138,7 @@ def parse_scene(path: str | Path, resolver=None, diag: Diagnostics | None = None
     if not is_xacro:
         root = parse_xml_file(path)
         return _parse_root(root, _Ctx(path, diag, resolver, False), path)
-    text = expand_xacro(path, resolver)   # its errors name the xacro file and its own lines
+    text = expand_xacro(path, resolver, diag=diag)   # errors name the xacro file, its lines
     try:
         return _parse_root(parse_xml_string(text, path), _Ctx(path, diag, resolver, True), path)
     except SceneError as e:
