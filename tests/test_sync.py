@@ -111,12 +111,16 @@ def test_lean_urdf_has_links_joints_visuals_only(synced):
     assert {e.tag for e in root} <= {"link", "joint", "material"}
     for tag in ("collision", "inertial", "buoyancy", "fluid", "gazebo"):
         assert not list(root.iter(tag)), tag
+    # UWSim's native format is preferred when an .osg twin sits beside the mesh (fin.stl/fin.osg)
+    lean_meshes = [m.get("filename") for m in root.iter("mesh")]
+    assert "file://" + str((DATA / "meshes" / "fin.osg").resolve()) in lean_meshes
     lean = load_robot(out / "auv_uwsim.urdf", Resolver(out), Diagnostics())
     src = load_robot(DATA / "auv.urdf", Resolver(DATA), Diagnostics())
     assert [j.name for j in lean.movable_joints] == [j.name for j in src.movable_joints]
     for a, b in zip(lean.links, src.links):
         assert a.name == b.name and a.hydro is None and a.inertial is None
-        assert [(v.kind, v.filename, v.origin, v.material) for v in a.visuals] == \
+        assert [(v.kind, v.filename.replace("fin.osg", "fin.stl") if v.filename else None,
+                 v.origin, v.material) for v in a.visuals] == \
                [(v.kind, v.filename, v.origin, v.material) for v in b.visuals]
     for a, b in zip(lean.joints, src.joints):
         assert (a.name, a.type, a.origin, a.axis, a.lower, a.upper, a.mimic) == \
