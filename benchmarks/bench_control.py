@@ -20,7 +20,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from uwscene.errors import Diagnostics  # noqa: E402
-from uwscene.pid import VehicleController, load_gains  # noqa: E402
+from uwscene.pid import LoopGains, VehicleController, load_gains  # noqa: E402
 
 TICKS = 2000
 REPEATS = 7
@@ -42,18 +42,20 @@ class NaiveController:
     def __init__(self, ctrl: VehicleController):
         al = ctrl.allocator
         self.rows = al.rows
-        self.pinv = al._pinv6
+        self.pinv = np.zeros((al.n, 6))
+        self.pinv[:, al.rows] = al.pinv
         self.T = al.T_raw
         self.umax_thr = al.umax
-        chans = ctrl._body + ctrl._joints
-        self.kp = np.array([c.pos[0] if c.pos else 0.0 for c in chans])
-        self.ki = np.array([c.pos[1] if c.pos else 0.0 for c in chans])
-        self.kd = np.array([c.pos[2] if c.pos else 0.0 for c in chans])
-        self.umax = np.array([c.umax for c in chans])
+        chans = [ctrl.pid_state(n) for n in ctrl.body_axes + ctrl.joint_names]
+        zero = LoopGains(0.0)
+        self.kp = np.array([(c.position_gains or zero).p for c in chans])
+        self.ki = np.array([(c.position_gains or zero).i for c in chans])
+        self.kd = np.array([(c.position_gains or zero).d for c in chans])
+        self.umax = np.array([c.max_effort for c in chans])
         self.integral = np.zeros(len(chans))
         self.sp_pose = np.array([1.0, 2.0, -3.0, 0.0, 0.1, 0.5])
-        self.sp_q = np.array([0.2] * len(ctrl._joints))
-        self.nb = len(ctrl._body)
+        self.sp_q = np.array([0.2] * len(ctrl.joint_names))
+        self.nb = len(ctrl.body_axes)
 
     def update(self, dt, position, quat, v_body, w_body, q, qd):
         R = Rotation.from_quat(quat)
@@ -94,7 +96,7 @@ def main() -> None:
     gains = load_gains(gain_files, robot, Diagnostics())
     ctrl = VehicleController(robot, gains, diag=Diagnostics())
     ctrl.set_body_setpoint("position", {"x": 1.0, "y": 2.0, "z": -3.0, "pitch": 0.1, "yaw": 0.5})
-    joints = [j.name for j in robot.movable_joints if ctrl._joint_by_name[j.name].pos]
+    joints = [j for j in ctrl.joint_names if ctrl.pid_state(j).position_gains]
     if joints:
         ctrl.set_joint_setpoint("position", {j: 0.2 for j in joints})
     naive = NaiveController(ctrl)

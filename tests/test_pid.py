@@ -273,13 +273,13 @@ def test_terminal_velocity():
 def test_vmax_from_hydro_or_yaml(tmp_path):
     robot = stand_in_g500()
     ctrl = VehicleController(robot, gains_for(robot, SIMPLE, tmp_path=tmp_path), controller="cascaded")
-    vmax = {c.name: c.vmax for c in ctrl._body}
+    vmax = {a: ctrl.pid_state(a).max_velocity for a in ctrl.body_axes}
     assert vmax["x"] == pytest.approx(60.0 / 60.0) and vmax["yaw"] == pytest.approx(2 * UMAX * 0.35 / 50.0)
     g = gains_for(robot, SIMPLE, "controllers:\n  x: {max_velocity: 0.4}\n", tmp_path=tmp_path)
     ctrl = VehicleController(robot, g, controller="cascaded")
     ctrl.set_body_setpoint("position", {"x": 50.0})
     tick(ctrl)
-    assert ctrl._body[0].vref == 0.4             # far setpoint: the velocity reference saturates
+    assert ctrl.pid_state("x").velocity_reference == 0.4             # far setpoint: the velocity reference saturates
 
 
 class Plant1D:
@@ -304,7 +304,7 @@ def run_heave(ctrl, plant, n, z_sp=None):
         plant.step(out.body_wrench[2])
         zs.append(plant.x)
         fz.append(out.wrench_demand[2])
-        integrals.append(ctrl._body_by_name["z"].ip)
+        integrals.append(ctrl.pid_state("z").integral_position)
     return np.array(zs), np.array(fz), np.array(integrals)
 
 
@@ -316,7 +316,8 @@ def test_anti_windup_limits_overshoot_of_a_saturating_step():
     robot = stand_in_g500()
     ctrl = VehicleController(robot, load_gains([BODY_YAML], robot))
     zmax = ctrl.axis_max_wrench("z")
-    kp, ki, kd = (getattr(ctrl._body_by_name["z"], "pos"))
+    g = ctrl.pid_state("z").position_gains
+    kp, ki, kd = g.p, g.i, g.d
     plant = Plant1D(100.0, 100.0, bias=9.81)
     zs, fz, integ = run_heave(ctrl, plant, 3000, z_sp=-3.0)
     assert np.sum(np.abs(fz) >= zmax * 0.999) * DT >= 1.0       # it did saturate
@@ -349,7 +350,7 @@ def test_parallel_velocity_to_position_switch_is_bumpless(tmp_path):
     ctrl.set_body_setpoint("position", {"z": plant.x})
     out = tick(ctrl, pos=(0, 0, plant.x), v=(0, 0, plant.v))
     assert abs(out.wrench_demand[2] - before) < TOL_BUMP + 5 * DT * abs(plant.v)  # only ki*e*dt-size moves
-    assert ctrl._body_by_name["z"].iv == 0.0                 # the inactive PID is reset
+    assert ctrl.pid_state("z").integral_velocity == 0.0                 # the inactive PID is reset
 
 
 @pytest.mark.parametrize("controller", ["parallel", "cascaded"])
@@ -358,16 +359,16 @@ def test_position_to_velocity_switch(tmp_path, controller):
     g = gains_for(robot, SIMPLE, "controllers:\n  z: {position: {p: 1, i: 0.1, d: 0}}\n", tmp_path=tmp_path) \
         if controller == "cascaded" else gains_for(robot, SIMPLE, tmp_path=tmp_path)
     ctrl = VehicleController(robot, g, controller=controller)
-    ch = ctrl._body_by_name["z"]
-    kp_v, ki_v, _ = ch.vel
+    g = ctrl.pid_state("z").velocity_gains
+    kp_v, ki_v = g.p, g.i
     plant = Plant1D(100.0, 100.0, bias=9.81)
     _, fz, _ = run_heave(ctrl, plant, 150, z_sp=-0.5)
-    vref_before, v = ch.vref, plant.v
+    vref_before, v = ctrl.pid_state("z").velocity_reference, plant.v
     ctrl.set_body_mode("velocity", ["z"])          # velocity setpoint 0 (never set)
     _, fz2, _ = run_heave(ctrl, plant, 1)
     if controller == "parallel":    # the velocity PID starts where the position PID left off
         expected = fz[-1]
-        assert ch.ip == 0.0                        # the inactive PID is reset
+        assert ctrl.pid_state("z").integral_position == 0.0     # the inactive PID is reset
     else:                           # the velocity PID was already running: only its reference moves
         expected = fz[-1] + kp_v * (0.0 - vref_before)
     assert abs(fz2[0] - expected) <= ki_v * abs(v) * DT + kp_v * abs(plant.v - v) + TOL_BUMP
@@ -380,7 +381,7 @@ def test_effort_to_position_switch_continues_the_effort(tmp_path):
     tick(ctrl, pos=(0, 0, -2.0))
     ctrl.set_body_setpoint("position", {"z": -2.3})             # 0.3 m away: P alone would give -30
     out = tick(ctrl, pos=(0, 0, -2.0))
-    assert abs(out.wrench_demand[2] - (-25.0)) < 100 * 0.3 * 5 * DT + TOL_BUMP   # + one tick of ki*e*dt
+    assert abs(out.wrench_demand[2] - (-25.0)) <= 5 * 0.3 * DT + TOL_BUMP   # + one tick of ki*e*dt
 
 
 def test_retuning_the_integral_gain_is_bumpless(tmp_path):
@@ -388,12 +389,11 @@ def test_retuning_the_integral_gain_is_bumpless(tmp_path):
     ctrl = VehicleController(robot, gains_for(robot, SIMPLE, tmp_path=tmp_path))
     plant = Plant1D(100.0, 100.0, bias=9.81)
     run_heave(ctrl, plant, 500, z_sp=-1.0)
-    ch = ctrl._body_by_name["z"]
     e = -1.0 - plant.x
     ctrl.set_gains("z", "position", i=50.0)
-    i_before = ch.ip
+    i_before = ctrl.pid_state("z").integral_position
     run_heave(ctrl, plant, 1)
-    assert abs(ch.ip - i_before) <= 50.0 * abs(e) * DT + 1e-12      # only this tick's integration
+    assert abs(ctrl.pid_state("z").integral_position - i_before) <= 50.0 * abs(e) * DT + 1e-12      # only this tick's integration
     with pytest.raises(SceneError, match=">= 0"):
         ctrl.set_gains("z", "position", p=-1.0)
 
@@ -440,8 +440,9 @@ def test_cascaded_velocity_to_position_keeps_the_velocity_reference(tmp_path):
     ctrl.set_body_mode("position", ["z"])               # hold where it is (setpoint latched)
     v = plant.v
     _, fz2, _ = run_heave(ctrl, plant, 1)
-    assert ctrl._body_by_name["z"].vref == pytest.approx(-0.2, abs=1e-9)
-    kp_v, ki_v, _ = ctrl._body_by_name["z"].vel
+    st = ctrl.pid_state("z")
+    assert st.velocity_reference == pytest.approx(-0.2, abs=1e-9)
+    kp_v, ki_v = st.velocity_gains.p, st.velocity_gains.i
     assert abs(fz2[0] - fz[-1]) <= kp_v * abs(plant.v - v) + ki_v * 0.2 * DT + TOL_BUMP
 
 

@@ -419,6 +419,29 @@ class _Channel:
 
 
 # -------------------------------------------------------------------------------- the controller
+@dataclass(frozen=True)
+class PidState:
+    """Snapshot of one body axis or joint (for logging and tests).
+
+    setpoint: position setpoint (None until latched); integrals hold ki * sum(e dt) (effort units,
+    or velocity units for the cascaded outer loop); velocity_reference: the velocity loop's last
+    reference; max_effort / max_velocity: the clamps (inf when none).
+    """
+    name: str
+    mode: str
+    setpoint: float | None
+    velocity_setpoint: float
+    effort_setpoint: float
+    integral_position: float
+    integral_velocity: float
+    velocity_reference: float
+    max_effort: float
+    max_velocity: float
+    cascaded: bool
+    position_gains: LoopGains | None
+    velocity_gains: LoopGains | None
+
+
 @dataclass
 class ControlOutput:
     """One control tick's result (all float64 arrays, new each tick).
@@ -685,6 +708,14 @@ class VehicleController:
 
     def joint_mode(self, joint: str) -> str:
         return _MODE_NAME[self._joint_by_name[joint].mode]
+
+    def pid_state(self, name: str) -> PidState:
+        """State of a controllable axis or movable joint (KeyError for other names)."""
+        ch = self._body_by_name.get(name) or self._joint_by_name[name]
+        mode = "thruster" if ch.mode == _THR else _MODE_NAME[ch.mode]
+        return PidState(ch.name, mode, ch.sp, ch.vsp, ch.fsp, ch.ip, ch.iv, ch.vref, ch.umax, ch.vmax,
+                        ch.cascaded, LoopGains(*ch.pos) if ch.pos else None,
+                        LoopGains(*ch.vel) if ch.vel else None)
 
     def axis_max_wrench(self, axis: str) -> float:
         return float(self.allocator.max_wrench[AXES.index(axis)])
