@@ -393,7 +393,8 @@ def test_retuning_the_integral_gain_is_bumpless(tmp_path):
     ctrl.set_gains("z", "position", i=50.0)
     i_before = ctrl.pid_state("z").integral_position
     run_heave(ctrl, plant, 1)
-    assert abs(ctrl.pid_state("z").integral_position - i_before) <= 50.0 * abs(e) * DT + 1e-12      # only this tick's integration
+    # only this tick's integration moves the integral: the retune itself does not
+    assert abs(ctrl.pid_state("z").integral_position - i_before) <= 50.0 * abs(e) * DT + 1e-12
     with pytest.raises(SceneError, match=">= 0"):
         ctrl.set_gains("z", "position", p=-1.0)
 
