@@ -809,6 +809,7 @@ class PhysicsWorld:
                         np.vstack([self._lf_force, np.zeros((1, 3))]), self._current.copy(),
                         self._ent_wrench.copy(), self._effort.copy())
             self._read()
+            self._compute()
         self._lf_force[self._lf_keys.index(key)] = np.asarray(force_local, float)
         self._dirty = True
 

@@ -1,0 +1,404 @@
+"""PhysicsWorld against analytic solutions (named tolerances), on RobotSpecs built here and on the
+project's own robots."""
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from uwscene.errors import Diagnostics, SimulationError
+from uwscene.physics_dart import PhysicsWorld
+from uwscene.robot import (Geometry, Hydro, Inertial, JointSpec, LinkSpec, Mimic, Origin,
+                           RobotSpec, link_transforms, load_robot)
+from uwscene.scene import OceanState, Scene, SceneObject, SimParams, Vehicle
+
+REPO = Path(__file__).resolve().parents[1]
+G = 9.81
+
+TOL_NEUTRAL_DRIFT_M = 1e-3        # neutral body over 10 s
+TOL_TERMINAL_REL = 0.02           # terminal rise speed
+TOL_CURRENT_REL = 0.01            # speed reached in a current
+TOL_FLOAT_HEIGHT_M = 0.01         # floating height from the cosine fall-off
+TOL_UPRIGHT_DEG = 1.0             # keel effect
+PEAK_FLOOR_DEG = 1e-3             # roll peaks below this are round-off and sampling, not motion
+TOL_REST_DRIFT_M = 1e-3           # box resting / landed on the seabed mesh
+TOL_PERIOD_REL = 0.01             # pendulum small-angle period
+TOL_POSE = 1e-9                   # compiled FK vs DART / robot.link_transforms
+TOL_LIMIT_RAD = 0.01              # joint limit overshoot under a large effort
+
+
+# ----------------------------------------------------------------------------- builders
+def box_inertial(m, size, xyz=(0.0, 0.0, 0.0)):
+    a, b, c = size
+    return Inertial(mass=m, origin=Origin(xyz=xyz), ixx=m * (b * b + c * c) / 12,
+                    iyy=m * (a * a + c * c) / 12, izz=m * (a * a + b * b) / 12)
+
+
+def box_robot(name="box", m=10.0, size=(0.4, 0.3, 0.2), hydro=None, collide=True):
+    lk = LinkSpec("base_link", inertial=box_inertial(m, size),
+                  collisions=(Geometry("box", size=size),) if collide else (), hydro=hydro)
+    return RobotSpec(name=name, links=(lk,), joints=(), root="base_link", base_link="base_link")
+
+
+def scene_of(*vehicles, objects=(), surface=0.0, sim=SimParams()):
+    return Scene(path=Path("/nonexistent/test.xml"), ocean=OceanState(ocean_surface_height=surface),
+                 sim=sim, vehicles=tuple(vehicles), objects=tuple(objects))
+
+
+def world_of(robots: dict, *vehicles, **kw):
+    diag = kw.pop("diag", Diagnostics())
+    return PhysicsWorld(scene_of(*vehicles, **kw), robots, diag=diag)
+
+
+def seabed_mesh(path: Path, half=4.0, n=17, amp=0.08) -> Path:
+    """A gently undulating triangulated seabed around z = 0 (OBJ)."""
+    import trimesh
+    xs = np.linspace(-half, half, n)
+    X, Y = np.meshgrid(xs, xs)
+    Z = amp * np.sin(0.7 * X) * np.cos(0.5 * Y)
+    V = np.c_[X.ravel(), Y.ravel(), Z.ravel()]
+    F = [[i * n + j, i * n + j + 1, (i + 1) * n + j + 1] for i in range(n - 1) for j in range(n - 1)]
+    F += [[i * n + j, (i + 1) * n + j + 1, (i + 1) * n + j] for i in range(n - 1) for j in range(n - 1)]
+    trimesh.Trimesh(V, np.array(F)).export(str(path))
+    return path
+
+
+def terrain(path: Path) -> SceneObject:
+    return SceneObject("terrain", path.name, path=path)
+
+
+def run_sampled(pw, seconds, every, fn):
+    out = []
+    for _ in range(int(round(seconds / every))):
+        pw.step(int(round(every / pw.dt)))
+        out.append(fn(pw))
+    return np.array(out)
+
+
+# ----------------------------------------------------------------------------- hydro statics/dynamics
+def test_neutral_body_stays_put():
+    spec = box_robot(hydro=Hydro(compensation=1.0))
+    pw = world_of({"box": spec}, Vehicle("box", "b.urdf", position=(1.0, 2.0, -20.0)))
+    p0 = pw.entity_state("box").position.copy()
+    pw.step(10_000)
+    assert pw.time == pytest.approx(10.0)
+    assert np.linalg.norm(pw.entity_state("box").position - p0) < TOL_NEUTRAL_DRIFT_M
+
+
+@pytest.mark.parametrize("kind", ["quadratic", "linear"])
+def test_terminal_rise_speed(kind):
+    m, k = 10.0, 20.0
+    damp = (0, 0, k, 0, 0, 0)
+    h = Hydro(compensation=1.02, quadratic=damp) if kind == "quadratic" else Hydro(compensation=1.02, linear=damp)
+    pw = world_of({"box": box_robot(m=m, hydro=h)}, Vehicle("box", "b.urdf", position=(0, 0, -60.0)))
+    pw.step(8000)
+    vz = pw.entity_state("box").v_world[2]
+    expect = math.sqrt(m * G * 0.02 / k) if kind == "quadratic" else m * G * 0.02 / k
+    assert vz == pytest.approx(expect, rel=TOL_TERMINAL_REL)
+
+
+def test_neutral_body_follows_current_without_overshoot():
+    m, k, c = 10.0, 5.0, 0.2
+    h = Hydro(compensation=1.0, linear=(k, k, k, 1, 1, 1))
+    pw = world_of({"box": box_robot(m=m, hydro=h)}, Vehicle("box", "b.urdf", position=(0, 0, -30.0)))
+    pw.set_current((c, 0.0, 0.0))
+    vx = run_sampled(pw, 20.0, 0.01, lambda w: w.entity_state("box").v_world[0])
+    assert abs(vx[-1] - c) < TOL_CURRENT_REL * c
+    assert vx.max() <= c * (1 + 1e-9)
+    # first order: v = c (1 - exp(-k t / m)), reached within 1% at t = -m/k ln 0.01 = 9.2 s
+    t_reach = (np.argmax(np.abs(vx - c) < TOL_CURRENT_REL * c) + 1) * 0.01
+    assert t_reach == pytest.approx(-m / k * math.log(TOL_CURRENT_REL), abs=0.05)
+
+
+def test_floating_height_from_cosine_falloff():
+    m, comp, r = 10.0, 2.0, 0.5
+    h = Hydro(compensation=comp, limit_radius=r, linear=(0, 0, 60.0, 5, 5, 5))
+    pw = world_of({"buoy": box_robot(name="buoy", m=m, hydro=h, collide=False)},
+                  Vehicle("buoy", "b.urdf", position=(0, 0, -1.0)), surface=0.5)
+    pw.step(12_000)
+    # equilibrium: comp * cos(pi/4 (d/r + 1)) = 1  ->  d = r (4/pi acos(1/comp) - 1)
+    d = r * (4 / math.pi * math.acos(1 / comp) - 1)
+    assert pw.entity_state("buoy").position[2] == pytest.approx(0.5 + d, abs=TOL_FLOAT_HEIGHT_M)
+
+
+def test_keel_rights_the_project_g500():
+    diag = Diagnostics()
+    spec = load_robot(REPO / "robots" / "g500" / "g500.xacro", None, diag)
+    pw = world_of({"g500": spec}, Vehicle("g500", "g500.urdf", position=(0, 0, -60.0),
+                                          orientation=(math.radians(30), 0, 0)), diag=diag)
+    assert pw.entity_state("g500").rpy[0] == pytest.approx(math.radians(30), abs=1e-9)
+    roll = np.degrees(run_sampled(pw, 30.0, 0.01, lambda w: w.entity_state("g500").rpy[0]))
+    a = np.abs(roll)
+    peaks = [a[i] for i in range(1, len(a) - 1)
+             if a[i] >= a[i - 1] and a[i] > a[i + 1] and a[i] > PEAK_FLOOR_DEG]
+    assert len(peaks) >= 2, "expected an oscillation"
+    assert all(q < p for p, q in zip(peaks, peaks[1:]))
+    assert a[-1] < TOL_UPRIGHT_DEG and max(a[-100:]) < TOL_UPRIGHT_DEG
+
+
+# ----------------------------------------------------------------------------- contacts
+def test_box_rests_on_seabed_mesh(tmp_path):
+    mesh = seabed_mesh(tmp_path / "seabed.obj")
+    spec = box_robot(hydro=Hydro(compensation=0.5, linear=(20, 20, 20, 2, 2, 2)))
+    pw = world_of({"box": spec}, Vehicle("box", "b.urdf", position=(0.5, 0.5, 0.25)),
+                  objects=[terrain(mesh)], surface=30.0)
+    pw.step(1500)                              # settle on the mesh
+    p0 = pw.entity_state("box").position.copy()
+    pw.step(10_000)
+    assert pw.contact_counts()["box"]["base_link"] > 0
+    assert np.linalg.norm(pw.entity_state("box").position - p0) < TOL_REST_DRIFT_M
+
+
+def test_dropped_box_lands_and_stays(tmp_path):
+    mesh = seabed_mesh(tmp_path / "seabed.obj")
+    spec = box_robot(hydro=Hydro(compensation=0.0, quadratic=(10, 10, 10, 1, 1, 1)))
+    pw = world_of({"box": spec}, Vehicle("box", "b.urdf", position=(-1.0, 0.3, 1.5)),
+                  objects=[terrain(mesh)], surface=30.0)
+    pw.step(3000)
+    p_land = pw.entity_state("box").position.copy()
+    assert p_land[2] < 0.25 and pw.contact_counts()["box"]["base_link"] > 0
+    pw.step(5000)
+    assert np.linalg.norm(pw.entity_state("box").position - p_land) < TOL_REST_DRIFT_M
+
+
+# ----------------------------------------------------------------------------- articulation
+def pendulum_robot(L=0.8, m=2.0, size=(0.1, 0.1, 0.1)):
+    """A 1e5 kg neutral pivot (it barely moves) and a box bob without hydro on a revolute joint."""
+    pivot = LinkSpec("pivot", inertial=box_inertial(1e5, (1, 1, 1)), hydro=Hydro(compensation=1.0))
+    bob = LinkSpec("bob", inertial=box_inertial(m, size, xyz=(0, 0, -L)))
+    j = JointSpec("swing", "continuous", "pivot", "bob", axis=(0.0, 1.0, 0.0))
+    return RobotSpec("pend", (pivot, bob), (j,), "pivot", "pivot")
+
+
+def test_pendulum_small_angle_period():
+    L, m, s = 0.8, 2.0, 0.1
+    spec = pendulum_robot(L, m, (s, s, s))
+    pw = world_of({"pend": spec}, Vehicle("pend", "p.urdf", position=(0, 0, -10), joint_values=(0.05,)))
+    theta = run_sampled(pw, 6.0, 0.001, lambda w: w.entity_state("pend").q[0])
+    I_pivot = m * s * s / 6 + m * L * L
+    T = 2 * math.pi * math.sqrt(I_pivot / (m * G * L))
+    # downward zero crossings, linearly interpolated
+    t = (np.arange(len(theta)) + 1) * 0.001
+    cross = [t[i] + theta[i] / (theta[i] - theta[i + 1]) * 0.001
+             for i in range(len(theta) - 1) if theta[i] > 0 >= theta[i + 1]]
+    period = np.diff(cross).mean()
+    assert len(cross) >= 3
+    assert period == pytest.approx(T, rel=TOL_PERIOD_REL)
+
+
+def arm_robot(mimic=True):
+    """A neutral base with a 2-joint arm (limits, effort limits, damping) and an optional mimic finger."""
+    base = LinkSpec("base_link", inertial=box_inertial(50.0, (1, 0.6, 0.4)),
+                    collisions=(Geometry("box", size=(1, 0.6, 0.4)),), hydro=Hydro(compensation=1.0))
+    l1 = LinkSpec("l1", inertial=box_inertial(1.0, (0.1, 0.1, 0.4), xyz=(0, 0, -0.2)),
+                  collisions=(Geometry("box", origin=Origin(xyz=(0, 0, -0.2)), size=(0.1, 0.1, 0.4)),),
+                  hydro=Hydro(compensation=1.0, cob=(0, 0, -0.2)))
+    l2 = LinkSpec("l2", inertial=box_inertial(0.5, (0.1, 0.1, 0.3), xyz=(0, 0, -0.15)),
+                  hydro=Hydro(compensation=1.0, cob=(0, 0, -0.15), linear=(1, 1, 1, 0.1, 0.1, 0.1)))
+    tip = LinkSpec("tip", inertial=box_inertial(0.1, (0.05, 0.05, 0.05)))
+    fing = LinkSpec("finger", inertial=box_inertial(0.1, (0.05, 0.05, 0.05)))
+    joints = [
+        JointSpec("j1", "revolute", "base_link", "l1", origin=Origin(xyz=(0.3, 0, -0.2)),
+                  axis=(0, 0, 1), lower=-1.0, upper=1.0, effort=5.0, velocity=1.0, damping=0.5),
+        JointSpec("j2", "revolute", "l1", "l2", origin=Origin(xyz=(0, 0, -0.4), rpy=(0.1, 0.2, 0.3)),
+                  axis=(0, 1, 0), lower=-0.5, upper=0.8, effort=2.0, velocity=1.0, friction=0.01),
+        JointSpec("tip_mount", "fixed", "l2", "tip", origin=Origin(xyz=(0, 0, -0.3))),
+        JointSpec("jf", "revolute", "l2", "finger", origin=Origin(xyz=(0.05, 0, -0.3)), axis=(1, 0, 0),
+                  lower=-2, upper=2, effort=1.0, mimic=Mimic("j2", -1.0, 0.1) if mimic else None),
+    ]
+    links = (base, l1, l2, tip, fing)
+    return RobotSpec("arm", links, tuple(joints), "base_link", "base_link")
+
+
+def test_compiled_kinematics_match_dart_and_robot_module():
+    spec = arm_robot()
+    pw = world_of({"arm": spec}, Vehicle("arm", "a.urdf", position=(1, 2, -5), orientation=(0.3, -0.2, 0.5),
+                                         joint_values=(0.4, 0.3)), sim=SimParams(offsetp=(1, 0, 2),
+                                                                                 offsetr=(0.1, 0, 0.2)))
+    pw.set_joint_efforts("arm", {"j1": 0.7, "j2": -0.3})
+    pw.set_current((0.1, 0.2, 0))
+    pw.step(200)
+    poses = pw.link_poses()["arm"]
+    skel = pw.world.getSkeleton("arm")
+    for name, T in poses.items():
+        Td = skel.getBodyNode(name).getWorldTransform().matrix()
+        assert np.allclose(T, Td, atol=TOL_POSE), name
+    st = pw.entity_state("arm")
+    q = dict(zip(st.joint_names, st.q))
+    rel = link_transforms(spec, q)
+    root = poses["base_link"]
+    for name in ("l1", "l2", "tip"):
+        assert np.allclose(root @ rel[name], poses[name], atol=1e-6), name
+    # velocities: compiled (world) vs DART's body spatial velocity
+    for name in ("l2", "tip"):
+        b = skel.getBodyNode(name)
+        i = [k for k, (e, lk) in enumerate(pw._body_owner) if e == "arm" and lk == name][0]
+        R = poses[name][:3, :3]
+        sv = b.getSpatialVelocity()
+        assert np.allclose(R.T @ pw._w[i], sv[:3], atol=1e-9)
+        assert np.allclose(R.T @ pw._v[i], sv[3:], atol=1e-9)
+    # entity state: scene frame position/orientation and body-frame velocities
+    W = pw.world_from_scene
+    Ts = np.linalg.inv(W) @ root
+    assert np.allclose(st.position, Ts[:3, 3]) and st.joint_names == ("j1", "j2")
+    from uwscene.scene import quat_to_matrix, urdf_rotation
+    assert np.allclose(urdf_rotation(st.rpy), Ts[:3, :3]) and np.allclose(quat_to_matrix(st.quaternion_xyzw), Ts[:3, :3])
+    assert np.allclose(Ts[:3, :3] @ st.v_body, st.v_world) and np.allclose(Ts[:3, :3] @ st.w_body, st.w_world)
+
+
+def test_spawn_pose_in_scene_frame():
+    spec = box_robot(hydro=Hydro(compensation=1.0))
+    sim = SimParams(offsetp=(3.0, -1.0, 0.5), offsetr=(math.pi, 0.0, -math.pi / 2))
+    pw = world_of({"box": spec}, Vehicle("box", "b.urdf", position=(1, 2, 3), orientation=(0.2, 0.1, -0.4)), sim=sim)
+    st = pw.entity_state("box")
+    from uwscene.scene import scene_to_world, vehicle_rotation
+    assert np.allclose(st.position, (1, 2, 3))
+    assert np.allclose(scene_to_world(sim), pw.world_from_scene)
+    from uwscene.scene import urdf_rotation
+    assert np.allclose(urdf_rotation(st.rpy), vehicle_rotation((0.2, 0.1, -0.4)))
+
+
+def test_joint_limits_efforts_mimic():
+    pw = world_of({"arm": arm_robot()}, Vehicle("arm", "a.urdf", position=(0, 0, -5), joint_values=(5.0, 0.0)))
+    st = pw.entity_state("arm")
+    assert st.q[0] == pytest.approx(1.0)                    # initial value clamped to the limit
+    pw.set_joint_efforts("arm", {"j1": -100.0, "j2": 100.0})
+    st = pw.entity_state("arm")
+    assert list(st.effort) == [-5.0, 2.0] and list(st.effort_limit) == [5.0, 2.0]
+    pw.step(3000)
+    st = pw.entity_state("arm")
+    assert st.q[0] >= -1.0 - TOL_LIMIT_RAD and st.q[1] <= 0.8 + TOL_LIMIT_RAD
+    assert st.q[1] > 0.5                                     # it did move to the limit
+    jf = pw.world.getSkeleton("arm").getJoint("jf").getPosition(0)
+    assert jf == pytest.approx(-1.0 * st.q[1] + 0.1, abs=0.02)
+    with pytest.raises(KeyError, match="expected one of"):
+        pw.set_joint_efforts("arm", {"nope": 1.0})
+
+
+def test_body_wrench_in_base_frame_and_only_under_water():
+    m = 10.0
+    spec = box_robot(m=m, hydro=Hydro(compensation=1.0), collide=False)
+    yaw = math.pi / 2
+    pw = world_of({"box": spec}, Vehicle("box", "b.urdf", position=(0, 0, -5), orientation=(0, 0, yaw)))
+    pw.set_body_wrench("box", (2.0, 0, 0, 0, 0, 0))          # body +x is world +y
+    pw.step(1000)
+    v = pw.entity_state("box").v_world
+    assert np.allclose(v, (0, 2.0 / m * 1.0, 0), atol=1e-6)
+    assert np.allclose(pw.entity_state("box").v_body, (0.2, 0, 0), atol=1e-6)
+    # above the surface thrust does nothing (and gravity acts: no buoyancy out of the water)
+    pw2 = world_of({"box": spec}, Vehicle("box", "b.urdf", position=(0, 0, 5)))
+    pw2.set_body_wrench("box", (0, 0, 1000.0, 0, 0, 0))
+    pw2.step(100)
+    assert pw2.entity_state("box").v_world[2] == pytest.approx(-G * 0.1, rel=1e-6)
+
+
+def test_body_torque_about_base_origin():
+    m, size = 10.0, (0.4, 0.3, 0.2)
+    spec = box_robot(m=m, size=size, hydro=Hydro(compensation=1.0), collide=False)
+    pw = world_of({"box": spec}, Vehicle("box", "b.urdf", position=(0, 0, -5), orientation=(math.pi / 2, 0, 0)))
+    pw.set_body_wrench("box", (0, 0, 0, 0, 0, 0.1))           # about body z = world -y (rolled 90 deg)
+    pw.step(100)
+    izz = m * (size[0] ** 2 + size[1] ** 2) / 12
+    st = pw.entity_state("box")
+    assert np.allclose(st.w_body, (0, 0, 0.1 / izz * 0.1), atol=1e-9)
+    assert np.allclose(st.w_world, (0, -0.1 / izz * 0.1, 0), atol=1e-9)
+    assert np.allclose(st.v_world, 0, atol=1e-12)             # a pure torque: the origin (CoM) stays
+
+
+def test_link_force_swings_its_joint():
+    pw = world_of({"arm": arm_robot(mimic=False)}, Vehicle("arm", "a.urdf", position=(0, 0, -5)))
+    q0 = pw.entity_state("arm").q.copy()
+    pw.set_link_force("arm", "tip", (1.0, 0, 0))             # 0.3 m below j2 (axis y): torque -0.3 N m
+    pw.step(50)
+    assert pw.entity_state("arm").q[1] < q0[1] - 1e-4
+    pw.set_link_force("arm", "tip", (0, 0, 0))
+    with pytest.raises(KeyError, match="expected one of"):
+        pw.set_link_force("arm", "nolink", (1, 0, 0))
+
+
+def test_divergence_names_entity_link_time():
+    spec = box_robot(hydro=Hydro(compensation=1.0), collide=False)
+    pw = world_of({"box": spec}, Vehicle("box", "b.urdf", position=(0, 0, -50)))
+    pw.set_body_wrench("box", (2e7, 0, 0, 0, 0, 0))          # 2e6 m/s^2: 2e3 m/s after 1 ms
+    with pytest.raises(SimulationError) as ei:
+        pw.step(100)
+    e = ei.value
+    assert e.entity == "box" and e.link == "base_link" and e.time == pytest.approx(0.001)
+
+
+def test_added_mass_warns(tmp_path):
+    diag = Diagnostics()
+    spec = box_robot(hydro=Hydro(compensation=1.0, added_mass=(1.0,) * 36))
+    world_of({"box": spec}, Vehicle("box", "b.urdf", position=(0, 0, -5)), diag=diag)
+    assert any("added mass is parsed but not simulated" in w for w in diag.warnings)
+
+
+def test_osg_terrain_warns_and_is_skipped(tmp_path):
+    ive = tmp_path / "terrain.ive"
+    ive.write_bytes(b"\0")
+    diag = Diagnostics()
+    pw = world_of({"box": box_robot(hydro=Hydro(compensation=0.0))}, Vehicle("box", "b.urdf", position=(0, 0, 1)),
+                  objects=[terrain(ive)], diag=diag, surface=10.0)
+    assert any("OSG mesh" in w for w in diag.warnings)
+    assert pw.world.getNumSkeletons() == 1
+
+
+def test_physics_object_falls_and_static_object_collides(tmp_path):
+    import trimesh
+    trimesh.creation.box(extents=(0.2, 0.2, 0.2)).export(str(tmp_path / "cube.stl"))
+    from uwscene.scene import ObjectPhysics
+    cube = SceneObject("cube", "cube.stl", path=tmp_path / "cube.stl", position=(0, 0, 2.0),
+                       physics=ObjectPhysics(mass=2.0))
+    slab = SceneObject("slab", "cube.stl", path=tmp_path / "cube.stl", position=(0, 0, 0.0), scale=(20, 20, 1),
+                       physics=ObjectPhysics(mass=0.0))
+    pw = world_of({}, objects=[cube, slab], surface=10.0)
+    assert pw.entities == ("cube",)
+    pw.step(300)
+    # DART's semi-implicit Euler: z_n = z_0 - g dt^2 n (n + 1) / 2
+    assert pw.entity_state("cube").position[2] == pytest.approx(2.0 - G * 1e-6 * 300 * 301 / 2, abs=1e-9)
+    pw.step(1500)
+    assert pw.entity_state("cube").position[2] == pytest.approx(0.2, abs=0.01)   # on the 0.2 m slab
+
+
+def test_project_vehicle_has_no_self_contacts_at_rest():
+    diag = Diagnostics()
+    spec = load_robot(REPO / "robots" / "g500" / "g500_arm.xacro", None, diag)
+    pw = world_of({"g500": spec}, Vehicle("g500", "g.urdf", position=(0, 0, -20)), diag=diag)
+    pw.step(200)
+    assert all(n == 0 for n in pw.contact_counts()["g500"].values())
+    assert len(pw.contact_counts()["g500"]) >= 2
+
+
+def test_same_world_twice_is_bit_identical(tmp_path):
+    mesh = seabed_mesh(tmp_path / "seabed.obj")
+
+    def run():
+        spec = box_robot(hydro=Hydro(compensation=0.3, quadratic=(10, 10, 10, 1, 1, 1)))
+        arm = arm_robot()
+        pw = world_of({"box": spec, "arm": arm}, Vehicle("box", "b.urdf", position=(0.2, 0.1, 0.6)),
+                      Vehicle("arm", "a.urdf", position=(0, 0, 3), joint_values=(0.2, 0.1)),
+                      objects=[terrain(mesh)], surface=10.0)
+        pw.set_current((0.1, -0.05, 0))
+        pw.set_joint_efforts("arm", {"j1": 0.5})
+        pw.step(700)
+        pw.set_body_wrench("arm", (1, 2, 3, 0.1, 0.2, 0.3))
+        pw.step(700)
+        return b"".join(s.getPositions().tobytes() + s.getVelocities().tobytes()
+                        for s in (pw.world.getSkeleton("box"), pw.world.getSkeleton("arm")))
+    assert run() == run()
+
+
+def test_snapshot_restore_replays():
+    pw = world_of({"arm": arm_robot()}, Vehicle("arm", "a.urdf", position=(0, 0, -5)))
+    pw.set_joint_efforts("arm", {"j1": 1.0})
+    snap = pw.snapshot()
+    pw.step(300)
+    a = pw.entity_state("arm").q.copy()
+    pw.set_joint_efforts("arm", {"j1": -1.0})
+    pw.restore(snap)
+    assert pw.time == 0.0 and pw.entity_state("arm").effort[0] == 1.0
+    pw.step(300)
+    assert np.array_equal(pw.entity_state("arm").q, a)
