@@ -49,6 +49,8 @@ def test_search_order(tree):
     assert r.resolve("box.osg") == t / "home" / ".uwsim" / "data" / "objects" / "box.osg"
     assert r.resolve("t/terrain.ive").name == "terrain.ive"
     assert r.resolve("missing.osg") is None
+    assert r.resolve("") is None and r.resolve("  ") is None
+    assert r.resolve("data/scenes") is None          # folders never match, only files
     dirs = r.search_dirs()
     assert dirs.index(t / "scene") < dirs.index(t / "root") < dirs.index(t / "home" / ".uwsim" / "data")
     assert dirs.index(t / "home" / ".uwsim" / "data") < dirs.index(t / "pk1")

@@ -140,7 +140,7 @@ class Resolver:
 
     def resolve(self, name: str, base_dir: str | Path | None = None, file: str | Path | None = None,
                 line: int = 0) -> Path | None:
-        """An existing path for `name`, or None when nothing matches.
+        """An existing file for `name`, or None when nothing matches (folders never match).
 
         `name` may be absolute, relative, `package://pkg/rel`, `file://abs` and contain
         $(env X) / $(find pkg). Relative names are tried in `base_dir` first (the folder of the
@@ -148,17 +148,19 @@ class Resolver:
         An unknown package or unset variable in `name` is a SceneError at file:line.
         """
         name = self.substitute(name.strip(), file, line)
+        if not name:
+            return None
         if name.startswith("package://"):
             pkg, _, rel = name[len("package://"):].partition("/")
             root = self.find_package(pkg)
-            if root is not None and (root / rel).exists():
+            if root is not None and (root / rel).is_file():
                 return (root / rel).resolve()
             name = rel   # resource_retriever failed: UWSim falls back to its search list
         elif name.startswith("file://"):
             name = name[len("file://"):]
         p = Path(name).expanduser()
         if p.is_absolute():
-            if p.exists():
+            if p.is_file():
                 return p
             rel_parts = None
         else:
@@ -167,12 +169,12 @@ class Resolver:
         if rel_parts is not None:
             for d in dirs:
                 c = d / rel_parts
-                if c.exists():
+                if c.is_file():
                     return c
         base = p.name
         for d in dirs:
             c = d / base
-            if base and c.exists():
+            if base and c.is_file():
                 return c
         return None
 
