@@ -5,6 +5,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from uwscene.allocation import AXES, Allocator
 from uwscene.robot import Hydro, Inertial, LinkSpec, Origin, RobotSpec, ThrusterSpec
@@ -134,3 +136,21 @@ def test_direct_efforts_are_clipped():
 def test_unknown_mode_is_rejected():
     with pytest.raises(ValueError, match="scale, saturate"):
         Allocator(stand_in_g500(), "clip")
+
+
+WRENCH = st.lists(st.floats(-200.0, 200.0), min_size=6, max_size=6)
+
+
+@settings(max_examples=200, deadline=None)
+@given(WRENCH)
+def test_allocation_properties(w):
+    """Any demand: efforts within limits; eq. 5 keeps the direction of the controllable demand."""
+    w = np.array(w)
+    sc, sat = Allocator(stand_in_g500(), "scale"), Allocator(stand_in_g500(), "saturate")
+    u_sc, w_sc, _ = sc.allocate(w)
+    u_sat, _, _ = sat.allocate(w)
+    assert np.all(np.abs(u_sc) <= sc.umax * (1 + 1e-12)) and np.all(np.abs(u_sat) <= sat.umax)
+    wc = w[sc.rows]
+    ratio = np.max(np.abs(sc.pinv @ wc) / sc.umax)
+    np.testing.assert_allclose(w_sc[sc.rows], wc / max(1.0, ratio), atol=1e-9)
+    assert w_sc[3] == 0.0                                  # nothing on the uncontrollable roll
