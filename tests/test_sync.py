@@ -184,10 +184,12 @@ def test_object_sdf(synced):
     out, _, _ = synced
     rock = etree.parse(str(out / "fin_rock.sdf")).getroot()
     assert rock.findtext("model/static") == "false" and rock.findtext("model/link/inertial/mass") == "2"
-    assert rock.findtext("model/link/collision/surface/friction/ode/mu") == "100"
+    assert rock.findtext("model/link/collision/surface/friction/ode/mu") == "100"   # freefloating
     assert rock.findtext("model/link/collision/surface/friction/ode/mu2") == "50"
     assert rock.findtext("model/link/visual/geometry/mesh/uri") == "file://" + str((DATA / "meshes" / "fin.stl").resolve())
     assert rock.findtext("model/link/visual/geometry/mesh/scale") == "2 2 2"
+    # <physics><collisionShape> names a separate collision mesh
+    assert rock.findtext("model/link/collision/geometry/mesh/uri") == "file://" + str((DATA / "meshes" / "fin_hull.stl").resolve())
     # mesh offsets: x' = Rz(pi/2) (x - (0.1, 0, 0)), then scaled 2: translation -2 Rz(pi/2) (0.1,0,0)
     pose = [float(v) for v in rock.findtext("model/link/visual/pose").split()]
     assert np.allclose(pose, [0, -0.2, 0, 0, 0, math.pi / 2], atol=1e-12)

@@ -246,7 +246,8 @@ def _sub(parent, tag: str, text: str | None = None, **attrs):
 
 def object_sdf(obj, mesh: Path, diag, scene_file) -> bytes:
     """O.sdf: one link whose visual and collision are the mesh with the object's scale and
-    mesh offsets (x' = R(offsetr) (x - offsetp), Rx Ry Rz order); static unless mass > 0."""
+    mesh offsets (x' = R(offsetr) (x - offsetp), Rx Ry Rz order); static unless mass > 0. The
+    collision uses `<physics><collisionShape>` instead when that names a loadable mesh."""
     sdf = etree.Element("sdf", version="1.6")
     model = _sub(sdf, "model", name=obj.name)
     phys = obj.physics
@@ -269,11 +270,14 @@ def object_sdf(obj, mesh: Path, diag, scene_file) -> bytes:
                   "offsetr cannot be written exactly in SDF (the scale is applied after the offset)")
     offset_t = -scale * (Roff @ np.asarray(obj.offsetp, dtype=float))
     pose = _fmt3(offset_t) + " " + _fmt3(gazebo_rpy(Roff))
-    for tag in ("collision", "visual"):
+    shape = getattr(phys, "collision_shape_path", None) if phys is not None else None
+    collision_mesh = (Path(shape) if shape is not None and Path(shape).suffix.lower() in
+                      MESH_EXTENSIONS and Path(shape).is_file() else mesh)
+    for tag, m in (("collision", collision_mesh), ("visual", mesh)):
         g = _sub(link, tag, name=tag)
         _sub(g, "pose", pose)
         mesh_e = _sub(_sub(g, "geometry"), "mesh")
-        _sub(mesh_e, "uri", _uri(mesh))
+        _sub(mesh_e, "uri", _uri(Path(m).resolve()))
         _sub(mesh_e, "scale", _fmt3(scale))
         if tag == "collision":
             ode = _sub(_sub(_sub(g, "surface"), "friction"), "ode")

@@ -55,6 +55,8 @@
     <physics>
       <mass>2</mass>
       <inertia><x>0.1</x><y>0.2</y><z>0.3</z></inertia>
+      <collisionShapeType>trimesh</collisionShapeType>
+      <collisionShape>../meshes/fin_hull.stl</collisionShape>
     </physics>
   </object>
   <object>
