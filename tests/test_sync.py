@@ -393,3 +393,11 @@ def test_outdir_holding_an_input_is_refused(tmp_path):
         with pytest.raises(SceneError, match="contains the input"):
             sync(scene, out, Resolver(scene.parent), Diagnostics())
     assert sorted(p.name for p in work.rglob("*")) == before
+
+
+def test_rewritten_scene_validates_against_uwsim_dtd(synced):
+    dtd_path = _ref_or_skip("uwsim/data/scenes/UWSimScene.dtd")
+    out, _, _ = synced
+    dtd = etree.DTD(str(dtd_path))
+    doc = etree.parse(str(out / "scene.xml"), etree.XMLParser(load_dtd=False, no_network=True))
+    assert dtd.validate(doc), dtd.error_log.filter_from_errors()
