@@ -1,7 +1,6 @@
 """Resolver search order, package lookup, substitutions and xacro expansion (uwscene.resolve)."""
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import pytest

@@ -59,8 +59,8 @@ def test_quaternion_helpers():
 
 # --- parsing the project's own scenes ----------------------------------------------------------
 
-import shutil
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from hypothesis import HealthCheck, given, settings
@@ -69,7 +69,7 @@ from lxml import etree
 
 from uwscene.errors import Diagnostics, SceneError
 from uwscene.resolve import Resolver
-from uwscene.scene import (ELEMENT_ORDER, CameraImageInterface, MainCamera, OceanState,
+from uwscene.scene import (ELEMENT_ORDER, CameraImageInterface, OceanState,
                            Scene, SensorTopicInterface, SimulatedDeviceROS, VehicleTopicInterface,
                            check_joint_values, check_scene, parse_scene, scene_to_xml, write_scene)
 
@@ -313,6 +313,10 @@ BAD = [  # (body, line of the fault, words of the message)
     ('<rosInterfaces>\n<ROSPointCloudLoader delLastPCD="maybe"><topic>/a</topic>'
      "</ROSPointCloudLoader></rosInterfaces>", 4, "true or false"),
     ('<vehicle><name>z</name><file>$(env UWSCENE_UNSET_VAR)/r.urdf</file></vehicle>', 3, "UWSCENE_UNSET_VAR"),
+    ("<simParams>\n<resw>0</resw></simParams>", 4, "expected a positive value"),
+    ("<simParams>\n<physicsFrequency>-60</physicsFrequency></simParams>", 4, "positive"),
+    ("<rosInterfaces><ImuToROSImu><name>i</name><topic>/i</topic>\n<rate>0</rate></ImuToROSImu>"
+     "</rosInterfaces>", 4, "<rate> is 0"),
 ]
 
 
@@ -380,6 +384,9 @@ def test_check_joint_values_clamps_and_warns():
     q = check_joint_values(v, spec, d, "s.xml")
     assert q == (0.5, -1.0, math.pi, 0.4)        # prismatic 0..0.5, revolute -1..1, no limit: +-pi
     assert len(d.warnings) == 3 and all(w.startswith("s.xml:9: warning:") for w in d.warnings)
+    d = Diagnostics()                             # with per-<joint> lines, each warning names its own
+    check_joint_values(replace(v, joint_lines=(10, 11, 12, 13)), spec, d, "s.xml")
+    assert [w.split(": warning")[0] for w in d.warnings] == ["s.xml:10", "s.xml:11", "s.xml:12"]
     assert "joint 'arm_slide' value 0.7 is outside its limits [0, 0.5]" in d.warnings[0]
     d = Diagnostics()
     assert check_joint_values(Vehicle("rov", "f", joint_values=(0.1,)), spec, d) == (0.1, 0, 0, 0)

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import os
 import tempfile
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
@@ -374,6 +374,7 @@ class Vehicle:
     line: int = _meta()
     file_line: int = _meta()
     joint_values_line: int = _meta()
+    joint_lines: tuple[int, ...] = _meta(())          # line of each <joint> value
 
     def sensors(self) -> tuple:
         """Every sensor and device attached to a link (cameras included), in DTD order."""
@@ -699,6 +700,15 @@ def _int(elem, tag, ctx, default=None, required=False) -> int | None:
     return elem_int(c, ctx.file)
 
 
+def _positive(elem, tag, ctx, default, kind=None):
+    """_int (or `kind`) that must be > 0 when present (sizes in pixels, rates in Hz)."""
+    v = (kind or _int)(elem, tag, ctx, default)
+    if v is not None and v <= 0:
+        raise SceneError(ctx.file, _child(elem, tag).sourceline,
+                         f"<{tag}> is {v} (expected a positive value)")
+    return v
+
+
 def _flag(elem, tag, ctx, default: int) -> int:
     from .xmlutil import parse_flag, text_of
     c = _child(elem, tag)
@@ -764,11 +774,11 @@ def _parse_simParams(e, ctx) -> SimParams:
                          f"unknown physicsSolver '{solver}' (valid: {', '.join(PHYSICS_SOLVERS)})")
     return SimParams(
         disable_shaders=_flag(e, "disableShaders", ctx, d.disable_shaders),
-        resw=_int(e, "resw", ctx, d.resw), resh=_int(e, "resh", ctx, d.resh),
+        resw=_positive(e, "resw", ctx, d.resw), resh=_positive(e, "resh", ctx, d.resh),
         offsetp=_vec(e, "offsetp", ctx, d.offsetp), offsetr=_vec(e, "offsetr", ctx, d.offsetr),
         enable_physics=_flag(e, "enablePhysics", ctx, d.enable_physics),
         gravity=_vec(e, "gravity", ctx, None),
-        physics_frequency=_float(e, "physicsFrequency", ctx, d.physics_frequency),
+        physics_frequency=_positive(e, "physicsFrequency", ctx, d.physics_frequency, _float),
         physics_sub_steps=_int(e, "physicsSubSteps", ctx, d.physics_sub_steps),
         physics_solver=solver, light_rate=_float(e, "lightRate", ctx, d.light_rate),
         show_trajectory=tuple(_parse_showTrajectory(c, ctx) for c in e.iter("showTrajectory")))
@@ -802,7 +812,7 @@ def _parse_virtualCamera(e, ctx) -> VirtualCamera:
     ctx.check(e)
     d = VirtualCamera("", "")
     return VirtualCamera(
-        **_named(e, ctx), resw=_int(e, "resw", ctx, d.resw), resh=_int(e, "resh", ctx, d.resh),
+        **_named(e, ctx), resw=_positive(e, "resw", ctx, d.resw), resh=_positive(e, "resh", ctx, d.resh),
         **_pose(e, ctx), baseline=_float(e, "baseline", ctx, d.baseline),
         frame_id=_str(e, "frameId", ctx, d.frame_id), fovy=_float(e, "fovy", ctx, d.fovy),
         parameters=_parse_parameters(_child(e, "parameters"), ctx),
@@ -820,7 +830,7 @@ def _parse_virtualRangeImage(e, ctx) -> VirtualRangeImage:
     ctx.check(e)
     d = VirtualRangeImage("", "")
     return VirtualRangeImage(
-        **_named(e, ctx), resw=_int(e, "resw", ctx, d.resw), resh=_int(e, "resh", ctx, d.resh),
+        **_named(e, ctx), resw=_positive(e, "resw", ctx, d.resw), resh=_positive(e, "resh", ctx, d.resh),
         **_pose(e, ctx), frame_id=_str(e, "frameId", ctx, d.frame_id),
         fovy=_float(e, "fovy", ctx, d.fovy),
         parameters=_parse_parameters(_child(e, "parameters"), ctx),
@@ -1002,7 +1012,8 @@ def _parse_vehicle(e, ctx) -> Vehicle:
         led_array=None if led is None else _parse_LedArray(led, ctx),
         raw=_parse_raws(e, kids, ctx),
         source=sibling or path, line=e.sourceline, file_line=file_elem.sourceline,
-        joint_values_line=0 if jv is None else jv.sourceline)
+        joint_values_line=0 if jv is None else jv.sourceline,
+        joint_lines=() if jv is None else tuple(c.sourceline for c in jv if c.tag == "joint"))
 
 
 def _parse_physics(e, ctx) -> ObjectPhysics:
@@ -1055,18 +1066,18 @@ def _parse_ros_interface(e, ctx):
     cls, k, ln = ROS_INTERFACE_KINDS[e.tag], e.tag, e.sourceline
     if cls is VehicleTopicInterface:
         return cls(k, _str(e, "topic", ctx, required=True),
-                   _str(e, "vehicleName", ctx, required=True), _int(e, "rate", ctx, 10), ln)
+                   _str(e, "vehicleName", ctx, required=True), _positive(e, "rate", ctx, 10), ln)
     if cls is SensorTopicInterface:
         return cls(k, _str(e, "name", ctx, required=True), _str(e, "topic", ctx, required=True),
-                   _int(e, "rate", ctx, 10), ln)
+                   _positive(e, "rate", ctx, 10), ln)
     if cls is CameraImageInterface:
         return cls(k, _str(e, "cameraName", ctx, required=True),
                    _str(e, "imageTopic", ctx, required=True),
-                   _str(e, "infoTopic", ctx, required=True), _int(e, "rate", ctx, 10),
+                   _str(e, "infoTopic", ctx, required=True), _positive(e, "rate", ctx, 10),
                    _flag(e, "depth", ctx, 0), ln)
     if cls is WorldToROSTF:
         return cls(k, _str(e, "rootName", ctx, required=True),
-                   _flag(e, "enableObjects", ctx, 0), _int(e, "rate", ctx, 10), ln)
+                   _flag(e, "enableObjects", ctx, 0), _positive(e, "rate", ctx, 10), ln)
     if cls is ROSImageToHUD:
         return cls(k, _int(e, "width", ctx, required=True), _int(e, "height", ctx, required=True),
                    _str(e, "imageTopic", ctx, required=True), _int(e, "posx", ctx, 0),
@@ -1077,7 +1088,7 @@ def _parse_ros_interface(e, ctx):
                    parse_bool_attr(e.get("delLastPCD"), ctx.file, ln, True, "delLastPCD"), ln)
     if cls is RangeCameraToPCL:
         return cls(k, _str(e, "cameraName", ctx, required=True),
-                   _str(e, "topic", ctx, required=True), _int(e, "rate", ctx, 10), ln)
+                   _str(e, "topic", ctx, required=True), _positive(e, "rate", ctx, 10), ln)
     # SimulatedDeviceROS: its children are <X>ROS (name, topic, rate?) records
     devs = []
     for c in e:
@@ -1085,7 +1096,7 @@ def _parse_ros_interface(e, ctx):
             ctx.check(c)
             devs.append(SensorTopicInterface(c.tag, _str(c, "name", ctx, required=True),
                                              _str(c, "topic", ctx, required=True),
-                                             _int(c, "rate", ctx, 10), c.sourceline))
+                                             _positive(c, "rate", ctx, 10), c.sourceline))
     return SimulatedDeviceROS(k, tuple(devs), ln)
 
 
@@ -1570,7 +1581,8 @@ def check_joint_values(vehicle: Vehicle, robot_spec, diag: Diagnostics,
         lo, hi = joint_limits(j)
         c = min(max(q, lo), hi)
         if c != q and i < len(given):
-            diag.warn(file, line, f"vehicle '{vehicle.name}': joint '{j.name}' value {q:g} is "
+            at = vehicle.joint_lines[i] if i < len(vehicle.joint_lines) else line
+            diag.warn(file, at, f"vehicle '{vehicle.name}': joint '{j.name}' value {q:g} is "
                       f"outside its limits [{lo:g}, {hi:g}] and is clamped to {c:g}")
         out.append(c)
     return tuple(out)
