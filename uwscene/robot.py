@@ -203,7 +203,8 @@ class RobotSpec:
 
     @property
     def movable_joints(self) -> tuple[JointSpec, ...]:
-        """Movable, non-mimic joints in UWSim's order (depth-first from the root, children by joint name)."""
+        """Movable, non-mimic joints in UWSim's order (depth-first from the root, children by
+        joint name): the joints a scene's jointValues fill, in order."""
         return tuple(j for j in self.tree_joints if j.movable and j.mimic is None)
 
 
@@ -351,7 +352,8 @@ def _xacro_location(elem, sources: list[tuple[Path, str]], top: Path) -> tuple[P
             if anchor is elem:
                 return f, _line_at(text, m.start())
             end = text.find(f"</{anchor.tag}>", m.end())
-            sub = re.compile(r"<%s\b" % re.escape(elem.tag)).search(text, m.end(), end if end > 0 else len(text))
+            sub = re.compile(r"<%s\b" % re.escape(elem.tag)).search(
+                text, m.end(), end if end > 0 else len(text))
             return f, _line_at(text, (sub or m).start())
         return top, 0
     # unnamed (e.g. a <thruster>): the k-th element of its tag in document order
@@ -736,7 +738,7 @@ def load_robot(path: str | Path, resolver=None, diag=None) -> RobotSpec:
     is_xacro = path.suffix == ".xacro"
     if not is_xacro:
         raw = path.read_text(encoding="utf-8", errors="replace")
-        is_xacro = "xacro:" in raw and re.search(r"<xacro:(macro|property|include|if|unless|arg)\b", raw) is not None
+        is_xacro = re.search(r"<xacro:(macro|property|include|if|unless|arg)\b", raw) is not None
         text = raw
     if is_xacro:
         from .resolve import expand_xacro
@@ -846,7 +848,8 @@ def resolve_joint_positions(spec: RobotSpec, joint_positions: dict[str, float] |
     return q
 
 
-def link_transforms(spec: RobotSpec, joint_positions: dict[str, float] | None = None) -> dict[str, np.ndarray]:
+def link_transforms(spec: RobotSpec,
+                    joint_positions: dict[str, float] | None = None) -> dict[str, np.ndarray]:
     """Each link frame in the robot root frame: {link: (4,4)} at the given joint positions
     (rad or m; absent joints 0; mimic joints follow their master)."""
     q = resolve_joint_positions(spec, joint_positions)
