@@ -40,6 +40,8 @@ SILT_DENSITY_PER_M3 = 8.2 * SILT_INTENSITY
 #: bounds where silt is drawn as sprites; beyond it fog hides them anyway.
 SILT_BOX_M = 25.0
 PRIMITIVE_SECTIONS = 32
+#: Meshes of more than 2x this many triangles are drawn in frustum-culled tiles of about this size.
+CHUNK_FACES = 1024
 DEFAULT_RGBA = (0.7, 0.7, 0.7, 1.0)
 MESH_SUFFIXES = (".obj", ".stl", ".dae", ".ply", ".glb", ".gltf", ".off")
 
@@ -264,7 +266,7 @@ def primitive_mesh(geom) -> _MeshData:
         return _from_trimesh(trimesh.creation.cylinder(radius=geom.radius, height=geom.length,
                                                        sections=PRIMITIVE_SECTIONS), flat=True)
     if geom.kind == "sphere":
-        return _from_trimesh(trimesh.creation.icosphere(subdivisions=3, radius=geom.radius))
+        return _from_trimesh(trimesh.creation.icosphere(subdivisions=2, radius=geom.radius))
     raise ValueError(f"not a primitive: {geom.kind}")
 
 
@@ -379,13 +381,14 @@ uint pcg(uint v) {
     uint w = ((s >> ((s >> 28u) + 4u)) ^ s) * 277803737u;
     return (w >> 22u) ^ w;
 }
-float u01(inout uint h) { h = pcg(h); return (float(h >> 8u) + 0.5) * (1.0 / 16777216.0); }
-
 vec3 gauss3() {                   // Box-Muller on a per-pixel, per-frame hash
-    uint h = pcg(uint(gl_FragCoord.x) + 8192u * uint(gl_FragCoord.y)) ^ u_seed;
-    float r1 = sqrt(-2.0 * log(u01(h))), a1 = 6.28318530718 * u01(h);
-    float r2 = sqrt(-2.0 * log(u01(h))), a2 = 6.28318530718 * u01(h);
-    return vec3(r1 * cos(a1), r1 * sin(a1), r2 * cos(a2));
+    // each 32-bit hash gives two 16-bit uniforms in (0,1): tails reach 4.7 sigma, plenty here
+    uint h1 = pcg(pcg(uint(gl_FragCoord.x) + 8192u * uint(gl_FragCoord.y)) ^ u_seed);
+    uint h2 = pcg(h1);
+    vec4 u = (vec4(uvec4(h1 & 0xFFFFu, h1 >> 16u, h2 & 0xFFFFu, h2 >> 16u)) + 0.5) * (1.0 / 65536.0);
+    vec2 r = sqrt(-2.0 * log(u.xz));
+    vec2 a = 6.28318530718 * u.yw;
+    return vec3(r.x * cos(a.x), r.x * sin(a.x), r.y * cos(a.y));
 }
 
 vec3 lighting(vec3 albedo, vec3 n, vec3 p) {
@@ -507,6 +510,43 @@ class _Program:
         GL.glUniform1ui(self.loc(name), int(x) & 0xFFFFFFFF)
 
 
+def _chunk_faces(pos: np.ndarray, faces: np.ndarray):
+    """Faces sorted into a grid of tiles over the mesh's two widest axes (for frustum culling).
+
+    -> (indices (m*3,) uint32 C-order, chunks (k,2) or None, centres (k,3), radii (k,))."""
+    n = len(faces)
+    if n < 2 * CHUNK_FACES:
+        return np.ascontiguousarray(faces.ravel()), None, None, None
+    cen = pos[faces].mean(axis=1)
+    axes = np.argsort(np.ptp(cen, axis=0))[::-1][:2]
+    g = int(math.ceil(math.sqrt(n / CHUNK_FACES)))
+    cell = []
+    for a in axes:
+        lo, hi = cen[:, a].min(), cen[:, a].max()
+        cell.append(np.minimum(((cen[:, a] - lo) / max(hi - lo, 1e-9) * g).astype(int), g - 1))
+    tile = cell[0] * g + cell[1]
+    order = np.argsort(tile, kind="stable")
+    faces, tile = faces[order], tile[order]
+    starts = np.flatnonzero(np.r_[True, tile[1:] != tile[:-1]])
+    counts = np.diff(np.r_[starts, n])
+    chunks, centres, radii = [], [], []
+    for s0, c in zip(starts, counts):
+        v = pos[faces[s0:s0 + c].ravel()]
+        lo, hi = v.min(axis=0), v.max(axis=0)
+        centres.append((lo + hi) / 2)
+        radii.append(np.linalg.norm(hi - lo) / 2)
+        chunks.append((s0 * 3, c * 3))
+    return (np.ascontiguousarray(faces.ravel()), np.array(chunks, np.int64),
+            np.array(centres), np.array(radii))
+
+
+def _frustum_planes(view_proj: np.ndarray) -> np.ndarray:
+    """(6,4) inward planes (a,b,c,d), unit normals, of a (4,4) view-projection (Gribb-Hartmann)."""
+    m = view_proj
+    planes = np.array([m[3] + m[0], m[3] - m[0], m[3] + m[1], m[3] - m[1], m[3] + m[2], m[3] - m[2]])
+    return planes / np.linalg.norm(planes[:, :3], axis=1, keepdims=True)
+
+
 @dataclass
 class _GpuMesh:
     vao: int
@@ -515,6 +555,11 @@ class _GpuMesh:
     texture: int
     has_vertex_colors: bool
     base_rgba: tuple | None
+    # large meshes are split into spatial chunks, culled against the view frustum:
+    # chunks (k,2) [first index, index count], centres (k,3) and radii (k,) in the mesh frame
+    chunks: np.ndarray | None = None
+    centres: np.ndarray | None = None
+    radii: np.ndarray | None = None
 
 
 @dataclass
@@ -649,7 +694,7 @@ class Renderer:
         if key in self._meshes:
             return self._meshes[key]
         inter = np.hstack([md.positions, md.normals, md.uv, md.colors]).astype(np.float32)
-        idx = np.ascontiguousarray(md.indices, dtype=np.uint32)
+        idx, chunks, centres, radii = _chunk_faces(md.positions, np.asarray(md.indices, np.uint32))
         vao = GL.glGenVertexArrays(1)
         GL.glBindVertexArray(vao)
         vbo, ebo = (int(b) for b in GL.glGenBuffers(2))
@@ -672,7 +717,8 @@ class Renderer:
             GL.glGenerateMipmap(GL.GL_TEXTURE_2D)
             GL.glTexParameteri(GL.GL_TEXTURE_2D, GL.GL_TEXTURE_MIN_FILTER, GL.GL_LINEAR_MIPMAP_LINEAR)
             GL.glTexParameteri(GL.GL_TEXTURE_2D, GL.GL_TEXTURE_MAG_FILTER, GL.GL_LINEAR)
-        gm = _GpuMesh(int(vao), (vbo, ebo), int(idx.size), tex, md.has_vertex_colors, md.base_rgba)
+        gm = _GpuMesh(int(vao), (vbo, ebo), int(idx.size), tex, md.has_vertex_colors, md.base_rgba,
+                      chunks, centres, radii)
         self._meshes[key] = gm
         return gm
 
@@ -737,7 +783,16 @@ class Renderer:
         return out
 
     def _build_draws(self) -> list[_Draw]:
+        # vehicles first, big objects (the terrain) last: early depth rejection then skips the
+        # terrain fragments hidden behind the robots
         draws: list[_Draw] = []
+        for v in self.scene.vehicles:
+            spec = self.robots.get(v.name)
+            if spec is None:
+                continue
+            for lk in spec.links:
+                for g in lk.visuals:
+                    draws.extend(self._geometry_draws(g, v.name, lk.name, spec.source or v.file))
         for obj in self.scene.objects:
             if obj.path is None:
                 self.diag.warn(self.scene.path, obj.file_line or obj.line,
@@ -750,13 +805,6 @@ class Renderer:
                 color = gm.base_rgba or (DEFAULT_RGBA if gm.texture == 0 else (1.0, 1.0, 1.0, 1.0))
                 draws.append(_Draw(gm, None, None, local, tuple(color), gm.has_vertex_colors,
                                    object_name=obj.name, mesh=md, fixed=fixed))
-        for v in self.scene.vehicles:
-            spec = self.robots.get(v.name)
-            if spec is None:
-                continue
-            for lk in spec.links:
-                for g in lk.visuals:
-                    draws.extend(self._geometry_draws(g, v.name, lk.name, spec.source or v.file))
         return draws
 
     # ---- public API
@@ -834,7 +882,7 @@ class Renderer:
         flip = np.diag([1.0, -1.0, 1.0, 1.0])  # top-left image origin straight from glReadPixels
         return poses, pose, view, flip @ cam.projection
 
-    def _draw_meshes(self, prog: _Program, poses, with_material: bool) -> None:
+    def _draw_meshes(self, prog: _Program, poses, with_material: bool, view_proj: np.ndarray) -> None:
         # matrices for every draw in two numpy calls; the per-draw loop only issues raw GL calls
         # (PyOpenGL's checked wrappers cost ~10 us each, which is most of a 160x120 frame)
         todo = [(d, m) for d in self._draws if (m := self._link_world(d, poses)) is not None]
@@ -845,7 +893,17 @@ class Renderer:
         loc_m, loc_n = prog.loc("u_model"), prog.loc("u_normal_mat")
         loc_c, loc_v, loc_t = prog.loc("u_rgba"), prog.loc("u_use_vcolor"), prog.loc("u_has_tex")
         last_vao, last_tex = None, None
-        for k, (d, _) in enumerate(todo):
+        planes = _frustum_planes(view_proj)
+        for k, (d, m) in enumerate(todo):
+            g = d.gpu
+            if g.chunks is not None:
+                c = g.centres @ m[:3, :3].T + m[:3, 3]
+                r = g.radii * np.linalg.norm(m[:3, :3], axis=0).max()
+                visible = np.all(c @ planes[:, :3].T + planes[:, 3] > -r[:, None], axis=1)
+                if not visible.any():
+                    continue
+            else:
+                visible = None
             _raw_uniform_m4(loc_m, 1, 1, models[k])
             if with_material:
                 _raw_uniform_m3(loc_n, 1, 1, normals[k])
@@ -855,10 +913,15 @@ class Renderer:
                 if d.gpu.texture and d.gpu.texture != last_tex:
                     GL.glBindTexture(GL.GL_TEXTURE_2D, d.gpu.texture)
                     last_tex = d.gpu.texture
-            if d.gpu.vao != last_vao:
-                _raw_bind_vao(d.gpu.vao)
-                last_vao = d.gpu.vao
-            _raw_draw_elements(GL.GL_TRIANGLES, d.gpu.count, GL.GL_UNSIGNED_INT, None)
+            if g.vao != last_vao:
+                _raw_bind_vao(g.vao)
+                last_vao = g.vao
+            if visible is None:
+                _raw_draw_elements(GL.GL_TRIANGLES, g.count, GL.GL_UNSIGNED_INT, None)
+                continue
+            for first, count in g.chunks[visible]:
+                _raw_draw_elements(GL.GL_TRIANGLES, int(count), GL.GL_UNSIGNED_INT,
+                                   ctypes.c_void_p(int(first) * 4))
 
     def _water_uniforms(self, prog: _Program, cam: _Camera, eye: np.ndarray, seed: int) -> None:
         w = self.water
@@ -915,7 +978,7 @@ class Renderer:
         p.i("u_tex", 0)
         self._water_uniforms(p, cam, eye, seed)
         GL.glActiveTexture(GL.GL_TEXTURE0)
-        self._draw_meshes(p, poses, True)
+        self._draw_meshes(p, poses, True, proj @ view)
         # background on the far plane after the meshes: only pixels nothing covered are shaded
         bg = self._prog_bg
         GL.glUseProgram(bg.id)
@@ -960,7 +1023,7 @@ class Renderer:
         GL.glUseProgram(p.id)
         p.mat4("u_view", view)
         p.mat4("u_proj", proj)
-        self._draw_meshes(p, poses, False)
+        self._draw_meshes(p, poses, False, proj @ view)
         if cam.particles_in_depth and self.particles and self._n_particles:
             pp = self._prog_depth_particle
             GL.glUseProgram(pp.id)
