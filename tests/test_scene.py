@@ -473,7 +473,7 @@ def _mutated(draw) -> str:
     text = etree.tostring(root, encoding="unicode")
     if draw(st.booleans()):   # raw damage too: truncate or splice a character
         i = draw(st.integers(0, len(text)))
-        text = text[:i] + draw(st.sampled_from(["", "<", "&", "]]>", "\x00"[:0] + '"'])) + (text[i:] if draw(st.booleans()) else "")
+        text = text[:i] + draw(st.sampled_from(["", "<", "&", "]]>", '"'])) + (text[i:] if draw(st.booleans()) else "")
     return text
 
 
@@ -489,10 +489,15 @@ def test_mutated_scenes_raise_only_scene_error(tmp_path, text):
     except SceneError as e:
         assert "\n" not in str(e) and e.file == str(f)
         return
-    # whatever parsed must round-trip exactly
+    # whatever parsed must round-trip exactly, and checking it against the robots raises
+    # nothing but SceneError either
     out = tmp_path / "m_rt.xml"
     write_scene(s, out)
     assert parse_scene(out, res, Diagnostics()) == s
+    try:
+        check_scene(f, res, Diagnostics())
+    except SceneError as e:
+        assert "\n" not in str(e)
 
 
 # --- reference scenes (skipped when ../shared/reference is absent) -------------------------------

@@ -1160,8 +1160,9 @@ def parse_scene(path: str | Path, resolver=None, diag: Diagnostics | None = None
 
 def _parse_root(root, ctx: _Ctx, path: Path) -> Scene:
     if root.tag != "UWSimScene":
+        hint = "; a <scenario> is run with 'uwscene run'" if root.tag == "scenario" else ""
         raise SceneError(path, root.sourceline, f"root element is <{root.tag}> (expected "
-                         "<UWSimScene>: this is not a UWSim scene)")
+                         f"<UWSimScene>: this is not a UWSim scene{hint})")
     return _parse_UWSimScene(root, ctx, path)
 
 
