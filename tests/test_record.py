@@ -245,3 +245,17 @@ def test_run_json_keys(tmp_path):
     on_disk = json.loads((tmp_path / "run.json").read_text())
     assert tuple(on_disk) == RUN_JSON_KEYS and on_disk == data
     assert on_disk["real_time_factor"] == pytest.approx(10.0)
+
+
+def test_quaternions_from_matrices_match_scipy():
+    from uwscene.record import quats_from_matrices, relative_transform
+    rots = Rotation.random(200, random_state=1)
+    special = Rotation.from_rotvec([[math.pi, 0, 0], [0, math.pi, 0], [0, 0, math.pi], [0, 0, 0],
+                                    [math.pi / math.sqrt(2), math.pi / math.sqrt(2), 0]])
+    for r in (rots, special):
+        q = quats_from_matrices(r.as_matrix())
+        ref = r.as_quat()
+        assert np.allclose(np.abs(np.sum(q * ref, axis=1)), 1.0, atol=TOL_TF)
+        assert np.all(q[:, 3] >= 0)
+    a, b = _pose([1, 2, 3], [0.3, -0.2, 1.0]), _pose([-1, 0.5, 2], [1.0, 0.1, -2.0])
+    assert np.allclose(relative_transform(a, b), np.linalg.solve(a, b), atol=TOL_TF)

@@ -190,9 +190,42 @@ def _stamp(t: float) -> tuple[int, int]:
 
 
 def quats_from_matrices(m: np.ndarray) -> np.ndarray:
-    """(n,3,3) rotations -> (n,4) quaternions (x, y, z, w); one vectorized scipy call per tick."""
-    from scipy.spatial.transform import Rotation
-    return Rotation.from_matrix(m).as_quat()
+    """(n,3,3) rotations -> (n,4) quaternions (x, y, z, w), w >= 0.
+
+    Closed form (Shepperd's method, the largest of the four candidates on the diagonal for
+    stability), vectorized: scipy's Rotation.from_matrix validates and orthogonalises each
+    matrix and costs about 40 us a call, too much for every link at every log tick.
+    """
+    m = np.asarray(m, dtype=float)
+    tr = m[:, 0, 0] + m[:, 1, 1] + m[:, 2, 2]
+    cand = np.stack((m[:, 0, 0], m[:, 1, 1], m[:, 2, 2], tr), axis=1)
+    k = np.argmax(cand, axis=1)
+    q = np.empty((len(m), 4))
+    for i in range(len(m)):
+        r = m[i]
+        if k[i] == 3:
+            s = 2.0 * math.sqrt(1.0 + tr[i])
+            q[i] = ((r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s, 0.25 * s)
+        elif k[i] == 0:
+            s = 2.0 * math.sqrt(1.0 + r[0, 0] - r[1, 1] - r[2, 2])
+            q[i] = (0.25 * s, (r[0, 1] + r[1, 0]) / s, (r[0, 2] + r[2, 0]) / s, (r[2, 1] - r[1, 2]) / s)
+        elif k[i] == 1:
+            s = 2.0 * math.sqrt(1.0 + r[1, 1] - r[0, 0] - r[2, 2])
+            q[i] = ((r[0, 1] + r[1, 0]) / s, 0.25 * s, (r[1, 2] + r[2, 1]) / s, (r[0, 2] - r[2, 0]) / s)
+        else:
+            s = 2.0 * math.sqrt(1.0 + r[2, 2] - r[0, 0] - r[1, 1])
+            q[i] = ((r[0, 2] + r[2, 0]) / s, (r[1, 2] + r[2, 1]) / s, 0.25 * s, (r[1, 0] - r[0, 1]) / s)
+    q[q[:, 3] < 0] *= -1.0
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
+
+
+def relative_transform(parent: np.ndarray, child: np.ndarray) -> np.ndarray:
+    """parent^-1 @ child for rigid (4,4) transforms (the transpose inverts the rotation)."""
+    out = np.eye(4)
+    rt = parent[:3, :3].T
+    out[:3, :3] = rt @ child[:3, :3]
+    out[:3, 3] = rt @ (child[:3, 3] - parent[:3, 3])
+    return out
 
 
 class _Cdr:
@@ -375,7 +408,7 @@ class Recorder:
             tf.append((WORLD_FRAME, root, poses[lay.root_link]))
             for parent, child, fixed in lay.tf_edges:
                 if parent in poses and child in poses:
-                    rel = np.linalg.solve(poses[parent], poses[child])
+                    rel = relative_transform(poses[parent], poses[child])
                     (static if fixed else tf).append((f"{n}/{parent}", f"{n}/{child}", rel))
         if self.rows == 0:
             c = _Cdr()

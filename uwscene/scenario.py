@@ -464,8 +464,7 @@ def load_run_inputs(path: str | Path, resolver=None, diag: Diagnostics | None = 
                     duration: float | None = None):
     """FILE (scenario or scene) -> (Scenario, Scene, {vehicle: RobotSpec}). Raises SceneError."""
     from uwscene.resolve import Resolver
-    from uwscene.robot import load_robot
-    from uwscene.scene import parse_scene
+    from uwscene.scene import check_scene
 
     path = Path(path)
     diag = diag if diag is not None else Diagnostics()
@@ -483,12 +482,7 @@ def load_run_inputs(path: str | Path, resolver=None, diag: Diagnostics | None = 
     if not scenario.scene.is_file():
         raise SceneError(path, 1, f"scene '{scenario.scene}' does not exist")
     res = resolver.with_scene_dir(scenario.scene.parent) if resolver is not None else Resolver(scenario.scene.parent)
-    scene = parse_scene(scenario.scene, res, diag)
-    robots = {}
-    for v in scene.vehicles:
-        if v.path is None:
-            raise SceneError(scene.path, v.file_line or v.line, f"robot file '{v.file}' of vehicle '{v.name}' not found")
-        robots[v.name] = load_robot(v.path, res, diag)
+    scene, robots = check_scene(scenario.scene, res, diag)
     names = [v.name for v in scene.vehicles]
     for vc in scenario.vehicles:
         if vc.name not in robots:
