@@ -1,10 +1,13 @@
-"""Cost of one control tick (body pose PID + arm joint PIDs + allocation) of the g500 with its arm.
+"""Cost of control: one tick of the g500 with its arm, and control at 100 Hz inside the 1 kHz physics.
 
-ours: `VehicleController.update` (scalar rotations, per-channel scalar PIDs, one allocation matmul).
-baseline: the same control law written the obvious numpy/scipy way (scipy Rotation for the pose
-error, vectorised numpy PID over all channels), as one would write it without measuring.
-Prints medians of several repeats; last line `bench_control: ...`.
-Goal (issue 5): the control tick at 100 Hz adds little to a 1 kHz physics step: <= 30 us a tick.
+1. tick: ours = `VehicleController.update` (scalar rotations, per-channel scalar PIDs, one
+   allocation matmul); baseline = the same control law written the obvious numpy/scipy way (scipy
+   Rotation for the pose error, vectorised numpy PID over all channels). Goal: <= 30 us a tick.
+2. in the loop (issue 5): bench_physics' black-box world and `measure`, full step with a per-step
+   callback that every 10th step reads the state, runs the controller and sets wrench + joint
+   efforts (what the scenario run loop does), against DART's bare step: `control_over_bare`, goal
+   at most 0.15 above `full_over_bare` (printed side by side).
+Medians of several repeats; last line `bench_control: ...`. `--tick` runs part 1 only.
 """
 from __future__ import annotations
 
@@ -88,6 +91,44 @@ def time_ticks(fn, args) -> float:
     return (time.perf_counter() - t0) / TICKS * 1e6
 
 
+def control_in_the_loop() -> dict:
+    """bench_physics' world: full step with control every 10th step vs without, both over bare."""
+    sys.path.insert(0, str(REPO / "benchmarks"))
+    import bench_physics
+
+    pw = bench_physics.build_world()
+    robot = pw_robot = load_vehicle()
+    assert pw_robot.name == "g500_arm"
+    gains = load_gains([REPO / "robots" / "g500" / "body.yaml", REPO / "robots" / "arm" / "joints.yaml"],
+                       robot, Diagnostics())
+    ctrl = VehicleController(robot, gains, diag=Diagnostics())
+    ctrl.set_body_mode("position")
+    ctrl.set_joint_mode("position")
+    names = pw.entity_state("g500").joint_names
+    order = [names.index(j) for j in ctrl.joint_names]
+    every = 10                                    # 100 Hz control in 1 kHz physics
+
+    def callback(world):
+        if world.steps % every:
+            return
+        st = world.entity_state("g500")
+        out = ctrl.update(every * world.dt, st.position, st.quaternion_xyzw, st.v_body, st.w_body,
+                          st.q[order], st.qd[order])
+        world.set_body_wrench("g500", out.body_wrench)
+        world.set_joint_efforts("g500", out.joint_effort_dict)
+
+    plain = bench_physics.measure(pw)
+    controlled = bench_physics.measure(pw, callback)
+    # where a control tick's time goes: the physics' state read-back vs the controller itself
+    st = pw.entity_state("g500")
+    state_us = statistics.median(time_ticks(lambda: pw.entity_state("g500"), ()) for _ in range(REPEATS))
+    args = (0.01, st.position, st.quaternion_xyzw, st.v_body, st.w_body, st.q[order], st.qd[order])
+    update_us = statistics.median(time_ticks(ctrl.update, args) for _ in range(REPEATS))
+    return {"full_over_bare": plain["full"] / plain["bare"],
+            "control_over_bare": controlled["full"] / controlled["bare"],
+            "bare_us": controlled["bare"] * 1e6, "state_us": state_us, "update_us": update_us}
+
+
 def main() -> None:
     robot = load_vehicle()
     gain_files = [REPO / "robots" / "g500" / "body.yaml"]
@@ -112,8 +153,17 @@ def main() -> None:
     print(f"robot {robot.name}: {len(ctrl.body_axes)} body axes, {nj} joints, {ctrl.allocator.n} thrusters")
     print(f"ours     {us:8.1f} us/tick (median of {REPEATS} x {TICKS})")
     print(f"baseline {ub:8.1f} us/tick (scipy Rotation + numpy vector PID)")
+    tail = ""
+    if "--tick" not in sys.argv:
+        m = control_in_the_loop()
+        print(f"in the loop: full_over_bare {m['full_over_bare']:.2f}, control_over_bare "
+              f"{m['control_over_bare']:.2f}; per control tick: entity_state {m['state_us']:.1f} us, "
+              f"update {m['update_us']:.1f} us (bare step {m['bare_us']:.1f} us)")
+        tail = (f" full_over_bare={m['full_over_bare']:.2f} control_over_bare={m['control_over_bare']:.2f}"
+                f" control_minus_full={m['control_over_bare'] - m['full_over_bare']:.2f}"
+                f" entity_state_us={m['state_us']:.1f}")
     print(f"bench_control: tick_us={us:.1f} baseline_us={ub:.1f} speedup={ub / us:.2f} "
-          f"per_physics_step_us={per_phys:.2f}")
+          f"per_physics_step_us={per_phys:.2f}" + tail)
 
 
 if __name__ == "__main__":
