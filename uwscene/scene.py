@@ -16,13 +16,19 @@ from __future__ import annotations
 
 import os
 import tempfile
+from copy import deepcopy
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
+from lxml import etree
 
 from .errors import Diagnostics, SceneError
+from .resolve import Resolver, expand_xacro
+from .xmlutil import (children, elem_float, elem_int, find_child, fmt_float, parse_bool_attr,
+                      parse_flag, parse_float, parse_floats, parse_xml_file, parse_xml_string,
+                      require, text_of)
 
 Vec3 = tuple[float, float, float]
 _ZERO: Vec3 = (0.0, 0.0, 0.0)
@@ -639,7 +645,6 @@ class _Ctx:
     def check(self, elem) -> list:
         """Element children of `elem`; warns on unknown, repeated or out-of-order children
         and unknown attributes (UWSim's DTD validation would refuse them)."""
-        from .xmlutil import children
         allowed = ELEMENT_ORDER.get(elem.tag, ())
         kids = children(elem)
         last, seen = -1, set()
@@ -667,23 +672,22 @@ class _Ctx:
 
 
 def _child(elem, tag):
-    from .xmlutil import find_child
     return find_child(elem, tag)
 
 
 def _req(elem, tag, ctx):
-    from .xmlutil import require
     return require(elem, tag, ctx.file)
 
 
 def _str(elem, tag, ctx, default=None, required=False) -> str | None:
-    from .xmlutil import text_of
     c = _req(elem, tag, ctx) if required else _child(elem, tag)
-    return default if c is None else text_of(c).strip()
+    if c is None:
+        return default
+    ctx.check(c)
+    return text_of(c).strip()
 
 
 def _float(elem, tag, ctx, default=None, required=False) -> float | None:
-    from .xmlutil import elem_float
     c = _req(elem, tag, ctx) if required else _child(elem, tag)
     if c is None:
         return default
@@ -692,7 +696,6 @@ def _float(elem, tag, ctx, default=None, required=False) -> float | None:
 
 
 def _int(elem, tag, ctx, default=None, required=False) -> int | None:
-    from .xmlutil import elem_int
     c = _req(elem, tag, ctx) if required else _child(elem, tag)
     if c is None:
         return default
@@ -710,16 +713,15 @@ def _positive(elem, tag, ctx, default, kind=None):
 
 
 def _flag(elem, tag, ctx, default: int) -> int:
-    from .xmlutil import parse_flag, text_of
     c = _child(elem, tag)
     if c is None:
         return default
+    ctx.check(c)
     return parse_flag(text_of(c), ctx.file, c.sourceline, default, ctx.diag, f"<{tag}>")
 
 
 def _vec(elem, tag, ctx, default=None, required=False):
     """A (3,) tuple from <tag><x/><y/><z/></tag> (r p y for orientation, r g b for colours)."""
-    from .xmlutil import parse_floats
     c = _req(elem, tag, ctx) if required else _child(elem, tag)
     if c is None:
         return default
@@ -821,7 +823,6 @@ def _parse_virtualCamera(e, ctx) -> VirtualCamera:
 
 
 def _particles(e, ctx) -> bool:
-    from .xmlutil import parse_bool_attr
     return parse_bool_attr(e.get("underwaterParticles"), ctx.file, e.sourceline, False,
                            "underwaterParticles")
 
@@ -922,7 +923,6 @@ def _parse_LedArray(e, ctx) -> LedArray:
 
 
 def _parse_jointValues(e, ctx) -> tuple[float, ...]:
-    from .xmlutil import elem_float
     ctx.check(e)
     joints = [c for c in e if c.tag == "joint"]
     if not joints:
@@ -931,7 +931,6 @@ def _parse_jointValues(e, ctx) -> tuple[float, ...]:
 
 
 def _parse_raw(e, ctx) -> RawElement:
-    from lxml import etree
     c = _canonical(e)
     return RawElement(tag=e.tag, xml=etree.tostring(c, encoding="unicode"), line=e.sourceline)
 
@@ -945,8 +944,6 @@ def _parse_raws(parent, kids, ctx) -> tuple[RawElement, ...]:
 
 def _canonical(e):
     """A copy of `e` without comments, whitespace-only text or tails (stable serialisation)."""
-    from copy import deepcopy
-    from lxml import etree
     c = deepcopy(e)
     for node in list(c.iter()):
         if not isinstance(node.tag, str):
@@ -1041,7 +1038,6 @@ def _parse_physics(e, ctx) -> ObjectPhysics:
 
 
 def _parse_object(e, ctx) -> SceneObject:
-    from .xmlutil import parse_float
     ctx.check(e)
     name = _str(e, "name", ctx, required=True)
     file_elem = _req(e, "file", ctx)
@@ -1061,7 +1057,6 @@ def _parse_object(e, ctx) -> SceneObject:
 
 def _parse_ros_interface(e, ctx):
     """One rosInterfaces child -> its typed record (ROS_INTERFACE_KINDS)."""
-    from .xmlutil import parse_bool_attr
     ctx.check(e)
     cls, k, ln = ROS_INTERFACE_KINDS[e.tag], e.tag, e.sourceline
     if cls is VehicleTopicInterface:
@@ -1140,8 +1135,6 @@ def parse_scene(path: str | Path, resolver=None, diag: Diagnostics | None = None
     warnings (unknown elements, missing meshes, ...). For a xacro scene, lines in messages are
     lines of the expanded text (said in the message).
     """
-    from .resolve import Resolver, expand_xacro
-    from .xmlutil import parse_xml_file, parse_xml_string
     path = Path(path)
     diag = diag if diag is not None else Diagnostics()
     resolver = resolver if resolver is not None else Resolver(path.parent)
@@ -1169,7 +1162,6 @@ def _parse_root(root, ctx: _Ctx, path: Path) -> Scene:
 # --- writing -----------------------------------------------------------------------------------
 
 def _sub(parent, tag: str, text: str | None = None):
-    from lxml import etree
     assert tag in ELEMENT_ORDER.get(parent.tag, ()), (parent.tag, tag)   # the order table rules
     c = etree.SubElement(parent, tag)
     if text is not None:
@@ -1183,7 +1175,6 @@ def _w_str(parent, tag, value: str | None) -> None:
 
 
 def _w_float(parent, tag, value: float | None) -> None:
-    from .xmlutil import fmt_float
     if value is not None:
         _sub(parent, tag, fmt_float(value))
 
@@ -1381,7 +1372,6 @@ def _write_LedArray(parent, d: LedArray) -> None:
 
 
 def _write_raw(parent, r: RawElement) -> None:
-    from lxml import etree
     assert r.tag in ELEMENT_ORDER[parent.tag]
     parent.append(etree.fromstring(r.xml))
 
@@ -1439,7 +1429,6 @@ def _write_physics(parent, p: ObjectPhysics) -> None:
 
 
 def _write_object(parent, o: SceneObject) -> None:
-    from .xmlutil import fmt_float
     e = _sub(parent, "object")
     if o.buried is not None:
         e.set("buried", fmt_float(o.buried))
@@ -1512,7 +1501,6 @@ def _write_rosInterfaces(parent, records: tuple) -> None:
 
 def scene_to_xml(scene: Scene) -> str:
     """The scene as DTD-valid UWSim XML text (with its DOCTYPE), floats written exactly (repr)."""
-    from lxml import etree
     root = etree.Element("UWSimScene")
     _write_oceanState(root, scene.ocean)
     _write_simParams(root, scene.sim)
@@ -1605,7 +1593,6 @@ def check_scene(path: str | Path, resolver=None, diag: Diagnostics | None = None
     diag = diag if diag is not None else Diagnostics()
     scene = parse_scene(path, resolver, diag)
     if resolver is None:
-        from .resolve import Resolver
         resolver = Resolver(Path(path).parent)
     file = scene.path
     robots = {}
