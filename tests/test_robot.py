@@ -312,3 +312,46 @@ def test_rotation_helpers_match_scipy(rpy):
         assert np.allclose(rpy_rotation(matrix_rpy(R), "urdf"), R, atol=1e-12)
     with pytest.raises(ValueError, match="urdf or vehicle"):
         rpy_rotation(rpy, "zyx")
+
+
+# -- writing: round trip ------------------------------------------------------------------------
+def _same_model(a, b) -> None:
+    assert (a.name, a.root, a.base_link, a.body_command_topic, a.joint_command_topic) == \
+           (b.name, b.root, b.base_link, b.body_command_topic, b.joint_command_topic)
+    assert a.links == b.links and a.joints == b.joints and a.thrusters == b.thrusters
+
+
+ROUND_TRIP = ["auv.urdf", "legacy.urdf", "two_link.urdf", "auv.xacro"]
+
+
+@pytest.mark.parametrize("name", ROUND_TRIP)
+def test_write_urdf_round_trip(name):
+    from uwscene.robot import parse_robot_xml, write_urdf
+    from uwscene.xmlutil import parse_xml_string
+    spec, _ = _load(name)
+    text = write_urdf(spec)
+    back = parse_robot_xml(parse_xml_string(text, DATA / name), DATA / name, Resolver(DATA), Diagnostics())
+    _same_model(back, spec)
+
+
+def test_write_urdf_lean_and_absolute(tmp_path):
+    from uwscene.robot import write_urdf
+    spec, _ = _load("auv.urdf")
+    out = tmp_path / "lean.urdf"          # elsewhere: only absolute mesh paths still resolve
+    out.write_text(write_urdf(spec, lean=True, absolute_paths=True))
+    lean = load_robot(out, Resolver(tmp_path), Diagnostics())
+    assert [lk.name for lk in lean.links] == [lk.name for lk in spec.links]
+    assert all(lk.inertial is None and lk.hydro is None and lk.collisions == () for lk in lean.links)
+    assert lean.thrusters == () and lean.joints == spec.joints
+    fin = lean.link("base_link").visuals[1]
+    assert fin.filename == spec.link("base_link").visuals[1].filename
+    assert fin.filename_as_written == "file://" + fin.filename
+
+
+def test_write_urdf_round_trip_reference_g500arm5e():
+    from uwscene.robot import parse_robot_xml, write_urdf
+    from uwscene.xmlutil import parse_xml_string
+    p = _ref("freefloating/urdf/g500arm5e.xacro")
+    spec = load_robot(p, Resolver(p.parent), Diagnostics())
+    back = parse_robot_xml(parse_xml_string(write_urdf(spec), p), p, Resolver(p.parent), Diagnostics())
+    _same_model(back, spec)

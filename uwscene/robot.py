@@ -20,9 +20,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from lxml import etree
 
 from .errors import SceneError
-from .xmlutil import children, find_child, parse_float, parse_xml_file, parse_xml_string, require, text_of
+from .xmlutil import (children, find_child, fmt_float, parse_float, parse_xml_file,
+                      parse_xml_string, require, text_of)
 
 Vec3 = tuple[float, float, float]
 
@@ -88,7 +90,7 @@ class Hydro:
     linear: tuple[float, ...] = (0.0,) * 6
     quadratic: tuple[float, ...] = (0.0,) * 6
     added_mass: tuple[float, ...] | None = None
-    source: str = "fluid"  # "fluid" | "buoyancy" | "both"
+    source: str = field(default="fluid", compare=False)  # "fluid" | "buoyancy" | "both"
     line: int = field(default=0, compare=False)   # source line, not part of the value
 
 
@@ -747,6 +749,156 @@ def load_robot(path: str | Path, resolver=None, diag=None) -> RobotSpec:
     else:
         root_e = parse_xml_file(path)
     return parse_robot_xml(root_e, path, resolver, diag, xacro=is_xacro, urdf_xml=text or "")
+
+
+# -- writing (the _write_x twins of the _parse_x functions above) -----------------------------
+def _fmt(v: float) -> str:
+    return fmt_float(0.0 if v == 0.0 else float(v))   # no "-0"
+
+
+def _fmts(vs) -> str:
+    return " ".join(_fmt(v) for v in vs)
+
+
+def _write_origin(parent, o: Origin, tag: str = "origin") -> None:
+    if o != Origin():
+        etree.SubElement(parent, tag, xyz=_fmts(o.xyz), rpy=_fmts(o.rpy))
+
+
+def _write_inertial(parent, ine: Inertial) -> None:
+    e = etree.SubElement(parent, "inertial")
+    _write_origin(e, ine.origin)
+    etree.SubElement(e, "mass", value=_fmt(ine.mass))
+    etree.SubElement(e, "inertia", {k: _fmt(getattr(ine, k))
+                                    for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")})
+
+
+def _asset_name(resolved: str | None, as_written: str | None, absolute: bool) -> str:
+    if absolute and resolved and Path(resolved).is_absolute():
+        return "file://" + resolved
+    return as_written or resolved or ""
+
+
+def _write_material(parent, m: Material) -> None:
+    e = etree.SubElement(parent, "material", name=m.name)
+    if m.rgba is not None:
+        etree.SubElement(e, "color", rgba=_fmts(m.rgba))
+    if m.texture is not None:   # stored resolved (absolute) or as written: either re-resolves
+        etree.SubElement(e, "texture", filename=m.texture)
+
+
+def _write_geometry(parent, tag: str, g: Geometry, absolute: bool) -> None:
+    e = etree.SubElement(parent, tag)
+    if g.name:
+        e.set("name", g.name)
+    _write_origin(e, g.origin)
+    geo = etree.SubElement(e, "geometry")
+    if g.kind == "box":
+        etree.SubElement(geo, "box", size=_fmts(g.size))
+    elif g.kind == "sphere":
+        etree.SubElement(geo, "sphere", radius=_fmt(g.radius))
+    elif g.kind == "cylinder":
+        etree.SubElement(geo, "cylinder", radius=_fmt(g.radius), length=_fmt(g.length))
+    else:
+        m = etree.SubElement(geo, "mesh", filename=_asset_name(g.filename, g.filename_as_written, absolute))
+        if g.scale != (1.0, 1.0, 1.0):
+            m.set("scale", _fmts(g.scale))
+    if g.material is not None:
+        _write_material(e, g.material)
+
+
+def _write_hydro(parent, h: Hydro) -> None:
+    """Legacy <buoyancy> when the link used it and it says nothing <fluid>-only (density,
+    added mass); else <fluid>. One damping kind per link (the parser keeps one)."""
+    if any(h.linear) and any(h.quadratic):
+        raise ValueError("a link's hydro tags carry one damping kind, linear or quadratic")
+    drag = h.linear if any(h.linear) else h.quadratic
+    legacy = h.source == "buoyancy" and h.density == 1.0 and h.added_mass is None
+    e = etree.SubElement(parent, "buoyancy" if legacy else "fluid")
+    if not legacy:
+        etree.SubElement(e, "density").text = _fmt(h.density)
+    if h.cob != (0.0, 0.0, 0.0):
+        etree.SubElement(e, "origin", xyz=_fmts(h.cob))
+    b = e if legacy else etree.SubElement(e, "buoyancy")
+    etree.SubElement(b, "compensation").text = _fmt(h.compensation)
+    if h.limit_radius:
+        etree.SubElement(b, "limit", radius=_fmt(h.limit_radius))
+    d = e if legacy else etree.SubElement(e, "hydrodynamics")
+    if any(drag):
+        de = etree.SubElement(d, "damping" if legacy else "drag", xyz=_fmts(drag[:3]), rpy=_fmts(drag[3:]))
+        if drag is h.linear:
+            de.set("type", "linear")
+    if h.added_mass is not None:
+        etree.SubElement(d, "added_mass").text = _fmts(h.added_mass)
+
+
+def _write_link(parent, lk: LinkSpec, lean: bool, absolute: bool) -> None:
+    e = etree.SubElement(parent, "link", name=lk.name)
+    for v in lk.visuals:
+        _write_geometry(e, "visual", v, absolute)
+    if lean:
+        return
+    if lk.inertial is not None:
+        _write_inertial(e, lk.inertial)
+    for c in lk.collisions:
+        _write_geometry(e, "collision", c, absolute)
+    if lk.hydro is not None:
+        _write_hydro(e, lk.hydro)
+
+
+def _write_joint(parent, j: JointSpec) -> None:
+    e = etree.SubElement(parent, "joint", name=j.name, type=j.type)
+    etree.SubElement(e, "parent", link=j.parent)
+    etree.SubElement(e, "child", link=j.child)
+    _write_origin(e, j.origin)
+    if j.axis != (1.0, 0.0, 0.0):
+        etree.SubElement(e, "axis", xyz=_fmts(j.axis))
+    lim = {k: _fmt(getattr(j, k)) for k in ("lower", "upper", "effort", "velocity")
+           if getattr(j, k) is not None}
+    if lim:
+        etree.SubElement(e, "limit", lim)
+    if j.damping or j.friction:
+        etree.SubElement(e, "dynamics", damping=_fmt(j.damping), friction=_fmt(j.friction))
+    if j.mimic is not None:
+        etree.SubElement(e, "mimic", joint=j.mimic.joint, multiplier=_fmt(j.mimic.multiplier),
+                         offset=_fmt(j.mimic.offset))
+
+
+def _write_plugin(parent, spec: RobotSpec) -> None:
+    p = etree.SubElement(etree.SubElement(parent, "gazebo"), "plugin", name=CONTROL_PLUGIN,
+                         filename=f"lib{CONTROL_PLUGIN}.so")
+    etree.SubElement(p, "link").text = spec.base_link
+    for tag, v in (("bodyCommandTopic", spec.body_command_topic),
+                   ("jointCommandTopic", spec.joint_command_topic)):
+        if v is not None:
+            etree.SubElement(p, tag).text = v
+    for i, t in enumerate(spec.thrusters):
+        e = etree.SubElement(p, "thruster")
+        if t.link is None:           # a map thruster: its map, and its name unless automatic
+            etree.SubElement(e, "map").text = _fmts(t.map)
+            if t.name != f"thr{i}":
+                etree.SubElement(e, "name").text = t.name
+        else:                        # named by a link: the map (if fixed) follows from the tree
+            etree.SubElement(e, "name").text = t.link
+        etree.SubElement(e, "effort").text = _fmt(t.effort)
+
+
+def write_urdf(spec: RobotSpec, *, lean: bool = False, absolute_paths: bool = False) -> str:
+    """URDF text of a RobotSpec that parses back (same folder) to an equal spec.
+
+    lean=True: links with their visuals and the joints only (what UWSim reads: no inertial,
+    collision, hydro or plugin tags). absolute_paths=True: resolved meshes as `file://` paths.
+    Materials are written inline per visual (resolved by name when the spec was read).
+    """
+    root = etree.Element("robot", name=spec.name)
+    if not lean and (spec.thrusters or spec.body_command_topic or spec.joint_command_topic
+                     or spec.base_link != spec.root):
+        _write_plugin(root, spec)
+    for lk in spec.links:
+        _write_link(root, lk, lean, absolute_paths)
+    for j in spec.joints:
+        _write_joint(root, j)
+    return etree.tostring(root, pretty_print=True, encoding="unicode")
 
 
 # -- kinematics -------------------------------------------------------------------------------
