@@ -195,8 +195,8 @@ def test_camera_messages_decode(tmp_path):
         rec.write(make_samples(1)[0].__class__(0.0, 0, [make_samples(1)[0].entities[1]], np.zeros(3)))
         k = [100.0, 0, 2.0, 0, 100.0, 3.0, 0, 0, 1]
         p = [100.0, 0, 2.0, -10.0, 0, 100.0, 3.0, 0, 0, 0, 1, 0]
-        rec.write_camera("/g500/cam", 0.1, img, k, p, "g500/cam_optical")
-        rec.write_camera("/g500/grey", 0.1, img[:, :, 0], k, p, "g500/grey_optical")
+        rec.write_camera("/g500/cam/image_raw", "/g500/cam/camera_info", 0.1, img, k, p, "g500/cam_optical")
+        rec.write_camera("/g500/grey/image_raw", "/g500/grey/camera_info", 0.1, img[:, :, 0], k, p, "g500/grey_optical")
     topics = read_mcap(tmp_path / "log.mcap")
     im = topics["/g500/cam/image_raw"][0][2]
     assert (im.height, im.width, im.encoding, im.step) == (6, 4, "rgb8", 12)

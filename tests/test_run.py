@@ -210,3 +210,26 @@ def test_api_with_own_controller(tmp_path, SCENE):
         assert sim.state("g500").position[2] < z0 - 0.1
         with pytest.raises(SceneError):
             sim.set_body_setpoint("blackbox", "position", z=0.0)
+
+
+def test_frames_png_mp4_and_mcap_images(tmp_path, SCENE):
+    import av
+    sc = scenario(tmp_path, scene=SCENE, body="", duration=0.35)
+    r = run_cli(sc, "-o", tmp_path / "f", "--frames")
+    assert r.returncode == 0, r.stderr
+    pngs = sorted((tmp_path / "f" / "frames" / "eye_in_hand").iterdir())
+    assert [p.name for p in pngs] == ["000000.png", "000001.png", "000002.png", "000003.png"]  # 10 Hz, t=0..0.3
+    with av.open(str(tmp_path / "f" / "frames" / "eye_in_hand.mp4")) as c:
+        frames = [f.to_ndarray(format="rgb24") for f in c.decode(video=0)]
+    assert len(frames) == 4 and frames[0].shape == (48, 64, 3)
+    with open(tmp_path / "f" / "log.mcap", "rb") as f:
+        msgs = [(ch.topic, m) for _, ch, _, m in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(
+            topics=["/g500/eye_in_hand/image_raw", "/g500/eye_in_hand/camera_info"])]
+    imgs = [m for t, m in msgs if t.endswith("image_raw")]
+    infos = [m for t, m in msgs if t.endswith("camera_info")]
+    assert len(imgs) == len(infos) == 4
+    assert (imgs[0].width, imgs[0].height) == (64, 48) and len(infos[0].k) == 9
+    import cv2
+    png0 = cv2.cvtColor(cv2.imread(str(pngs[0])), cv2.COLOR_BGR2RGB)
+    raw0 = np.frombuffer(bytes(imgs[0].data), np.uint8).reshape(48, 64, 3)
+    assert np.array_equal(png0, raw0)                  # the PNG is the published image, lossless

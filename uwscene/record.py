@@ -425,10 +425,11 @@ class Recorder:
         c.b += _TIME.pack(*st)
         self._put("/clock", "rosgraph_msgs/Clock", c, t)
 
-    def write_camera(self, topic_prefix: str, t: float, image: np.ndarray, k: Sequence[float],
-                     p: Sequence[float], frame_id: str, d: Sequence[float] = (0.0,) * 5) -> None:
-        """`topic_prefix`/image_raw (sensor_msgs/Image, rgb8 (h,w,3) or mono8 (h,w), top row first)
-        and `topic_prefix`/camera_info (K (9,), P (12,), D plumb_bob, in the optical frame)."""
+    def write_camera(self, image_topic: str, info_topic: str, t: float, image: np.ndarray,
+                     k: Sequence[float], p: Sequence[float], frame_id: str,
+                     d: Sequence[float] = (0.0,) * 5) -> None:
+        """sensor_msgs/Image on `image_topic` (rgb8 (h,w,3) or mono8 (h,w), top row first) and
+        sensor_msgs/CameraInfo on `info_topic` (K (9,), P (12,), D plumb_bob; optical frame)."""
         if self._mcap is None:
             return
         st = _stamp(t)
@@ -442,7 +443,7 @@ class Recorder:
         c.u8(0)
         c.u32(w * ch)
         c.bytes_seq(np.ascontiguousarray(image, dtype=np.uint8).tobytes())
-        self._put(f"{topic_prefix}/image_raw", "sensor_msgs/Image", c, t)
+        self._put(image_topic, "sensor_msgs/Image", c, t)
         c = _Cdr()
         c.header(st, frame_id)
         c.u32(h)
@@ -455,7 +456,7 @@ class Recorder:
         for _ in range(4):
             c.u32(0)
         c.u8(0)
-        self._put(f"{topic_prefix}/camera_info", "sensor_msgs/CameraInfo", c, t)
+        self._put(info_topic, "sensor_msgs/CameraInfo", c, t)
 
     def close(self) -> None:
         """Flush and close the CSV and finalize the MCAP (summary, index). Safe twice."""

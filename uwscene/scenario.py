@@ -660,17 +660,19 @@ class Simulation:
         self._cams = []
         for v in self.scene.vehicles:
             for cam in v.virtual_cameras:
-                rate = self._camera_rate(cam.name)
+                rate, image_topic, info_topic = self._camera_interface(v.name, cam.name)
                 self._frame_writers[cam.name] = FrameWriter(self.outdir / "frames", cam.name, rate)
-                self._cams.append([cam.name, v.name, rate, 0])
+                self._cams.append([cam.name, rate, image_topic, info_topic, 0])
         if not self._cams:
             self.diag.warn(self.scene.path, 0, "--frames: the scene has no virtualCamera: no frames written")
 
-    def _camera_rate(self, name: str) -> float:
+    def _camera_interface(self, vehicle: str, camera: str) -> tuple[float, str, str]:
+        """(rate Hz, image topic, info topic) from the scene's VirtualCameraToROSImage for the
+        camera, else UWSim's default 10 Hz and /VEHICLE/CAMERA/image_raw, camera_info."""
         for ri in getattr(self.scene, "ros_interfaces", ()):
-            if getattr(ri, "camera", None) == name and getattr(ri, "rate", None):
-                return float(ri.rate)
-        return _DEFAULT_CAMERA_RATE
+            if getattr(ri, "kind", "") == "VirtualCameraToROSImage" and getattr(ri, "camera_name", None) == camera:
+                return float(ri.rate or _DEFAULT_CAMERA_RATE), ri.image_topic, ri.info_topic
+        return _DEFAULT_CAMERA_RATE, f"/{vehicle}/{camera}/image_raw", f"/{vehicle}/{camera}/camera_info"
 
     # ---------------------------------------------------------------------------- state
     @property
@@ -761,7 +763,7 @@ class Simulation:
     def _render_due(self, s: int) -> None:
         poses = None
         for cam in self._cams:
-            name, entity, rate, k = cam
+            name, rate, image_topic, info_topic, k = cam
             if s < _step_of(k / rate, self.rate):
                 continue
             if poses is None:
@@ -771,10 +773,10 @@ class Simulation:
             self._frame_writers[name].write(img)
             if self.recorder is not None:
                 info = self._renderer.camera_info(name)
-                self.recorder.write_camera(f"/{entity}/{name}", t, img, np.asarray(info.K).ravel(),
+                self.recorder.write_camera(image_topic, info_topic, t, img, np.asarray(info.K).ravel(),
                                            np.asarray(info.P).ravel(), info.frame_id,
-                                           list(np.asarray(info.D).ravel()))
-            cam[3] = k + 1
+                                           np.asarray(info.D).ravel())
+            cam[4] = k + 1
 
     def _sample(self):
         from uwscene.record import EntitySample, Sample
