@@ -349,6 +349,26 @@ def _compare_golden(name: str, img: np.ndarray, regen: bool) -> None:
                     f"99th percentile {p99:.1f} (<= {GOLDEN_P99}); diff image written next to the golden")
 
 
+PROJECT_SCENE = Path(__file__).parents[1] / "scenes" / "blackbox_recovery.xml"
+PROJECT_CASES = {"project_eye_in_hand": ("eye_in_hand", None), "project_main": ("main", (400, 300))}
+
+
+@pytest.mark.parametrize("case", list(PROJECT_CASES))
+def test_golden_project_scene(case, request):
+    """The project's black-box scene: the eye-in-hand view of the box on the seabed, the vehicle
+    from the main camera (rendered at 400x300)."""
+    from uwscene.errors import Diagnostics
+    from uwscene.resolve import Resolver
+    from uwscene.scene import check_scene
+    camera, size = PROJECT_CASES[case]
+    scene, robots = check_scene(PROJECT_SCENE, Resolver(PROJECT_SCENE.parent), Diagnostics())
+    w, h = size if size else (None, None)
+    with Renderer(scene, robots, width=w, height=h, seed=0) as r:
+        assert not r.diag.warnings, r.diag.warnings
+        img = r.render(camera, time=0.5, current=(0.05, 0.02, 0.0))
+        _compare_golden(case, img, request.config.getoption("--regen-golden"))
+
+
 @pytest.mark.parametrize("case", list(GOLDEN_CASES))
 def test_golden(case, request):
     ocean, camera = GOLDEN_CASES[case]
