@@ -314,6 +314,8 @@ BAD = [  # (body, line of the fault, words of the message)
      "</ROSPointCloudLoader></rosInterfaces>", 4, "true or false"),
     ('<vehicle><name>z</name><file>$(env UWSCENE_UNSET_VAR)/r.urdf</file></vehicle>', 3, "UWSCENE_UNSET_VAR"),
     ("<simParams>\n<resw>0</resw></simParams>", 4, "expected a positive value"),
+    (f"<vehicle>\n<name>../../etc/x</name><file>{ROV}</file></vehicle>", 4, "not usable as a file"),
+    ("<object>\n<name>a/b</name><file>x.osg</file></object>", 4, "not usable as a file"),
     ("<simParams>\n<physicsFrequency>-60</physicsFrequency></simParams>", 4, "positive"),
     ("<rosInterfaces><ImuToROSImu><name>i</name><topic>/i</topic>\n<rate>0</rate></ImuToROSImu>"
      "</rosInterfaces>", 4, "<rate> is 0"),

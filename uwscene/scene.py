@@ -15,6 +15,7 @@ follows it, and the parser warns about children it does not list (errors with --
 from __future__ import annotations
 
 import os
+import re
 import tempfile
 from copy import deepcopy
 from dataclasses import dataclass, field
@@ -957,16 +958,33 @@ def _canonical(e):
     return c
 
 
-def _uwsim_sibling(path_name: str, ctx, line: int) -> Path | None:
-    """For a named X_uwsim.urdf: the X.xacro / X.urdf.xacro / X.urdf beside where it resolves."""
+def _uwsim_sibling(path_name: str, path: Path | None, ctx, line: int) -> Path | None:
+    """For a named X_uwsim.urdf: the X.xacro / X.urdf.xacro / X.urdf beside it (beside the
+    resolved file when it exists, else wherever the search list finds that name)."""
     if not path_name.endswith("_uwsim.urdf"):
         return None
     stem = path_name[: -len("_uwsim.urdf")]
     for ext in (".xacro", ".urdf.xacro", ".urdf"):
-        p = ctx.resolver.resolve(stem + ext, file=ctx.file, line=line)
+        if path is not None:
+            p = path.parent / (path.name[: -len("_uwsim.urdf")] + ext)
+            p = p if p.is_file() else None
+        else:
+            p = ctx.resolver.resolve(stem + ext, file=ctx.file, line=line)
         if p is not None:
             return p
     return None
+
+
+# names become file names (OUTDIR/V.urdf, OUTDIR/O.sdf), ROS frames and topics
+_NAME_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.\-]*")
+
+
+def _check_name(name: str, what: str, line: int, ctx) -> str:
+    if not _NAME_RE.fullmatch(name) or ".." in name:
+        raise SceneError(ctx.file, line, f"{what} name '{name}' is not usable as a file or frame "
+                         "name (expected letters, digits, '_', '-' and '.', not starting with "
+                         "'.' or '-', no '..')")
+    return name
 
 
 def _parse_vehicle(e, ctx) -> Vehicle:
@@ -974,10 +992,11 @@ def _parse_vehicle(e, ctx) -> Vehicle:
     name = _str(e, "name", ctx, required=True)
     if not name:
         raise SceneError(ctx.file, _child(e, "name").sourceline, "empty vehicle <name>")
+    _check_name(name, "vehicle", _child(e, "name").sourceline, ctx)
     file_elem = _req(e, "file", ctx)
     file = _str(e, "file", ctx, required=True)
     path = ctx.resolver.resolve(file, file=ctx.file, line=file_elem.sourceline)
-    sibling = _uwsim_sibling(file, ctx, file_elem.sourceline)
+    sibling = _uwsim_sibling(file, path, ctx, file_elem.sourceline)
     if path is None and sibling is None:
         hint = (" (nor X.xacro / X.urdf beside it)" if file.endswith("_uwsim.urdf") else "")
         raise SceneError(ctx.file, file_elem.sourceline,
@@ -1039,7 +1058,8 @@ def _parse_physics(e, ctx) -> ObjectPhysics:
 
 def _parse_object(e, ctx) -> SceneObject:
     ctx.check(e)
-    name = _str(e, "name", ctx, required=True)
+    name = _check_name(_str(e, "name", ctx, required=True), "object",
+                       _req(e, "name", ctx).sourceline, ctx)
     file_elem = _req(e, "file", ctx)
     file = _str(e, "file", ctx, required=True)
     buried = e.get("buried")
