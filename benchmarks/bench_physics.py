@@ -9,6 +9,8 @@ Runs alternate a/b; medians of REPS runs of STEPS steps. `measure(pw, callback)`
 other layers (the control helper times `control_over_bare` with its own per-step callback).
 
 Prints as its last line: bench_physics: full_over_bare=... rtf=... bare_us=... full_us=...
+cpu_full_over_bare=... cpu_rtf=... (wall-clock medians first; process CPU time medians too,
+steadier while other jobs share the two cores).
 """
 from __future__ import annotations
 
@@ -46,10 +48,11 @@ def build_world(collision: str = "fcl"):
     return pw
 
 
-def _time(fn, n: int) -> float:
-    t = time.perf_counter()
+def _time(fn, n: int) -> tuple[float, float]:
+    """(wall, process CPU) seconds per step; CPU time is the steadier figure on a shared machine."""
+    t, c = time.perf_counter(), time.process_time()
     fn(n)
-    return (time.perf_counter() - t) / n
+    return (time.perf_counter() - t) / n, (time.process_time() - c) / n
 
 
 def measure(pw, callback=None, steps: int = STEPS, reps: int = REPS) -> dict:
@@ -73,7 +76,9 @@ def measure(pw, callback=None, steps: int = STEPS, reps: int = REPS) -> dict:
             s.setForces(g)
         bare_t.append(_time(bare, steps))
     pw.restore(snap)
-    return {"full": statistics.median(full_t), "bare": statistics.median(bare_t)}
+    med = lambda xs, i: statistics.median(x[i] for x in xs)  # noqa: E731
+    return {"full": med(full_t, 0), "bare": med(bare_t, 0),
+            "full_cpu": med(full_t, 1), "bare_cpu": med(bare_t, 1)}
 
 
 def contact_choice() -> None:
@@ -99,15 +104,17 @@ def main() -> None:
     if "--contacts" in sys.argv:
         contact_choice()
     out = {}
-    for det in ("fcl", "bullet"):
+    for det in ("fcl", "bullet", "ode"):
         pw = build_world(det)
         m = measure(pw)
         out[det] = m
-        print(f"{det:7s} full {m['full'] * 1e6:7.1f} us  bare {m['bare'] * 1e6:7.1f} us  "
-              f"ratio {m['full'] / m['bare']:.2f}  contacts {pw.contact_counts()}")
+        print(f"{det:7s} wall: full {m['full'] * 1e6:6.1f} us bare {m['bare'] * 1e6:6.1f} us "
+              f"ratio {m['full'] / m['bare']:.2f} | cpu: full {m['full_cpu'] * 1e6:6.1f} us bare "
+              f"{m['bare_cpu'] * 1e6:6.1f} us ratio {m['full_cpu'] / m['bare_cpu']:.2f}")
     m = out["fcl"]          # the detector PhysicsWorld uses by default
     print(f"bench_physics: full_over_bare={m['full'] / m['bare']:.2f} rtf={1e-3 / m['full']:.1f} "
-          f"bare_us={m['bare'] * 1e6:.1f} full_us={m['full'] * 1e6:.1f}")
+          f"bare_us={m['bare'] * 1e6:.1f} full_us={m['full'] * 1e6:.1f} "
+          f"cpu_full_over_bare={m['full_cpu'] / m['bare_cpu']:.2f} cpu_rtf={1e-3 / m['full_cpu']:.1f}")
 
 
 if __name__ == "__main__":

@@ -402,3 +402,25 @@ def test_snapshot_restore_replays():
     assert pw.time == 0.0 and pw.entity_state("arm").effort[0] == 1.0
     pw.step(300)
     assert np.array_equal(pw.entity_state("arm").q, a)
+
+
+def test_project_blackbox_scene_builds_and_box_rests():
+    from uwscene.resolve import Resolver
+    from uwscene.scene import parse_scene
+    path = REPO / "scenes" / "blackbox_recovery.xml"
+    diag = Diagnostics()
+    res = Resolver(path.parent)
+    scene = parse_scene(path, res, diag)
+    robots = {v.name: load_robot(v.source or v.path, res, diag) for v in scene.vehicles}
+    pw = PhysicsWorld(scene, robots, diag=diag, resolver=res)
+    assert pw.entities == tuple(v.name for v in scene.vehicles)
+    g = pw.entity_state("g500")
+    veh = scene.vehicle("g500")
+    assert np.allclose(g.position, veh.position)
+    assert np.allclose(g.q, veh.joint_values[:len(g.q)])
+    assert pw.world.getNumSkeletons() >= 3                   # + the terrain mesh
+    pw.step(500)
+    p0 = pw.entity_state("blackbox").position.copy()
+    pw.step(2000)
+    assert pw.contact_counts()["blackbox"]["blackbox_link"] > 0
+    assert np.linalg.norm(pw.entity_state("blackbox").position - p0) < TOL_REST_DRIFT_M

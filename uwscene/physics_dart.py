@@ -13,11 +13,15 @@ compiled function (numba) does the forward kinematics of all bodies, the hydro o
 generalized forces (J^T w) and checks for divergence; one `setForces` per skeleton and
 `world.step(False)` finish the step. No per-body dartpy call in the loop.
 
-Contacts: Bullet, chosen by measurement (tests/test_physics_dart.py, benchmarks/RESULTS.md): a
-0.4 x 0.3 x 0.2 m box resting on a triangulated seabed mesh for 10 s at 1 kHz drifted 0.00 mm
-with Bullet, and FCL (DART's default) ... see `CONTACT_MEASUREMENT` below for the numbers.
-Friction: DART's Coulomb model with coefficient FRICTION (both shapes' coefficients multiply:
-DART takes the min), restitution 0.
+Contacts: FCL (DART's default), chosen by measurement (`benchmarks/bench_physics.py --contacts`,
+benchmarks/RESULTS.md): the scene's black box resting on the scene's seabed mesh for 10 s at 1 kHz
+sits 0.1200 m above the floor (0.12 expected) and drifts 0.0000 mm with FCL, ODE and DART's own
+detector, but with Bullet it sits 0.8 mm high and slides 9.0 mm. Step cost of the whole black-box
+world (process CPU time, medians, shared machine): FCL 35-38 us, ODE 36-37 us (with 10 contact
+points on the box instead of 4), Bullet 22 us, DART's detector about 6x slower than FCL. FCL and
+ODE tie on speed; FCL keeps fewer contact rows and is DART's best-tested path. Friction: DART's
+Coulomb cone with coefficient FRICTION on every collision shape (DART combines a pair by the
+minimum), restitution 0.
 """
 from __future__ import annotations
 
@@ -35,7 +39,6 @@ from uwscene.robot import Geometry, Hydro, JointSpec, RobotSpec
 from uwscene.scene import (quat_xyzw, rpy_from_matrix, scene_to_world, transform,
                            urdf_rotation as _rot_urdf, vehicle_rotation as _rot_vehicle)
 
-CONTACT_MEASUREMENT = "filled in below"
 FRICTION = 0.8          # Coulomb coefficient of every collision shape (seabed, hulls, box)
 DIVERGE_POS_M = 1e4
 DIVERGE_VEL_MS = 1e3
@@ -636,24 +639,27 @@ class PhysicsWorld:
         is_terrain = obj.name.strip() == "terrain"
         if ph is None and not is_terrain:
             return dof0                   # visual only
-        if obj.path is None:
+        src = obj.path
+        if ph is not None and ph.collision_shape_path is not None:
+            src = ph.collision_shape_path      # <collisionShape>: a separate collision mesh
+        if src is None:
             self.diag.warn(self.scene.path, obj.line, f"object '{obj.name}': mesh '{obj.file}' "
                            "not found: no collision body")
             return dof0
-        if obj.path.suffix.lower() in OSG_FORMATS:
+        if src.suffix.lower() in OSG_FORMATS:
             self.diag.warn(self.scene.path, obj.line, f"object '{obj.name}': OSG mesh "
-                           f"'{obj.path.name}' cannot be read for physics (use .obj .stl .dae .ply "
+                           f"'{src.name}' cannot be read for physics (use .obj .stl .dae .ply "
                            ".glb): no collision body")
             return dof0
         # mesh vertices into the object frame: diag(scale) Rx Ry Rz(offsetr) (x - offsetp)
         M = np.eye(4)
         M[:3, :3] = np.diag(obj.scale) @ _rot_vehicle(obj.offsetr)
         M[:3, 3] = -(M[:3, :3] @ np.asarray(obj.offsetp, float))
-        got = self._meshes.shape(obj.path, M, key=("obj", tuple(obj.scale), tuple(obj.offsetp),
-                                                     tuple(obj.offsetr)))
+        got = self._meshes.shape(src, M, key=("obj", tuple(obj.scale), tuple(obj.offsetp),
+                                              tuple(obj.offsetr)))
         if got is None or got[0] is None:
-            self.diag.warn(self.scene.path, obj.line, f"object '{obj.name}': mesh '{obj.path}' "
-                           "could not be loaded: no collision body")
+            self.diag.warn(self.scene.path, obj.line, f"object '{obj.name}': mesh '{src}' "
+                           "could not be loaded (formats: .obj .stl .dae .ply .glb): no collision body")
             return dof0
         mesh_shape, tmesh = got
         T = self.world_from_scene @ transform(_rot_urdf(obj.orientation), obj.position)
