@@ -5,10 +5,11 @@
     <xacro:hook_arm parent="base_link" xyz="..." rpy="..."/>
   Frames at zero joint angles: the mount frame is the parent's orientation (x forward, z up); the
   upper arm and forearm point along +x; a positive Shoulder or Elbow angle turns the arm down
-  (R_y(+q) takes +x towards -z). The hook is mounted pitched up by arm_hook_pitch, so it hangs level
-  (shank down, cup opening forward) when Shoulder + Elbow = arm_hook_pitch, which is the
-  configuration both joints' upper limits meet: a load on the hook pulls both joints up to those
-  limits, where the hook is level and keeps what it holds (robots/STATICS.md).
+  (R_y(+q) takes +x towards -z); a positive Slew swings it to the left (+y).
+  The hook's cup opens sideways, to the left of the forearm (+y at Slew = 0): Shoulder and Elbow
+  only lean the shank forward or back about an axis along the cup, so whatever the two pitch
+  joints do (even when a load drags them to their limits) the cup stays level and keeps a bar it
+  holds. The hook is caught under a bar by a Slew swing (robots/STATICS.md).
 
   Arm links are neutrally buoyant (compensation 1.0, centre of buoyancy at the centre of mass):
   they use freefloating's legacy <buoyancy> tag, so the project's robots exercise both tag forms.
@@ -19,9 +20,12 @@
   <xacro:property name="arm_slew_drop" value="0.10"/>     <!-- slew to shoulder axis -->
   <xacro:property name="arm_upper_len" value="0.40"/>     <!-- shoulder to elbow -->
   <xacro:property name="arm_fore_len" value="0.35"/>      <!-- elbow to hook mount (wrist) -->
-  <xacro:property name="arm_hook_pitch" value="0.60"/>    <!-- = Shoulder upper + Elbow upper -->
+  <!-- the hook is mounted leaning back by this much, so its shank hangs about vertical in the
+       middle of the Shoulder + Elbow range -->
+  <xacro:property name="arm_hook_lean" value="0.35"/>
 
-  <!-- J hook, in the hook frame (origin at the wrist, z up along the shank when level) -->
+  <!-- J hook, in the hook frame: origin at the wrist, z up along the shank, x from the shank
+       towards the tip (the cup's opening); the frame is yawed +90 deg from the forearm's -->
   <xacro:property name="hook_shank_len" value="0.22"/>
   <xacro:property name="hook_cup_len" value="0.16"/>      <!-- shank to tip, along +x -->
   <xacro:property name="hook_tip_h" value="0.10"/>        <!-- tip height from the hook bottom -->
@@ -85,7 +89,7 @@
       <child link="slew_link"/>
       <origin xyz="0 0 ${-arm_base_drop}" rpy="0 0 0"/>
       <axis xyz="0 0 1"/>
-      <limit lower="${-pi/2}" upper="${pi/2}" effort="10" velocity="0.5"/>
+      <limit lower="${-pi/2}" upper="${pi/2}" effort="3" velocity="0.5"/>
       <dynamics damping="1.0" friction="0.1"/>
     </joint>
 
@@ -139,7 +143,7 @@
       <dynamics damping="1.0" friction="0.1"/>
     </joint>
 
-    <!-- J hook: shank down from the wrist, bottom forward, tip up; three boxes -->
+    <!-- J hook: shank down from the wrist, bottom towards the arm's left, tip up; three boxes -->
     <xacro:macro name="hook_piece" params="name x0 x1 z0 z1">
       <visual name="${name}">
         <origin xyz="${(x0+x1)/2} 0 ${(z0+z1)/2}" rpy="0 0 0"/>
@@ -164,7 +168,8 @@
     <joint name="hook_mount" type="fixed">
       <parent link="forearm"/>
       <child link="hook"/>
-      <origin xyz="${arm_fore_len} 0 0" rpy="0 ${-arm_hook_pitch} 0"/>
+      <!-- R = Rz(pi/2) Rx(-lean): lean back about the forearm's y, then turn the cup to its left -->
+      <origin xyz="${arm_fore_len} 0 0" rpy="${-arm_hook_lean} 0 ${pi/2}"/>
     </joint>
   </xacro:macro>
 </robot>

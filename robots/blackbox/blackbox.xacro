@@ -2,8 +2,8 @@
 <!--
   The flight-recorder "black box" of the recovery experiment, as a floating robot (it carries hydro
   tags, so scenes declare it as a vehicle). Frame: origin at the centre of the box, z up, x along
-  its long side; the grab handle is a bar along y on two posts above the lid, with a clear gap
-  under it that the arm's hook passes through. Scenes name it blackbox_uwsim.urdf.
+  its long side; the grab handle is a bar along x on two posts above the lid (one at each end),
+  with a clear gap under it that the arm's hook swings into from the side. Scenes name it blackbox_uwsim.urdf.
 
   Wet weight: m g (1 - compensation) = 10 kg * 9.81 * 0.275 = 27.0 N (robots/STATICS.md).
 -->
@@ -13,9 +13,10 @@
   <xacro:property name="bb_hgt" value="0.24"/>     <!-- z -->
   <xacro:property name="bb_mass" value="9.6"/>
   <xacro:property name="bb_compensation" value="0.725"/>
-  <xacro:property name="hd_post_h" value="0.28"/>  <!-- lid to bar axis -->
+  <xacro:property name="hd_post_h" value="0.36"/>  <!-- lid to bar axis -->
   <xacro:property name="hd_bar_r" value="0.015"/>
-  <xacro:property name="hd_post_y" value="0.11"/>  <!-- posts at y = +-hd_post_y -->
+  <xacro:property name="hd_post_x" value="0.14"/>  <!-- posts at x = +-hd_post_x -->
+  <xacro:property name="hd_bar_len" value="0.30"/>
   <xacro:property name="hd_mass" value="0.4"/>
 
   <material name="bb_orange"><color rgba="1.0 0.42 0.0 1"/></material>
@@ -63,34 +64,34 @@
     <inertial>
       <origin xyz="0 0 ${hd_post_h*0.8}" rpy="0 0 0"/>
       <mass value="${hd_mass}"/>
-      <inertia ixx="0.004" ixy="0" ixz="0" iyy="0.003" iyz="0" izz="0.002"/>
+      <inertia ixx="0.003" ixy="0" ixz="0" iyy="0.004" iyz="0" izz="0.002"/>
     </inertial>
     <visual name="bar">
-      <origin xyz="0 0 ${hd_post_h}" rpy="${pi/2} 0 0"/>
-      <geometry><cylinder radius="${hd_bar_r}" length="${2*hd_post_y + 0.02}"/></geometry>
+      <origin xyz="0 0 ${hd_post_h}" rpy="0 ${pi/2} 0"/>
+      <geometry><cylinder radius="${hd_bar_r}" length="${hd_bar_len}"/></geometry>
       <material name="bb_handle"/>
     </visual>
-    <visual name="post_left">
-      <origin xyz="0 ${hd_post_y} ${hd_post_h/2}" rpy="0 0 0"/>
-      <geometry><box size="0.025 0.02 ${hd_post_h}"/></geometry>
+    <visual name="post_front">
+      <origin xyz="${hd_post_x} 0 ${hd_post_h/2}" rpy="0 0 0"/>
+      <geometry><box size="0.02 0.025 ${hd_post_h}"/></geometry>
       <material name="bb_handle"/>
     </visual>
-    <visual name="post_right">
-      <origin xyz="0 ${-hd_post_y} ${hd_post_h/2}" rpy="0 0 0"/>
-      <geometry><box size="0.025 0.02 ${hd_post_h}"/></geometry>
+    <visual name="post_back">
+      <origin xyz="${-hd_post_x} 0 ${hd_post_h/2}" rpy="0 0 0"/>
+      <geometry><box size="0.02 0.025 ${hd_post_h}"/></geometry>
       <material name="bb_handle"/>
     </visual>
     <collision name="bar">
-      <origin xyz="0 0 ${hd_post_h}" rpy="${pi/2} 0 0"/>
-      <geometry><cylinder radius="${hd_bar_r}" length="${2*hd_post_y + 0.02}"/></geometry>
+      <origin xyz="0 0 ${hd_post_h}" rpy="0 ${pi/2} 0"/>
+      <geometry><cylinder radius="${hd_bar_r}" length="${hd_bar_len}"/></geometry>
     </collision>
-    <collision name="post_left">
-      <origin xyz="0 ${hd_post_y} ${hd_post_h/2}" rpy="0 0 0"/>
-      <geometry><box size="0.025 0.02 ${hd_post_h}"/></geometry>
+    <collision name="post_front">
+      <origin xyz="${hd_post_x} 0 ${hd_post_h/2}" rpy="0 0 0"/>
+      <geometry><box size="0.02 0.025 ${hd_post_h}"/></geometry>
     </collision>
-    <collision name="post_right">
-      <origin xyz="0 ${-hd_post_y} ${hd_post_h/2}" rpy="0 0 0"/>
-      <geometry><box size="0.025 0.02 ${hd_post_h}"/></geometry>
+    <collision name="post_back">
+      <origin xyz="${-hd_post_x} 0 ${hd_post_h/2}" rpy="0 0 0"/>
+      <geometry><box size="0.02 0.025 ${hd_post_h}"/></geometry>
     </collision>
     <buoyancy>
       <compensation>${bb_compensation}</compensation>

@@ -22,9 +22,9 @@
   <xacro:property name="g500_upper_z" value="0.30"/>
   <xacro:property name="g500_lower_z" value="-0.30"/>
 
-  <!-- Mass properties: 100 kg rigid body, keel of 0.20 m -->
+  <!-- Mass properties: 100 kg rigid body, keel (BG) of 0.23 m -->
   <xacro:property name="g500_mass" value="100.0"/>
-  <xacro:property name="g500_cog_z" value="-0.07"/>
+  <xacro:property name="g500_cog_z" value="-0.10"/>
   <xacro:property name="g500_cob_z" value="0.13"/>
   <xacro:property name="g500_compensation" value="1.01"/>
 

@@ -6,5 +6,5 @@
   <xacro:include filename="../arm/arm.xacro"/>
   <xacro:g500_vehicle/>
   <!-- under the lower hull (its bottom is at z = -0.45), a quarter of the way to the bow -->
-  <xacro:hook_arm parent="base_link" xyz="0.25 0 ${g500_lower_z - g500_hull_r}" rpy="0 0 0"/>
+  <xacro:hook_arm parent="base_link" xyz="0.20 0 ${g500_lower_z - g500_hull_r}" rpy="0 0 0"/>
 </robot>
