@@ -20,9 +20,10 @@ $(STAMP): pyproject.toml
 	$(VPY) -m pip install -q -e '.[dev]'
 	@touch $(STAMP)
 
+# the paper's black-box recovery: out/ gets log.csv, log.mcap, run.json, plots/ and frames/
 demo: setup
 	$(VENV)/bin/uwscene check scenes/blackbox_recovery.xml
-	$(VENV)/bin/uwscene sync scenes/blackbox_recovery.xml -o out
+	$(VENV)/bin/uwscene run scenes/blackbox_recovery.scenario.xml -o out --frames
 
 test: setup
 	$(VPY) -m pytest -n 2 tests
