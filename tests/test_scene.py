@@ -59,6 +59,8 @@ def test_quaternion_helpers():
 
 # --- parsing the project's own scenes ----------------------------------------------------------
 
+import subprocess
+import sys
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -240,11 +242,16 @@ def test_xacro_scene_failure_names_file(tmp_path):
 
 def test_xacro_scene_error_after_expansion_says_so(tmp_path):
     f = tmp_path / "nan.xml.xacro"
-    f.write_text('<UWSimScene xmlns:xacro="http://www.ros.org/wiki/xacro"><oceanState>'
-                 '<windx>nan</windx></oceanState></UWSimScene>')
+    f.write_text('<UWSimScene xmlns:xacro="http://www.ros.org/wiki/xacro">\n<xacro:property '
+                 'name="w" value="nan"/>\n<oceanState>\n<windx>${w}</windx></oceanState></UWSimScene>')
     with pytest.raises(SceneError) as ei:
         _parse(f)
     assert ei.value.file == str(f) and "xacro-expanded" in ei.value.message
+    # the line is that of the text the xacro command prints
+    xacro_cli = Path(sys.executable).parent / "xacro"
+    if xacro_cli.exists():
+        out = subprocess.run([str(xacro_cli), str(f)], capture_output=True, text=True).stdout
+        assert "<windx>nan</windx>" in out.splitlines()[ei.value.line - 1]
 
 
 # --- warnings and bad input ----------------------------------------------------------------------

@@ -250,7 +250,7 @@ def expand_xacro(path: str | Path, resolver: Resolver, mappings: dict[str, str] 
     with _xacro_with_resolver(resolver, path) as xacro, contextlib.redirect_stderr(chatter):
         try:
             doc = xacro.process_file(str(path), mappings=dict(mappings or {}))
-            text = doc.toxml()
+            text = doc.toprettyxml(indent="  ")   # the same text (and lines) as the xacro CLI
         except SceneError:
             raise
         except Exception as exc:   # xacro raises XacroException, NameError, ExpatError, ...

@@ -1153,7 +1153,8 @@ def parse_scene(path: str | Path, resolver=None, diag: Diagnostics | None = None
 
     resolver: a uwscene.resolve.Resolver (default: one for the scene's folder); diag collects
     warnings (unknown elements, missing meshes, ...). For a xacro scene, lines in messages are
-    lines of the expanded text (said in the message).
+    lines of the expanded text, which is exactly what the `xacro` command prints (said in the
+    message); errors of the expansion itself name the xacro file with xacro's message.
     """
     path = Path(path)
     diag = diag if diag is not None else Diagnostics()
@@ -1167,7 +1168,8 @@ def parse_scene(path: str | Path, resolver=None, diag: Diagnostics | None = None
         return _parse_root(parse_xml_string(text, path), _Ctx(path, diag, resolver, True), path)
     except SceneError as e:
         if e.file == str(path) and e.line:
-            raise SceneError(e.file, e.line, e.message + " (line of the xacro-expanded scene)") from None
+            raise SceneError(e.file, e.line, e.message + " (a line of the xacro-expanded scene, "
+                             f"as 'xacro {path}' prints it)") from None
         raise
 
 
