@@ -100,9 +100,29 @@ def contact_choice() -> None:
               f"{pw.contact_counts()['blackbox']}")
 
 
+def breakdown(n: int = 20_000) -> None:
+    """Per-step cost of the parts the full step adds to DART's (process CPU time, median of 5)."""
+    pw = build_world("fcl")
+    parts = {
+        "read q, dq (2 calls per skeleton)": pw._read,
+        "compiled FK + hydro + projection + check": pw._compute,
+        "setForces (1 call per skeleton)": lambda: [s.setForces(g) for s, g in pw._gen_views],
+    }
+    for name, fn in parts.items():
+        ts = []
+        for _ in range(5):
+            c = time.process_time()
+            for _ in range(n):
+                fn()
+            ts.append((time.process_time() - c) / n)
+        print(f"{name:45s} {statistics.median(ts) * 1e6:6.2f} us")
+
+
 def main() -> None:
     if "--contacts" in sys.argv:
         contact_choice()
+    if "--breakdown" in sys.argv:
+        breakdown()
     out = {}
     for det in ("fcl", "bullet", "ode"):
         pw = build_world(det)
