@@ -18,7 +18,7 @@ controllers:
     position: {p: 300, i: 30, d: 200}
     velocity: {p: 200, i: 100, d: 0}
   pitch:
-    position: {p: 100, i: 5, d: 40}
+    position: {p: 100, i: 20, d: 40}
     velocity: {p: 60, i: 20, d: 0}
   yaw:
     position: {p: 100, i: 1, d: 40}
