@@ -177,3 +177,13 @@ def test_expand_xacro_warnings_go_to_diag(tmp_path, capsys):
     assert capsys.readouterr().err == ""
     expand_xacro(f, r)               # without diag: xacro's own text on stderr, as xacro prints it
     assert "redefining global symbol: sin" in capsys.readouterr().err
+
+
+def test_with_scene_dir_keeps_the_rest(tree, tmp_path):
+    t, r = tree
+    other = tmp_path / "elsewhere"
+    _touch(other / "only_here.txt")
+    r2 = r.with_scene_dir(other)
+    assert r2.resolve("only_here.txt") == other / "only_here.txt"
+    assert r2.resolve("r.urdf") == t / "root" / "data" / "scenes" / "r.urdf"   # data path kept
+    assert r2.find_package("pkgA") == t / "pk1" / "a_dir" and r.scene_dir == t / "scene"
