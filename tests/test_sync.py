@@ -335,6 +335,8 @@ def test_reference_uwsim_scenes_sync(name, tmp_path):
     for v in parsed.vehicles:
         lean = load_robot(tmp_path / "o" / f"{v.name}_uwsim.urdf", Resolver(tmp_path), Diagnostics())
         assert lean.movable_joints == load_robot(tmp_path / "o" / f"{v.name}.urdf", Resolver(tmp_path), Diagnostics()).movable_joints
+    # UWSim needs the DTD beside the rewritten scene: copied from beside the source
+    assert (tmp_path / "o" / "UWSimScene.dtd").read_bytes() == (scene.parent / "UWSimScene.dtd").read_bytes()
     # the reference meshes live in ~/.uwsim/data, which is not here: warnings, not errors
     assert all(not f.endswith(".sdf") for f in res.files)
 
@@ -364,7 +366,7 @@ def test_reference_freefloating_launch_syncs(tmp_path):
     diag = Diagnostics()
     res = sync(launch, tmp_path / "o", r, diag)
     assert res.scene.name == "g500arm5e_bbox.xml"
-    assert list(res.files) == ["blackbox.urdf", "blackbox_uwsim.urdf", "g500arm5e.urdf",
+    assert list(res.files) == ["UWSimScene.dtd", "blackbox.urdf", "blackbox_uwsim.urdf", "g500arm5e.urdf",
                                "g500arm5e_uwsim.urdf", "scene.xml", "spawn.json",
                                "spawner.launch", "underwater.world"]
     full = load_robot(tmp_path / "o" / "g500arm5e.urdf", Resolver(tmp_path), Diagnostics())

@@ -12,7 +12,9 @@ One scene file is the source of truth; sync writes the lesser-information files 
   mu2 50 as freefloating writes;
 - `spawn.json` (poses in the scene frame), `spawner.launch` (ROS1, gazebo_ros spawn_model with
   Gazebo's R P Y, poses mapped into the world by simParams offsetp/offsetr), `underwater.world`
-  (freefloating's fluid world plugin tags) and `scene.xml` (the scene naming the lean URDFs).
+  (freefloating's fluid world plugin tags) and `scene.xml` (the scene naming the lean URDFs;
+  the `UWSimScene.dtd` beside the source scene, when there is one, is copied beside it because
+  UWSim refuses a scene without its DTD).
 
 Every output is byte-identical on re-run: no timestamps, sorted JSON keys, floats as repr.
 Everything is built in memory, written to a temporary folder beside OUTDIR and swapped into
@@ -382,6 +384,11 @@ def build_outputs(scene_path: Path, outdir: Path, resolver, diag) -> tuple[dict[
         write_scene(dataclasses.replace(scene, vehicles=tuple(vehicles_out),
                                         objects=tuple(objects_out)), out)
         files["scene.xml"] = out.read_bytes()
+    # UWSim validates a scene against the DTD beside it: bring the user's copy along when the
+    # source scene has one (the project cannot ship UWSim's GPL DTD itself)
+    dtd = Path(scene_path).parent / "UWSimScene.dtd"
+    if dtd.is_file():
+        files[dtd.name] = dtd.read_bytes()
     inputs = [Path(scene_path), *(Path(v.source) for v in scene.vehicles),
               *(Path(o.path) for o in scene.objects if o.path is not None)]
     return files, inputs
