@@ -1,8 +1,10 @@
 # Body gains of the project's g500 (freefloating's YAML layout), tuned for the PARALLEL controller
-# at 100 Hz on the DART-simulated g500 (100 kg, linear drag 60/100/100 20/50/50, 30 N thrusters):
-# a 1 m depth step settles within 1 cm in ~10 s and a 3 m step saturates a vertical thruster with
-# < 1 % overshoot (tests/test_control_sim.py). Gains are ki in N/(m s) (the integral holds
-# ki * sum(e dt)); d acts on the measured velocity. Roll is not controllable: no entry.
+# at 100 Hz on the DART-simulated g500 (100 kg, linear drag 60/100/100 20/50/50, 5 x 30 N
+# thrusters). Measured by tests/test_control_sim.py's set-ups (physics 500 Hz): a 1 m depth step
+# is within 5 cm after 3.5 s and 0.2 mm at 30 s; a 3 m step keeps both vertical thrusters
+# saturated for ~6 s and overshoots 0.25 %; a 30 deg yaw step is within 1 deg after 2.5 s. They
+# also hold with controller="cascaded". i is ki (the integral holds ki * sum(e dt)); d acts on
+# the measured velocity. Roll is not controllable: no entry.
 controllers:
   config:
     body:
