@@ -82,6 +82,9 @@ class Hydro:
     limit_radius: surface fall-off half-width (m, 0 = step); density: multiplier of buoyancy,
     drag and added mass; linear/quadratic: (6,) damping on (x y z roll pitch yaw) of the link
     frame, N/(m/s) or N/(m/s)^2 (N m for the angular ones); added_mass: (36,) row-major or None.
+    Defaults: compensation 0, CoB at the link origin, limit 0, density 1, no damping; a legacy
+    <damping> without type="linear" is quadratic. A link with both forms: <buoyancy> is read
+    first, then <fluid> replaces each value it states itself (`source` = "both").
     """
     compensation: float = 0.0
     cob: Vec3 = (0.0, 0.0, 0.0)
