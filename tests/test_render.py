@@ -410,3 +410,51 @@ def test_render_command_bad_camera_and_output(tmp_path):
     assert img.shape == (120, 160, 3)
     depth = np.load(tmp_path / "d.npy")
     assert depth.shape == (120, 160) and depth.dtype == np.float32 and np.isfinite(depth).any()
+
+
+def _run_py(code: str, env_extra: dict) -> "subprocess.CompletedProcess":
+    import os
+    import subprocess
+    import sys
+    env = {k: v for k, v in os.environ.items() if k != "PYOPENGL_PLATFORM"}
+    env.update(env_extra)
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                          cwd=Path(__file__).parents[1], timeout=120)
+
+
+def test_refuses_opengl_imported_for_another_platform():
+    code = ("import OpenGL.GL\n"
+            "try:\n    import uwscene.render_osmesa\nexcept RuntimeError as e:\n    print('REFUSED', e)\n")
+    res = _run_py(code, {"PYOPENGL_PLATFORM": "egl"})
+    if "REFUSED" not in res.stdout and "Error" in res.stderr:
+        pytest.skip(f"PyOpenGL's EGL platform does not load here: {res.stderr.strip()[-200:]}")
+    assert "REFUSED" in res.stdout and "OSMesa" in res.stdout
+
+
+def test_missing_libosmesa_names_the_apt_package():
+    # make every attempt to open libOSMesa fail, as on a machine without the apt package
+    code = ("import ctypes\n"
+            "class NoOSMesa(ctypes.CDLL):\n"
+            "    def __init__(self, name, *a, **k):\n"
+            "        if 'OSMesa' in str(name):\n"
+            "            raise OSError(f'{name}: cannot open shared object file')\n"
+            "        super().__init__(name, *a, **k)\n"
+            "ctypes.cdll._dlltype = NoOSMesa\n"
+            "try:\n    import uwscene.render_osmesa\nexcept ImportError as e:\n"
+            "    print('MISSING', isinstance(e, RuntimeError), e)\n")
+    res = _run_py(code, {"PYOPENGL_PLATFORM": "osmesa"})
+    assert "MISSING True" in res.stdout, res.stdout + res.stderr
+    assert "apt-get install libosmesa6" in res.stdout
+
+
+def test_cli_render_bad_camera_one_line(tmp_path):
+    import subprocess
+    import sys
+    out = tmp_path / "o.png"
+    res = subprocess.run([sys.executable, "-m", "uwscene", "render", str(PROJECT_SCENE), "--camera", "nope",
+                          "-o", str(out)], capture_output=True, text=True, timeout=120,
+                         cwd=Path(__file__).parents[1])
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "unknown camera 'nope'" in lines[0] and "eye_in_hand" in lines[0]
+    assert not out.exists() and not list(tmp_path.iterdir())

@@ -13,12 +13,18 @@ import sys
 APT_HINT = "apt-get install libosmesa6"
 
 
+class OSMesaUnavailable(ImportError, RuntimeError):
+    """libOSMesa (or PyOpenGL's OSMesa platform) cannot be used: the message names the fix.
+
+    An ImportError too, so callers that import the renderer lazily (the CLI) report it cleanly."""
+
+
 def _select_platform() -> None:
     if "OpenGL" in sys.modules:
         from OpenGL import platform as _platform  # already imported: check what it bound
         name = type(getattr(_platform, "PLATFORM", None)).__name__
         if "osmesa" not in name.lower():
-            raise RuntimeError(f"PyOpenGL was already imported with platform {name} "
+            raise OSMesaUnavailable(f"PyOpenGL was already imported with platform {name} "
                                "(expected OSMesa: import uwscene.render_osmesa before OpenGL, "
                                "or set PYOPENGL_PLATFORM=osmesa)")
     os.environ["PYOPENGL_PLATFORM"] = "osmesa"
@@ -29,7 +35,7 @@ try:
     from OpenGL import GL  # noqa: E402
     from OpenGL import osmesa  # noqa: E402
 except Exception as exc:  # PyOpenGL raises ImportError/OSError/AttributeError when the lib is absent
-    raise RuntimeError(f"libOSMesa cannot be loaded ({exc}): run '{APT_HINT}'") from exc
+    raise OSMesaUnavailable(f"libOSMesa cannot be loaded ({exc}): run '{APT_HINT}'") from exc
 
 
 class OSMesaBackend:

@@ -1076,7 +1076,7 @@ def render_command(args, resolver, diag) -> int:
     scene, robots = check_scene(args.scene, resolver, diag)
     out = Path(args.output)
     if out.suffix.lower() not in (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".ppm", ".pgm"):
-        raise SceneError(None, 0, f"output '{out}': unknown image type (expected .png, .jpg, .bmp, .tif, .ppm)")
+        raise SceneError(out, 0, "unknown image type (expected .png, .jpg, .bmp, .tif, .ppm or .pgm)")
     with Renderer(scene, robots, resolver=resolver, width=getattr(args, "width", None),
                   height=getattr(args, "height", None), diag=diag) as r:
         r._camera(args.camera)  # a bad name is a SceneError listing the valid ones
@@ -1084,14 +1084,19 @@ def render_command(args, resolver, diag) -> int:
         depth = r.render_depth(args.camera).copy() if getattr(args, "depth", None) else None
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp_img = out.with_name(f".{out.stem}.tmp{out.suffix}")
-    bgr = img if img.ndim == 2 else cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
-    if not cv2.imwrite(str(tmp_img), bgr):
-        raise SceneError(None, 0, f"cannot write image '{out}'")
-    if depth is not None:
-        dpath = Path(args.depth)
-        dpath.parent.mkdir(parents=True, exist_ok=True)
-        tmp_d = dpath.with_name(f".{dpath.stem}.tmp.npy")
-        np.save(tmp_d, depth)
-        os.replace(tmp_d, dpath)
-    os.replace(tmp_img, out)
+    dpath = Path(args.depth) if depth is not None else None
+    tmp_d = dpath.with_name(f".{dpath.stem}.tmp.npy") if dpath is not None else None
+    try:
+        bgr = img if img.ndim == 2 else cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
+        if not cv2.imwrite(str(tmp_img), bgr):
+            raise SceneError(out, 0, "cannot write the image (is the folder writable?)")
+        if dpath is not None:
+            dpath.parent.mkdir(parents=True, exist_ok=True)
+            np.save(tmp_d, depth)
+            os.replace(tmp_d, dpath)
+        os.replace(tmp_img, out)
+    finally:
+        for t in (tmp_img, tmp_d):
+            if t is not None and t.exists():
+                t.unlink()
     return 0
