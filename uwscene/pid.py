@@ -536,7 +536,6 @@ class VehicleController:
         self._steer_u = {name: 0.0 for _, name, _, _ in self._steer}
         self._direct = np.zeros(al.n)          # fixed thrusters' direct efforts (thruster mode)
         self.thruster_mode = False
-        self._umax_all = np.array([t.effort for t in robot.thrusters], dtype=float)
         self._any_pos = False
         missing = [c.name for c in self._body + self._joints if c.pos is None and c.vel is None]
         if missing and (gains.body or gains.joints):
