@@ -321,6 +321,10 @@ BAD = [  # (body, line of the fault, words of the message)
      "</ROSPointCloudLoader></rosInterfaces>", 4, "true or false"),
     ('<vehicle><name>z</name><file>$(env UWSCENE_UNSET_VAR)/r.urdf</file></vehicle>', 3, "UWSCENE_UNSET_VAR"),
     ("<simParams>\n<resw>0</resw></simParams>", 4, "expected a positive value"),
+    ("<camera>\n<fov>180</fov></camera>", 4, "expected 0 < fov < 180"),
+    (f"<vehicle><name>v</name><file>{ROV}</file><virtualCamera><name>c</name><relativeTo>base_link"
+     "</relativeTo>\n<parameters><fx>1</fx><fy>1</fy><x0>0</x0><y0>0</y0><f>0.1</f><n>1</n><k>0</k>"
+     "</parameters></virtualCamera></vehicle>", 4, "0 < n < f"),
     (f"<vehicle>\n<name>../../etc/x</name><file>{ROV}</file></vehicle>", 4, "not usable as a file"),
     ("<object>\n<name>a/b</name><file>x.osg</file></object>", 4, "not usable as a file"),
     ("<simParams>\n<physicsFrequency>-60</physicsFrequency></simParams>", 4, "positive"),

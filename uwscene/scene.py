@@ -792,18 +792,31 @@ def _parse_camera(e, ctx) -> MainCamera:
     d = MainCamera()
     return MainCamera(
         free_motion=_flag(e, "freeMotion", ctx, d.free_motion),
-        object_to_track=_str(e, "objectToTrack", ctx, None), fov=_float(e, "fov", ctx, d.fov),
+        object_to_track=_str(e, "objectToTrack", ctx, None), fov=_angle(e, "fov", ctx, d.fov),
         aspect_ratio=_float(e, "aspectRatio", ctx, d.aspect_ratio),
         near=_float(e, "near", ctx, None), far=_float(e, "far", ctx, None),
         position=_vec(e, "position", ctx, d.position), look_at=_vec(e, "lookAt", ctx, d.look_at),
         line=e.sourceline)
 
 
+def _angle(elem, tag, ctx, default, required=False) -> float:
+    """A field of view in degrees: 0 < v < 180."""
+    v = _float(elem, tag, ctx, default, required)
+    if v is not None and not 0.0 < v < 180.0:
+        raise SceneError(ctx.file, _child(elem, tag).sourceline,
+                         f"<{tag}> is {v:g} degrees (expected 0 < {tag} < 180)")
+    return v
+
+
 def _parse_parameters(e, ctx) -> CameraParameters | None:
     if e is None:
         return None
     ctx.check(e)
-    return CameraParameters(*(_float(e, t, ctx, required=True) for t in ELEMENT_ORDER["parameters"]))
+    p = CameraParameters(*(_float(e, t, ctx, required=True) for t in ELEMENT_ORDER["parameters"]))
+    if not (p.fx > 0 and p.fy > 0 and 0 < p.n < p.f):
+        raise SceneError(ctx.file, e.sourceline, f"camera <parameters> fx={p.fx:g} fy={p.fy:g} "
+                         f"n={p.n:g} f={p.f:g} (expected fx > 0, fy > 0 and 0 < n < f)")
+    return p
 
 
 def _named(e, ctx) -> dict:
@@ -817,7 +830,7 @@ def _parse_virtualCamera(e, ctx) -> VirtualCamera:
     return VirtualCamera(
         **_named(e, ctx), resw=_positive(e, "resw", ctx, d.resw), resh=_positive(e, "resh", ctx, d.resh),
         **_pose(e, ctx), baseline=_float(e, "baseline", ctx, d.baseline),
-        frame_id=_str(e, "frameId", ctx, d.frame_id), fovy=_float(e, "fovy", ctx, d.fovy),
+        frame_id=_str(e, "frameId", ctx, d.frame_id), fovy=_angle(e, "fovy", ctx, d.fovy),
         parameters=_parse_parameters(_child(e, "parameters"), ctx),
         showpath=_float(e, "showpath", ctx, d.showpath),
         grayscale=_flag(e, "grayscale", ctx, d.grayscale), std=_float(e, "std", ctx, d.std))
@@ -834,7 +847,7 @@ def _parse_virtualRangeImage(e, ctx) -> VirtualRangeImage:
     return VirtualRangeImage(
         **_named(e, ctx), resw=_positive(e, "resw", ctx, d.resw), resh=_positive(e, "resh", ctx, d.resh),
         **_pose(e, ctx), frame_id=_str(e, "frameId", ctx, d.frame_id),
-        fovy=_float(e, "fovy", ctx, d.fovy),
+        fovy=_angle(e, "fovy", ctx, d.fovy),
         parameters=_parse_parameters(_child(e, "parameters"), ctx),
         underwater_particles=_particles(e, ctx))
 
@@ -852,7 +865,7 @@ def _parse_structuredLightProjector(e, ctx) -> StructuredLightProjector:
     ctx.check(e)
     image = _str(e, "image_name", ctx, required=True)
     return StructuredLightProjector(
-        **_named(e, ctx), fov=_float(e, "fov", ctx, required=True), image_name=image,
+        **_named(e, ctx), fov=_angle(e, "fov", ctx, None, required=True), image_name=image,
         laser=_flag(e, "laser", ctx, 1), **_pose(e, ctx),
         image_path=_resolve_optional(image, "projector image", _child(e, "image_name").sourceline, ctx))
 
