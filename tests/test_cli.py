@@ -108,15 +108,12 @@ def test_bad_scene_one_line_exit_2(tmp_path, text, line, words):
 def test_strict_turns_warnings_into_errors(tmp_path):
     f = tmp_path / "w.xml"
     f.write_text(FULL.read_text().replace("<lightRate>", "<bogus/><lightRate>"))
-    f2 = DATA / "_tmp_cli_strict.xml"   # beside the test robots so they resolve
-    f2.write_text(f.read_text())
-    try:
-        r = _run("check", f2)
-        assert r.returncode == 0 and "warning: unknown element <bogus> in <simParams>" in r.stderr
-        r = _run("check", f2, "--strict")
-        assert r.returncode == 2 and r.stderr.count("\n") == 1 and "--strict" in r.stderr
-    finally:
-        f2.unlink()
+    r = _run("check", f)             # the robots are beside FULL, not here
+    assert r.returncode == 2 and "robot file 'robots/rov.urdf' not found" in r.stderr
+    r = _run("check", f, "--data-path", DATA)
+    assert r.returncode == 0 and "warning: unknown element <bogus> in <simParams>" in r.stderr
+    r = _run("check", f, "--data-path", DATA, "--strict")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "--strict" in r.stderr
 
 
 def _raise_simulation(args, resolver, diag):

@@ -428,13 +428,9 @@ def test_check_scene_reference_warnings(tmp_path):
     text = text.replace("rov/base_link", "rov/nolink").replace(
         "<vehicleName>buoy</vehicleName></ROSTwistToPAT>", "<vehicleName>ghost</vehicleName></ROSTwistToPAT>")
     text = text.replace("<joint>0.2</joint>", "<joint>9</joint>")
-    f = DATA / "_tmp_check_refs.xml"   # beside the robots so the names resolve
-    f.write_text(text)
-    try:
-        d = Diagnostics()
-        check_scene(f, _res(), d)
-    finally:
-        f.unlink()
+    f = _write(tmp_path, text)          # robots/, objects/ found through the data path
+    d = Diagnostics()
+    check_scene(f, Resolver(tmp_path, data_paths=[DATA], env={"HOME": str(tmp_path)}), d)
     w = "\n".join(d.warnings)
     assert "relative to unknown link 'tower', UWSim drops it" in w
     assert "objectToTrack 'rov/nolink'" in w
