@@ -301,6 +301,59 @@ def test_reference_eye_in_hand_pose():
     assert np.allclose(pos, [2.5, 6.5 + c + 0.2 * s, -10.0 + s - 0.2 * c], atol=TOL_POSE)
 
 
+def _rx(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+
+
+def _ry(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+
+
+def _rz(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+
+def test_camera_pose_with_scene_offsets_by_hand():
+    """simParams offsets (vehicle order), vehicle Rx*Ry*Rz, camera URDF order Rz*Ry*Rx."""
+    cam = VirtualCamera("c", "base", position=(0.5, 0.0, 0.2), orientation=(0.3, 0.0, 0.1))
+    sim = SimParams(offsetp=(1.0, 2.0, 3.0), offsetr=(math.pi, 0.0, -math.pi / 2))
+    sc = Scene(path=Path("o.xml"), sim=sim, vehicles=(
+        Vehicle("rov", "r.urdf", position=(3.0, 4.0, 5.0), orientation=(0.1, 0.2, 0.3), virtual_cameras=(cam,)),))
+    with Renderer(sc, {"rov": _carrier()}, particles=False) as r:
+        pose = r.camera_pose("c")
+    r_w = _rx(math.pi) @ _ry(0.0) @ _rz(-math.pi / 2)
+    r_v = _rx(0.1) @ _ry(0.2) @ _rz(0.3)
+    r_c = _rz(0.1) @ _ry(0.0) @ _rx(0.3)
+    pos = r_w @ (np.array([3.0, 4.0, 5.0]) + r_v @ np.array([0.5, 0.0, 0.2])) + np.array([1.0, 2.0, 3.0])
+    assert np.allclose(pose[:3, 3], pos, atol=TOL_POSE)
+    assert np.allclose(pose[:3, :3], r_w @ r_v @ r_c, atol=TOL_POSE)
+
+
+def test_silt_is_world_fixed_and_drifts_with_the_current():
+    """Open water, no noise: the silt seen after the current drifted it by 1 m equals the silt
+    seen from a camera 1 m upstream; a camera moved by the lattice period sees the same silt."""
+    from uwscene.render_osmesa import SILT_BOX_M
+    sc, robots = _flat_world(50.0, plate_size=0.01)
+    base = _at(0.0, 0.0, EYE_Z)
+    with Renderer(sc, robots, particles=True, seed=2) as r:
+        poses = {"rov": {"base": base}, "target": {"plate": _at(0, 0, -200.0)}}
+        drifted = r.render("cam", poses, time=10.0, current=(0.1, 0.0, 0.0)).astype(float)
+        poses_up = {"rov": {"base": _at(-1.0, 0.0, EYE_Z)}, "target": {"plate": _at(0, 0, -200.0)}}
+        upstream = r.render("cam", poses_up, time=0.0).astype(float)
+        poses_p = {"rov": {"base": _at(SILT_BOX_M, 0.0, EYE_Z)}, "target": {"plate": _at(0, 0, -200.0)}}
+        period = r.render("cam", poses_p, time=0.0).astype(float)
+        still = r.render("cam", poses, time=0.0).astype(float)
+        poses_near = {"rov": {"base": _at(0.3, 0.0, EYE_Z)}, "target": {"plate": _at(0, 0, -200.0)}}
+        moved = r.render("cam", poses_near, time=0.0).astype(float)
+    assert np.abs(still - drifted).mean() > 0.2            # the silt moved (measured 0.59)
+    assert np.abs(upstream - drifted).mean() < 0.02        # ... exactly as the current says (0.0)
+    assert np.abs(period - still).mean() < 0.02            # world-fixed periodic lattice (0.0)
+    assert np.abs(moved - still).mean() > 0.2              # parallax when the camera moves (0.57)
+
+
 def test_main_camera_look_at():
     sc, robots = golden_world_cached()
     m = look_at(sc.camera.position, sc.camera.look_at)

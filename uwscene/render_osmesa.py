@@ -22,6 +22,7 @@ import numpy as np
 
 from . import render_backend_osmesa as _backend  # sets PYOPENGL_PLATFORM before OpenGL loads
 from .errors import Diagnostics, SceneError
+from .scene import scene_to_world, urdf_rotation, vehicle_rotation
 from .water import (AMBIENT, DIFFUSE, INSCATTER_DEPTH_K, SPECULAR, SPECULAR_EXPONENT,
                     SUN_DIRECTION, WATER_MODELS, WaterModel)
 
@@ -47,21 +48,6 @@ MESH_SUFFIXES = (".obj", ".stl", ".dae", ".ply", ".glb", ".gltf", ".off")
 
 
 # ----------------------------------------------------------------------------------- poses
-def _rot_urdf(rpy) -> np.ndarray:
-    from .scene import urdf_rotation
-    return np.asarray(urdf_rotation(rpy), dtype=float)
-
-
-def _rot_vehicle(rpy) -> np.ndarray:
-    from .scene import vehicle_rotation
-    return np.asarray(vehicle_rotation(rpy), dtype=float)
-
-
-def _world_from_scene(scene) -> np.ndarray:
-    from .scene import scene_to_world
-    return np.asarray(scene_to_world(scene.sim), dtype=float)
-
-
 def _transform(r: np.ndarray | None = None, t=(0.0, 0.0, 0.0), scale=(1.0, 1.0, 1.0)) -> np.ndarray:
     m = np.eye(4)
     m[:3, :3] = (np.eye(3) if r is None else r) @ np.diag(scale)
@@ -73,13 +59,13 @@ def initial_link_poses(scene, robots: dict) -> dict[str, dict[str, np.ndarray]]:
     """entity -> link -> (4,4) world pose at spawn (vehicle order Rx*Ry*Rz, scaleFactor, jointValues)."""
     from .robot import link_transforms
     from .scene import check_joint_values
-    w = _world_from_scene(scene)
+    w = scene_to_world(scene.sim)
     out = {}
     for v in scene.vehicles:
         spec = robots.get(v.name)
         if spec is None:
             continue
-        root = w @ _transform(_rot_vehicle(v.orientation), v.position, v.scale)
+        root = w @ _transform(vehicle_rotation(v.orientation), v.position, v.scale)
         # clamped as UWSim does; the warnings were given when the scene was checked
         q = check_joint_values(v, spec, Diagnostics(), scene.path)
         rel = link_transforms(spec, {j.name: x for j, x in zip(spec.movable_joints, q)})
@@ -89,12 +75,12 @@ def initial_link_poses(scene, robots: dict) -> dict[str, dict[str, np.ndarray]]:
 
 def object_world_pose(scene, obj) -> np.ndarray:
     """(4,4) world pose of an object's frame (position, URDF-order orientation; no scale/offsets)."""
-    return _world_from_scene(scene) @ _transform(_rot_urdf(obj.orientation), obj.position)
+    return scene_to_world(scene.sim) @ _transform(urdf_rotation(obj.orientation), obj.position)
 
 
 def object_mesh_local(obj) -> np.ndarray:
     """(4,4) mesh vertices -> object frame: diag(scale) Rx Ry Rz(offsetr) (x - offsetp)."""
-    r_off = _rot_vehicle(obj.offsetr)  # Rx*Ry*Rz, the same order as the vehicle rotation
+    r_off = vehicle_rotation(obj.offsetr)  # Rx*Ry*Rz, the same order as the vehicle rotation
     return _transform(None, (0, 0, 0), obj.scale) @ _transform(r_off) @ _transform(None, -np.asarray(obj.offsetp))
 
 
@@ -184,7 +170,7 @@ def _virtual_camera(vehicle, cam, kind: str, width, height) -> _Camera:
         p = type(p)(fx=p.fx * sx, fy=p.fy * sy, x0=p.x0 * sx, y0=p.y0 * sy, f=p.f, n=p.n, k=p.k * sx)
         proj = parameters_projection(p, w, h)
         fx, fy, cx, cy = p.fx, p.fy, p.x0, h - p.y0
-    local = _transform(_rot_urdf(cam.orientation), cam.position)
+    local = _transform(urdf_rotation(cam.orientation), cam.position)
     return _Camera(name=cam.name, kind=kind, entity=vehicle.name, link=cam.relative_to, local=local,
                    width=w, height=h, projection=proj, fx=fx, fy=fy, cx=cx, cy=cy,
                    baseline=float(getattr(cam, "baseline", 0.0)),
@@ -595,9 +581,6 @@ class _Target:
             GL.glFramebufferRenderbuffer(GL.GL_FRAMEBUFFER, GL.GL_DEPTH_ATTACHMENT, GL.GL_RENDERBUFFER, rbz)
             if GL.glCheckFramebufferStatus(GL.GL_FRAMEBUFFER) != GL.GL_FRAMEBUFFER_COMPLETE:
                 raise RuntimeError(f"incomplete framebuffer {w}x{h}")
-        self.rgb = np.empty((h, w, 3), np.uint8)
-        self.gray = np.empty((h, w), np.uint8)
-        self.depth = np.empty((h, w), np.float32)
 
     def delete(self):
         GL.glDeleteFramebuffers(2, [self.fbo_color, self.fbo_depth])
@@ -643,7 +626,6 @@ class Renderer:
         self._meshes: dict[str, _GpuMesh] = {}
         self._file_cache: dict[str, list[_MeshData]] = {}
         self._targets: dict[tuple[int, int], _Target] = {}
-        self._world = _world_from_scene(scene)
         self._init_gl()
         self._draws = self._build_draws()
         self._initial_poses: dict | None = None
@@ -756,7 +738,7 @@ class Renderer:
         return self._file_cache[key]
 
     def _geometry_draws(self, g, entity: str, link: str, where) -> list[_Draw]:
-        origin = _transform(_rot_urdf(g.origin.rpy), g.origin.xyz)
+        origin = _transform(urdf_rotation(g.origin.rpy), g.origin.xyz)
         mat = g.material
         rgba = tuple(mat.rgba) if (mat is not None and mat.rgba is not None) else None
         image = self._texture_image(mat.texture) if mat is not None else None
@@ -959,7 +941,6 @@ class Renderer:
 
         link_poses: entity -> link -> (4,4) world (None = initial state); time (s) and current
         ((3,) m/s world) drift the particles; the noise is seeded by (seed, camera, time).
-        The returned array is reused by the next render of the same size: copy it to keep it.
         """
         cam = self._camera(camera)
         poses, pose, view, proj = self._begin(cam, link_poses)
@@ -1001,15 +982,16 @@ class Renderer:
             GL.glDepthMask(GL.GL_TRUE)
             GL.glDisable(GL.GL_BLEND)
         if cam.grayscale:
-            return _read_into(tgt.gray, cam.width, cam.height, GL.GL_RED, GL.GL_UNSIGNED_BYTE)
-        return _read_into(tgt.rgb, cam.width, cam.height, GL.GL_RGB, GL.GL_UNSIGNED_BYTE)
+            return _read_into(np.empty((cam.height, cam.width), np.uint8), cam.width, cam.height,
+                              GL.GL_RED, GL.GL_UNSIGNED_BYTE)
+        return _read_into(np.empty((cam.height, cam.width, 3), np.uint8), cam.width, cam.height,
+                          GL.GL_RGB, GL.GL_UNSIGNED_BYTE)
 
     def render_depth(self, camera: str, link_poses: dict | None = None, time: float = 0.0,
                      current=(0.0, 0.0, 0.0)) -> np.ndarray:
         """(h,w) float32 metric depth: z along the optical axis (m), +inf where nothing is hit.
 
         Particles are included only for a virtualRangeImage with underwaterParticles="true".
-        The returned array is reused by the next depth render of the same size.
         """
         cam = self._camera(camera)
         poses, pose, view, proj = self._begin(cam, link_poses)
@@ -1030,7 +1012,8 @@ class Renderer:
             self._particle_uniforms(pp, cam, view, proj, pose[:3, 3], time, current)
             GL.glBindVertexArray(self._particle_vao)
             GL.glDrawArrays(GL.GL_POINTS, 0, self._n_particles)
-        return _read_into(tgt.depth, cam.width, cam.height, GL.GL_RED, GL.GL_FLOAT)
+        return _read_into(np.empty((cam.height, cam.width), np.float32), cam.width, cam.height,
+                          GL.GL_RED, GL.GL_FLOAT)
 
     def close(self) -> None:
         """Free every GL resource and the context; safe to call twice."""
