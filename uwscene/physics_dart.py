@@ -64,6 +64,29 @@ def _mul33(A, B, out):
 
 
 @_njit
+def _matvec(A, x, out):
+    """out (3,) = A (3,3) @ x (3,)."""
+    for i in range(3):
+        out[i] = A[i, 0] * x[0] + A[i, 1] * x[1] + A[i, 2] * x[2]
+
+
+@_njit
+def _axis_angle(k0, k1, k2, th, out):
+    """out (3,3) = rotation by th about the unit axis k (Rodrigues)."""
+    s, c = math.sin(th), math.cos(th)
+    t = 1.0 - c
+    out[0, 0] = c + k0 * k0 * t
+    out[0, 1] = k0 * k1 * t - k2 * s
+    out[0, 2] = k0 * k2 * t + k1 * s
+    out[1, 0] = k1 * k0 * t + k2 * s
+    out[1, 1] = c + k1 * k1 * t
+    out[1, 2] = k1 * k2 * t - k0 * s
+    out[2, 0] = k2 * k0 * t - k1 * s
+    out[2, 1] = k2 * k1 * t + k0 * s
+    out[2, 2] = c + k2 * k2 * t
+
+
+@_njit
 def _project(b, point, f, tau, par, jtype, dof, ax, R, p, gen):
     """Add the world wrench (force f at world point, pure torque tau) on body b to gen (J^T w)."""
     a = b
@@ -71,7 +94,7 @@ def _project(b, point, f, tau, par, jtype, dof, ax, R, p, gen):
         jt = jtype[a]
         d = dof[a]
         if jt == _REV or jt == _PRISM:
-            z0 = R[a, 0, 0] * ax[a, 0] + R[a, 0, 1] * ax[a, 1] + R[a, 0, 2] * ax[a, 2]
+            z0 = R[a, 0, 0] * ax[a, 0] + R[a, 0, 1] * ax[a, 1] + R[a, 0, 2] * ax[a, 2]  # world axis
             z1 = R[a, 1, 0] * ax[a, 0] + R[a, 1, 1] * ax[a, 1] + R[a, 1, 2] * ax[a, 2]
             z2 = R[a, 2, 0] * ax[a, 0] + R[a, 2, 1] * ax[a, 1] + R[a, 2, 2] * ax[a, 2]
             if jt == _PRISM:
@@ -158,6 +181,7 @@ def _world_step(fbuf, ibuf):
     bad = -1
     M = np.empty((3, 3))
     L = np.empty((3, 3))
+    z = np.empty(3)
     for b in range(nb):
         jt = jtype[b]
         d = dof[b]
@@ -168,17 +192,7 @@ def _world_step(fbuf, ibuf):
                 k0, k1, k2 = rv0 / th, rv1 / th, rv2 / th
             else:
                 k0, k1, k2 = 1.0, 0.0, 0.0
-            s, c = math.sin(th), math.cos(th)
-            t = 1.0 - c
-            R[b, 0, 0] = c + k0 * k0 * t
-            R[b, 0, 1] = k0 * k1 * t - k2 * s
-            R[b, 0, 2] = k0 * k2 * t + k1 * s
-            R[b, 1, 0] = k1 * k0 * t + k2 * s
-            R[b, 1, 1] = c + k1 * k1 * t
-            R[b, 1, 2] = k1 * k2 * t - k0 * s
-            R[b, 2, 0] = k2 * k0 * t - k1 * s
-            R[b, 2, 1] = k2 * k1 * t + k0 * s
-            R[b, 2, 2] = c + k2 * k2 * t
+            _axis_angle(k0, k1, k2, th, R[b])
             for i in range(3):
                 p[b, i] = q[d + 3 + i]
                 w[b, i] = dq[d + i]
@@ -192,25 +206,16 @@ def _world_step(fbuf, ibuf):
                 th = q[d]
                 qd = dq[d]
                 k0, k1, k2 = ax[b, 0], ax[b, 1], ax[b, 2]
-                s, c = math.sin(th), math.cos(th)
-                t = 1.0 - c
-                M[0, 0] = c + k0 * k0 * t
-                M[0, 1] = k0 * k1 * t - k2 * s
-                M[0, 2] = k0 * k2 * t + k1 * s
-                M[1, 0] = k1 * k0 * t + k2 * s
-                M[1, 1] = c + k1 * k1 * t
-                M[1, 2] = k1 * k2 * t - k0 * s
-                M[2, 0] = k2 * k0 * t - k1 * s
-                M[2, 1] = k2 * k1 * t + k0 * s
-                M[2, 2] = c + k2 * k2 * t
+                _axis_angle(k0, k1, k2, th, M)
                 _mul33(Ro[b], M, L)
             else:
                 L[:, :] = Ro[b]
             if jt == _PRISM:
                 qd = dq[d]
-                tl0 += (Ro[b, 0, 0] * ax[b, 0] + Ro[b, 0, 1] * ax[b, 1] + Ro[b, 0, 2] * ax[b, 2]) * q[d]
-                tl1 += (Ro[b, 1, 0] * ax[b, 0] + Ro[b, 1, 1] * ax[b, 1] + Ro[b, 1, 2] * ax[b, 2]) * q[d]
-                tl2 += (Ro[b, 2, 0] * ax[b, 0] + Ro[b, 2, 1] * ax[b, 1] + Ro[b, 2, 2] * ax[b, 2]) * q[d]
+                _matvec(Ro[b], ax[b], z)
+                tl0 += z[0] * q[d]
+                tl1 += z[1] * q[d]
+                tl2 += z[2] * q[d]
             _mul33(R[a], L, R[b])
             for i in range(3):
                 p[b, i] = p[a, i] + R[a, i, 0] * tl0 + R[a, i, 1] * tl1 + R[a, i, 2] * tl2
@@ -221,12 +226,12 @@ def _world_step(fbuf, ibuf):
             for i in range(3):
                 w[b, i] = w[a, i]
             if jt == _REV or jt == _PRISM:
+                _matvec(R[b], ax[b], z)         # the joint axis in the world
                 for i in range(3):
-                    zi = (R[b, i, 0] * ax[b, 0] + R[b, i, 1] * ax[b, 1] + R[b, i, 2] * ax[b, 2]) * qd
                     if jt == _REV:
-                        w[b, i] += zi
+                        w[b, i] += z[i] * qd
                     else:
-                        v[b, i] += zi
+                        v[b, i] += z[i] * qd
         if bad < 0:
             sp = p[b, 0] ** 2 + p[b, 1] ** 2 + p[b, 2] ** 2
             sv = v[b, 0] ** 2 + v[b, 1] ** 2 + v[b, 2] ** 2
@@ -238,7 +243,7 @@ def _world_step(fbuf, ibuf):
         return bad
     gen[:] = effort
     p_cob, force, torque = _hydro.link_wrenches(R, p, v, w, cob, buoy, radius, lin, quad,
-                                                    current, surface_z)
+                                                current, surface_z)
     for b in range(nb):
         if buoy[b] != 0.0 or lin[b].any() or quad[b].any():
             _project(b, p_cob[b], force[b], torque[b], par, jtype, dof, ax, R, p, gen)
@@ -249,16 +254,14 @@ def _world_step(fbuf, ibuf):
         b = ent_base[e]
         if p[b, 2] >= surface_z:        # thrusters push only under water
             continue
-        for i in range(3):
-            fw[i] = R[b, i, 0] * ent_wrench[e, 0] + R[b, i, 1] * ent_wrench[e, 1] + R[b, i, 2] * ent_wrench[e, 2]
-            tw[i] = R[b, i, 0] * ent_wrench[e, 3] + R[b, i, 1] * ent_wrench[e, 4] + R[b, i, 2] * ent_wrench[e, 5]
+        _matvec(R[b], ent_wrench[e, 0:3], fw)
+        _matvec(R[b], ent_wrench[e, 3:6], tw)
         _project(b, p[b], fw, tw, par, jtype, dof, ax, R, p, gen)
     for m in range(lf_body.shape[0]):
         b = lf_body[m]
         if p[b, 2] >= surface_z:
             continue
-        for i in range(3):
-            fw[i] = R[b, i, 0] * lf_force[m, 0] + R[b, i, 1] * lf_force[m, 1] + R[b, i, 2] * lf_force[m, 2]
+        _matvec(R[b], lf_force[m], fw)
         _project(b, p[b], fw, zero, par, jtype, dof, ax, R, p, gen)
     return -1
 
@@ -278,7 +281,7 @@ class _MeshCache:
         self._cache: dict = {}
 
     def shape(self, path: Path, vertex_map: np.ndarray | None = None, key=None):
-        """(MeshShape, trimesh) of `path` with vertices mapped by `vertex_map` (4,4); None if unloadable."""
+        """(MeshShape, trimesh) of `path`, vertices mapped by `vertex_map` (4,4); None if unreadable."""
         import trimesh
         k = (str(path), key)
         if k in self._cache:
@@ -372,8 +375,12 @@ class PhysicsWorld:
         opts = w.getDeactivationOptions()
         opts.mEnabled = False          # DART sleeps slow bodies by default: never under water
         w.setDeactivationOptions(opts)
-        det = {"bullet": dart.collision.BulletCollisionDetector, "fcl": dart.collision.FCLCollisionDetector,
-               "ode": dart.collision.OdeCollisionDetector, "dart": dart.collision.DARTCollisionDetector}
+        det = {"fcl": dart.collision.FCLCollisionDetector,
+               "bullet": dart.collision.BulletCollisionDetector,
+               "ode": dart.collision.OdeCollisionDetector,
+               "dart": dart.collision.DARTCollisionDetector}
+        if collision not in det:
+            raise ValueError(f"collision detector '{collision}' (expected one of {list(det)})")
         w.getConstraintSolver().setCollisionDetector(det[collision]())
         self.world = w
         self._filter = dart.collision.BodyNodeCollisionFilter()
@@ -406,19 +413,18 @@ class PhysicsWorld:
             ndof = self._add_object(obj, ndof)
 
         self._ndof = ndof
-        nb = len(self._par)
         self._nb = len(self._par)
         self._hp = _hydro.HydroParams.stack(self._hyd, float(np.linalg.norm(gvec)))
         self._lf_keys: list[tuple[str, str]] = []
-        self._alloc(np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros(3), np.zeros((len(self._ents), 6)),
-                    np.zeros(ndof))
+        self._alloc(np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros(3),
+                    np.zeros((len(self._ents), 6)), np.zeros(ndof))
         self._ent_index = {e.name: i for i, e in enumerate(self._ents)}
         self.entities = tuple(e.name for e in self._ents)
         self._read()
         self._compute()
 
     # ------------------------------------------------------------------ building
-    def _new_body(self, skel, parent_body, jspec: JointSpec | None, name: str):
+    def _new_body(self, skel, parent_body, jspec: JointSpec | None, name: str, file):
         """Create a joint + body pair; returns (joint, body, joint type code)."""
         if parent_body is None:
             j, b = skel.createFreeJointAndBodyNodePair()
@@ -433,7 +439,7 @@ class PhysicsWorld:
             j, b = skel.createWeldJointAndBodyNodePair(parent_body)
             jt = _WELD
         else:
-            raise SceneError(None, jspec.line, f"joint '{jspec.name}': type '{jspec.type}' is not "
+            raise SceneError(file, jspec.line, f"joint '{jspec.name}': type '{jspec.type}' is not "
                              "simulated (expected revolute, continuous, prismatic or fixed)")
         b.setName(name)
         j.setName(jspec.name if jspec is not None else name + "_root")
@@ -500,7 +506,7 @@ class PhysicsWorld:
         for link, js in order:
             lk = spec.link(link)
             parent = None if js is None else bodies[js.parent]
-            dj, b, jt = self._new_body(skel, parent, js, link)
+            dj, b, jt = self._new_body(skel, parent, js, link, src)
             bodies[link] = b
             local[link] = len(links)
             links.append(link)
@@ -597,7 +603,7 @@ class PhysicsWorld:
         jd = np.array([dof0 + djoints[nm].getIndexInSkeleton(0) for nm in names], np.int64)
         lim = np.array([j.effort if j.effort is not None else np.inf for j in movable], float)
         return self._register(_Entity(veh.name, skel, dof0, dof0 + n, body0, tuple(links),
-                                      body0 + local[spec.base_link if spec.base_link in local else spec.root],
+                                      body0 + local.get(spec.base_link, 0),
                                       names, jd, lim, {nm: djoints[nm] for nm in names},
                                       tuple(collision_links)))
 
