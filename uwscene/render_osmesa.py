@@ -811,8 +811,9 @@ class Renderer:
         cam = self._camera(camera)
         if cam.kind == "main":
             return cam.local.copy()
-        poses = link_poses if link_poses is not None else self.initial_link_poses()
-        return np.asarray(poses[cam.entity][cam.link], dtype=float) @ cam.local
+        poses = link_poses if link_poses is not None else {}
+        lp = poses.get(cam.entity) or self.initial_link_poses()[cam.entity]
+        return np.asarray(lp[cam.link], dtype=float) @ cam.local
 
     def draw_list(self, link_poses: dict | None = None) -> list[tuple]:
         """What is drawn: [(positions (n,3), normals (n,3), indices (m,3), world (4,4), rgba (4,))].
@@ -850,7 +851,9 @@ class Renderer:
                 return np.asarray(next(iter(poses[d.object_name].values())), float) @ d.local
             return d.fixed
         lp = poses.get(d.entity)
-        if lp is None or d.link not in lp:
+        if lp is None:                     # an entity the caller does not move: its spawn pose
+            lp = self.initial_link_poses().get(d.entity, {})
+        if d.link not in lp:
             return None
         return np.asarray(lp[d.link], float) @ d.local
 
@@ -939,7 +942,8 @@ class Renderer:
                current=(0.0, 0.0, 0.0)) -> np.ndarray:
         """Image of `camera`: (h,w,3) uint8 RGB, or (h,w) uint8 for a grayscale camera; row 0 = top.
 
-        link_poses: entity -> link -> (4,4) world (None = initial state); time (s) and current
+        link_poses: entity -> link -> (4,4) world (None, or an entity left out: its initial
+        state; an object moved by physics: {object name: {any key: (4,4) object frame}}); time (s) and current
         ((3,) m/s world) drift the particles; the noise is seeded by (seed, camera, time).
         """
         cam = self._camera(camera)
