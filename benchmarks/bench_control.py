@@ -85,10 +85,11 @@ class NaiveController:
 
 
 def time_ticks(fn, args) -> float:
-    t0 = time.perf_counter()
+    """CPU microseconds per call (process time: fairer than wall time on a shared machine)."""
+    t0 = time.process_time()
     for _ in range(TICKS):
         fn(*args)
-    return (time.perf_counter() - t0) / TICKS * 1e6
+    return (time.process_time() - t0) / TICKS * 1e6
 
 
 def control_in_the_loop() -> dict:
@@ -151,8 +152,8 @@ def main() -> None:
     us, ub = statistics.median(ours), statistics.median(base)
     per_phys = us / 10.0     # 100 Hz control over a 1 kHz physics step
     print(f"robot {robot.name}: {len(ctrl.body_axes)} body axes, {nj} joints, {ctrl.allocator.n} thrusters")
-    print(f"ours     {us:8.1f} us/tick (median of {REPEATS} x {TICKS})")
-    print(f"baseline {ub:8.1f} us/tick (scipy Rotation + numpy vector PID)")
+    print(f"ours     {us:8.1f} us/tick CPU (median of {REPEATS} x {TICKS})")
+    print(f"baseline {ub:8.1f} us/tick CPU (scipy Rotation + numpy vector PID)")
     tail = ""
     if "--tick" not in sys.argv:
         m = control_in_the_loop()
