@@ -1,0 +1,41 @@
+<?xml version="1.0"?>
+<!--
+  The black-box recovery of the paper's section 5 (figs. 5-8), played on scenes/blackbox_recovery.xml:
+  the g500 with its 3-DOF hook arm, the black box on the seabed at (5, 7, -13.33), a 0.1 m/s current
+  across (+y). Iterations count log rows at logRate = 30 Hz, as in the paper's figures.
+  Geometry (robots/STATICS.md, forward kinematics of robots/g500/g500_arm.xacro): the box's handle is
+  a bar along x at z = -12.85; the hook's cup opens to the vehicle's left (+y), so a Slew swing
+  slides it under the bar, and Shoulder/Elbow only lean the shank: the cup stays level under load.
+-->
+<scenario scene="blackbox_recovery.xml" duration="40" physicsRate="1000" controlRate="100"
+          logRate="30" seed="0">
+  <vehicle name="g500" gains="../robots/g500/body.yaml ../robots/arm/joints.yaml"
+           controller="parallel" allocation="scale"/>
+  <current x="0" y="0.1" z="0"/>
+
+  <!-- 1. joint control only: the arm unfolds to its idle pose, hook low (joint upper limits) -->
+  <at iteration="0">
+    <joints vehicle="g500" mode="position">
+      <joint name="Slew" value="0"/><joint name="Shoulder" value="1.15"/><joint name="Elbow" value="-0.55"/>
+    </joints>
+  </at>
+  <!-- 2. body position control: approach to the right of the box, low enough that the hook ends on
+       the seabed beside it and the arm can no longer follow its setpoint (from about iteration 350) -->
+  <at iteration="70">
+    <body vehicle="g500" mode="position" x="4.03" y="6.68" z="-12.30" pitch="0" yaw="0"/>
+  </at>
+  <!-- 3. prepare the recovery: the hook comes up beside the box to just under the handle's height -->
+  <at iteration="520">
+    <joints vehicle="g500" mode="position">
+      <joint name="Slew" value="0"/><joint name="Shoulder" value="0.5"/><joint name="Elbow" value="-1.0"/>
+    </joints>
+  </at>
+  <!-- ... and swings left: the cup slides under the bar -->
+  <at iteration="680">
+    <joints vehicle="g500" mode="position"><joint name="Slew" value="0.31"/></joints>
+  </at>
+  <!-- 4. go up: the bar drops into the cup and the box is carried (after about iteration 840) -->
+  <at iteration="820">
+    <body vehicle="g500" mode="position" x="4.03" y="6.68" z="-10.2" pitch="0" yaw="0"/>
+  </at>
+</scenario>

@@ -1,0 +1,133 @@
+"""The paper's black-box recovery (section 5, figs. 6-8) on log.csv of
+scenes/blackbox_recovery.scenario.xml: the phenomena the paper reports, checked on the log."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from uwscene.record import read_log
+from uwscene.scenario import Simulation
+
+# iterations (log rows at 30 Hz) of the paper's key steps
+IT_APPROACH, IT_SEABED_FROM, IT_NEW_JOINTS, IT_UP, IT_CARRIED = 70, 250, 520, 820, 840
+SATURATED_PCT = 99.9                # design.md: |load| >= 99.9 is saturated
+JOINT_ERR_STUCK_RAD = 0.1           # the arm "cannot follow its setpoint"
+STUCK_FRACTION = 0.5                # of the rows 250-520 with an arm contact AND that error
+BOX_RISE_M = 0.5
+BOX_HOOK_MAX_M = 1.0
+EFFORT_AT_LIMIT_REL = 1e-9          # |effort| >= limit (1 - this)
+ORIENT_MAX_DEG = 5.0
+ORIENT_NONZERO_DEG = 0.05           # after 840 the error is not null...
+OSC_HYSTERESIS_DEG = 0.01           # ...and oscillates: it turns back (by more than this)
+OSC_MIN_REVERSALS = 3               # at least this often (a monotonic settle has none)
+
+SCENARIO = __import__("pathlib").Path(__file__).resolve().parents[1] / "scenes" / "blackbox_recovery.scenario.xml"
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bb") / "out"
+    with Simulation.from_file(SCENARIO, out, plots=False) as sim:
+        sim.run()
+        robot = sim.robots["g500"]
+        layout = sim.layouts[0]
+    return read_log(out / "log.csv"), robot, layout
+
+
+def rows(log, lo, hi=math.inf):
+    it = log["iteration"]
+    return (it >= lo) & (it <= hi)
+
+
+def hook_positions(log, robot) -> np.ndarray:
+    """(rows, 3) scene-frame hook origin from the logged vehicle pose and joint positions
+    (forward kinematics of the robot model: the hook's pose is not a log column)."""
+    from scipy.spatial.transform import Rotation
+    from uwscene.robot import link_transforms
+    names = [j.name for j in robot.movable_joints]
+    out = np.empty((len(log["t"]), 3))
+    rot = Rotation.from_quat(np.column_stack([log[f"g500.q{a}"] for a in "xyzw"])).as_matrix()
+    for k in range(len(out)):
+        T = link_transforms(robot, {j: log[f"g500.joint.{j}.pos"][k] for j in names})["hook"]
+        out[k] = rot[k] @ T[:3, 3] + np.array([log[f"g500.{a}"][k] for a in "xyz"])
+    return out
+
+
+@pytest.mark.slow
+def test_thrusters_saturate_on_approach_and_on_lift(run):
+    log, _, layout = run
+    load = np.column_stack([log[f"g500.thruster.{t}.load"] for t in layout.thrusters])
+    sat = np.abs(load).max(axis=1) >= SATURATED_PCT
+    assert sat[rows(log, IT_APPROACH, 350)].any()
+    assert sat[rows(log, IT_UP + 1)].any()
+
+
+@pytest.mark.slow
+def test_hook_on_the_seabed_and_the_arm_cannot_follow(run):
+    log, robot, layout = run
+    arm_links = [lk for lk in layout.contact_links if lk != robot.base_link and lk != robot.root]
+    contact = np.sum([log[f"g500.{lk}.contacts"] for lk in arm_links], axis=0) > 0
+    err = np.max([np.abs(log[f"g500.joint.{j}.pos"] - log[f"g500.joint.{j}.sp"]) for j in layout.joints], axis=0)
+    sel = rows(log, IT_SEABED_FROM, IT_NEW_JOINTS)
+    stuck = contact[sel] & (err[sel] > JOINT_ERR_STUCK_RAD)
+    assert stuck.mean() >= STUCK_FRACTION, f"stuck in {stuck.mean():.0%} of the rows 250-520"
+
+
+@pytest.mark.slow
+def test_box_is_carried_by_the_hook(run):
+    log, robot, _ = run
+    z = log["blackbox.z"]
+    after = rows(log, IT_CARRIED)
+    assert z[after][-1] - z[0] > BOX_RISE_M
+    hook = hook_positions(log, robot)
+    box = np.column_stack([log[f"blackbox.{a}"] for a in "xyz"])
+    dist = np.linalg.norm(hook - box, axis=1)
+    assert dist[after].max() < BOX_HOOK_MAX_M
+
+
+@pytest.mark.slow
+def test_shoulder_or_elbow_at_effort_limit_while_carrying(run):
+    log, _, _ = run
+    after = rows(log, IT_CARRIED)
+    at_limit = [np.any(np.abs(log[f"g500.joint.{j}.effort"][after]) >=
+                       log[f"g500.joint.{j}.effort_limit"][after] * (1 - EFFORT_AT_LIMIT_REL))
+                for j in ("Shoulder", "Elbow")]
+    assert any(at_limit)
+
+
+def reversals(x: np.ndarray, hysteresis: float) -> int:
+    """How often x changes direction by more than `hysteresis` (turning points)."""
+    n, direction, ext = 0, 0, x[0]
+    for v in x[1:]:
+        if direction >= 0 and v > ext:
+            ext = v
+            direction = direction or (1 if v > x[0] + hysteresis else 0)
+        elif direction <= 0 and v < ext:
+            ext = v
+            direction = direction or (-1 if v < x[0] - hysteresis else 0)
+        elif direction == 1 and v < ext - hysteresis:
+            n, direction, ext = n + 1, -1, v
+        elif direction == -1 and v > ext + hysteresis:
+            n, direction, ext = n + 1, 1, v
+    return n
+
+
+def test_reversals_counts_turning_points():
+    t = np.linspace(0, 10, 1000)
+    assert reversals(np.sin(2 * np.pi * t / 4), 0.01) == 5          # extrema at 1, 3, 5, 7, 9 s
+    assert reversals(np.exp(-t), 0.01) == 0                          # a monotonic settle
+    assert reversals(np.exp(-t) + 0.001 * np.sin(20 * t), 0.01) == 0  # ripples under the hysteresis
+
+
+@pytest.mark.slow
+def test_orientation_error_small_but_oscillating_while_carrying(run):
+    log, _, _ = run
+    after = rows(log, IT_CARRIED + 1)
+    for axis in ("pitch", "yaw"):
+        e = np.degrees(log[f"g500.err.{axis}"])
+        assert np.abs(e[np.isfinite(e)]).max() < ORIENT_MAX_DEG, axis
+        ea = e[after]
+        assert np.abs(ea).max() > ORIENT_NONZERO_DEG, axis
+        assert reversals(ea, OSC_HYSTERESIS_DEG) >= OSC_MIN_REVERSALS, axis
