@@ -38,11 +38,11 @@ def _carrier() -> RobotSpec:
 
 
 def _flat_world(distance: float, ocean=OceanState(), std=0.0, res=(160, 120), cams=None,
-                ranges=(), plate_size=60.0):
+                ranges=(), plate_size=60.0, sim=SimParams()):
     """A camera 10 m deep looking straight down (-Z) at a grey plate `distance` m below it."""
     cams = cams or (VirtualCamera("cam", "base", resw=res[0], resh=res[1], std=std),)
     plate_top = EYE_Z - distance
-    sc = Scene(path=Path("flat.xml"), ocean=ocean, sim=SimParams(), vehicles=(
+    sc = Scene(path=Path("flat.xml"), ocean=ocean, sim=sim, vehicles=(
         Vehicle("target", "t.urdf", position=(0.0, 0.0, plate_top - 0.005)),
         Vehicle("rov", "r.urdf", position=(0.0, 0.0, EYE_Z), virtual_cameras=tuple(cams),
                 range_images=tuple(ranges))))
@@ -68,14 +68,18 @@ def _expected_flat(r: Renderer, cam: str, distance: float, albedo=GREY[:3]) -> n
 
 
 # ----------------------------------------------------------------------------- analytic
-@pytest.mark.parametrize("model", ["uwsim", "jerlov"])
-def test_shader_matches_water_py(model):
-    sc, robots = _flat_world(4.0)
-    with Renderer(sc, robots, particles=False, water_model=model) as r:
+@pytest.mark.parametrize("model,disable", [("uwsim", 0), ("jerlov", 0), ("uwsim", 1)])
+def test_shader_matches_water_py(model, disable):
+    sc, robots = _flat_world(4.0, sim=SimParams(disable_shaders=disable, light_rate=0.9))
+    with Renderer(sc, robots, particles=True, water_model=model) as r:
+        assert r.water.kind == ("none" if disable else model)
+        r.particles = False
         img = r.render("cam").astype(int)
         ref = _expected_flat(r, "cam", 4.0).astype(int)
     diff = np.abs(img - ref)
     assert diff.max() <= TOL_SHADER_LEVELS, f"max diff {diff.max()} levels"
+    if disable:   # no water at all: the plain lit grey, identical across the image but for specular
+        assert np.abs(img[60, 80] - ref[60, 80]).max() <= 1
 
 
 def test_grey_target_2m_vs_10m():

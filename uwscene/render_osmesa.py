@@ -345,7 +345,7 @@ uniform int u_use_vcolor;
 uniform int u_has_tex;
 uniform sampler2D u_tex;
 uniform vec3 u_eye;
-uniform int u_water;             // 0 uwsim, 1 jerlov
+uniform int u_water;             // 0 uwsim, 1 jerlov, 2 none (disableShaders)
 uniform float u_light_rate;
 uniform float u_fog_density;
 uniform vec3 u_fog_color;
@@ -389,6 +389,7 @@ vec3 lighting(vec3 albedo, vec3 n, vec3 p) {
 }
 
 vec3 water(vec3 lit, vec3 p, float clipz) {
+    if (u_water == 2) return u_light_rate * lit;
     float d = length(p - u_eye);
     float h = max(u_surface_z - p.z, 0.0);
     if (u_water == 0) {
@@ -618,7 +619,8 @@ class Renderer:
         self.scene, self.robots, self.resolver = scene, dict(robots), resolver
         self.diag = diag if diag is not None else Diagnostics()
         self.water = WaterModel.from_scene(scene, water_model, jerlov_type)
-        self.particles = bool(particles)
+        # silt is one of the shader effects that disableShaders=1 turns off in UWSim
+        self.particles = bool(particles) and self.water.kind != "none"
         self.seed = int(seed)
         self._closed = False
         self._cameras = self._build_cameras(width, height)
@@ -916,7 +918,7 @@ class Renderer:
         if prog.static_for == cam.name:   # the rest only changes with the camera
             return
         prog.static_for = cam.name
-        prog.i("u_water", WATER_MODELS.index(w.kind))
+        prog.i("u_water", (*WATER_MODELS, "none").index(w.kind))
         prog.f("u_light_rate", w.light_rate)
         prog.f("u_fog_density", w.fog_density)
         prog.vec3("u_fog_color", w.fog_color)

@@ -25,6 +25,9 @@ Two models, chosen per renderer (`water_model=`):
   No fog; the background is B. This is the standard image-formation model with the
   downwelling attenuation coefficient taken equal to c (a simplification: K_d < c in real water).
 
+* ``"none"``: what UWSim draws with simParams disableShaders=1 (no scattering, no fog, no silt):
+  ``out = lit``; the background stays the fog colour. Chosen by `from_scene`, not by users.
+
 Colours are linear floats in [0, 1] (the shader writes them to an 8-bit buffer unchanged:
 `to_uint8`). Points and directions are in the OSG world frame (z up, surface at surface_z).
 """
@@ -51,6 +54,7 @@ JERLOV_TABLE = {
 }
 JERLOV_DEFAULT_TYPE = 0.2
 WATER_MODELS = ("uwsim", "jerlov")
+_KINDS = WATER_MODELS + ("none",)
 
 
 def jerlov_coefficients(water_type: float) -> tuple[np.ndarray, np.ndarray]:
@@ -79,13 +83,15 @@ class WaterModel:
     scattering: tuple[float, float, float] = JERLOV_TABLE[JERLOV_DEFAULT_TYPE][1]
 
     def __post_init__(self):
-        if self.kind not in WATER_MODELS:
+        if self.kind not in _KINDS:
             raise ValueError(f"unknown water model {self.kind!r} (valid: {', '.join(WATER_MODELS)})")
 
     @classmethod
     def from_scene(cls, scene, kind: str = "uwsim", jerlov_type: float = JERLOV_DEFAULT_TYPE) -> "WaterModel":
-        """From `scene.ocean` (OceanState) and `scene.sim.light_rate`."""
+        """From `scene.ocean` (OceanState) and `scene.sim` (light_rate; disable_shaders -> "none")."""
         o = scene.ocean
+        if getattr(scene.sim, "disable_shaders", 0):
+            kind = "none"
         a, b = jerlov_coefficients(jerlov_type)
         return cls(kind=kind, fog_density=float(o.fog.density), fog_color=tuple(map(float, o.fog.color)),
                    diffuse=tuple(map(float, o.color)), attenuation=tuple(map(float, o.attenuation)),
@@ -94,7 +100,7 @@ class WaterModel:
 
     def background(self, eye_z: float) -> np.ndarray:
         """(3,) colour where nothing is hit, for an eye at world height eye_z."""
-        if self.kind == "uwsim":
+        if self.kind in ("uwsim", "none"):
             return np.asarray(self.fog_color, dtype=float)
         a, b = np.asarray(self.absorption), np.asarray(self.scattering)
         c = a + b
@@ -120,6 +126,8 @@ def apply_water(lit: np.ndarray, point: np.ndarray, eye: np.ndarray, clip_z: np.
     """Water stage on lit colours. lit (N,3), point (N,3) world, eye (3,), clip_z (N,) -> (N,3).
 
     For the jerlov model `lit` must be the shading WITHOUT light_rate (it is in E(h))."""
+    if model.kind == "none":
+        return np.asarray(lit, dtype=float)
     point = np.asarray(point, dtype=float)
     d = np.linalg.norm(point - np.asarray(eye, dtype=float), axis=-1)[:, None]
     h = np.maximum(model.surface_z - point[:, 2], 0.0)[:, None]
@@ -138,7 +146,7 @@ def apply_water(lit: np.ndarray, point: np.ndarray, eye: np.ndarray, clip_z: np.
 def shade(albedo: np.ndarray, normal: np.ndarray, point: np.ndarray, eye: np.ndarray,
           clip_z: np.ndarray, model: WaterModel) -> np.ndarray:
     """Final colour (N,3) float of surface points as the renderer computes it (before noise)."""
-    rate = model.light_rate if model.kind == "uwsim" else 1.0
+    rate = 1.0 if model.kind == "jerlov" else model.light_rate
     lit = lighting(np.broadcast_to(albedo, np.shape(point)), normal, point, eye, rate)
     return apply_water(lit, point, eye, clip_z, model)
 
