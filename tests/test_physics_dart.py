@@ -249,6 +249,20 @@ def test_compiled_kinematics_match_dart_and_robot_module():
     assert np.allclose(Ts[:3, :3] @ st.v_body, st.v_world) and np.allclose(Ts[:3, :3] @ st.w_body, st.w_world)
 
 
+def test_compiled_quaternion_and_rpy_match_scene_helpers():
+    from scipy.spatial.transform import Rotation
+
+    from uwscene.physics_dart import _quat_rpy
+    from uwscene.scene import quat_xyzw, rpy_from_matrix
+    mats = list(Rotation.random(200, random_state=7).as_matrix())
+    mats += [np.eye(3), np.diag([1.0, -1, -1]), np.diag([-1.0, 1, -1]), np.diag([-1.0, -1, 1])]
+    for R in mats:
+        qr = _quat_rpy(np.ascontiguousarray(R))
+        assert np.allclose(qr[:4], quat_xyzw(R), atol=1e-12) or (
+            abs(qr[3]) < 1e-12 and np.allclose(np.abs(qr[:4]), np.abs(quat_xyzw(R)), atol=1e-12))
+        assert np.allclose(qr[4:], rpy_from_matrix(R), atol=1e-9)
+
+
 def test_spawn_pose_in_scene_frame():
     spec = box_robot(hydro=Hydro(compensation=1.0))
     sim = SimParams(offsetp=(3.0, -1.0, 0.5), offsetr=(math.pi, 0.0, -math.pi / 2))

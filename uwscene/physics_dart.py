@@ -36,8 +36,8 @@ import numpy as np
 from uwscene import hydro as _hydro
 from uwscene.errors import Diagnostics, SceneError, SimulationError
 from uwscene.robot import Geometry, Hydro, JointSpec, RobotSpec
-from uwscene.scene import (quat_xyzw, rpy_from_matrix, scene_to_world, transform,
-                           urdf_rotation as _rot_urdf, vehicle_rotation as _rot_vehicle)
+from uwscene.scene import (scene_to_world, transform, urdf_rotation as _rot_urdf,
+                           vehicle_rotation as _rot_vehicle)
 
 FRICTION = 0.8          # Coulomb coefficient of every collision shape (seabed, hulls, box)
 DIVERGE_POS_M = 1e4
@@ -264,6 +264,37 @@ def _world_step(fbuf, ibuf):
         _matvec(R[b], lf_force[m], fw)
         _project(b, p[b], fw, zero, par, jtype, dof, ax, R, p, gen)
     return -1
+
+
+@_njit
+def _quat_rpy(R):
+    """(x, y, z, w) quaternion with w >= 0 and URDF (roll, pitch, yaw) of a rotation (3,3).
+
+    The conventions of scene.quat_xyzw / scene.rpy_from_matrix (tested equal); compiled here
+    because entity_state runs at the control and log rates and scipy costs about 40 us a call.
+    """
+    tr = R[0, 0] + R[1, 1] + R[2, 2]
+    if tr > 0.0:
+        s = 2.0 * math.sqrt(tr + 1.0)
+        x, y, z, w = (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s, 0.25 * s
+    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
+        x, y, z, w = 0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s, (R[2, 1] - R[1, 2]) / s
+    elif R[1, 1] > R[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
+        x, y, z, w = (R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s, (R[0, 2] - R[2, 0]) / s
+    else:
+        s = 2.0 * math.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
+        x, y, z, w = (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s, (R[1, 0] - R[0, 1]) / s
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    if w < 0.0:
+        n = -n
+    out = np.empty(7)
+    out[0], out[1], out[2], out[3] = x / n, y / n, z / n, w / n
+    out[4] = math.atan2(R[2, 1], R[2, 2])
+    out[5] = math.atan2(-R[2, 0], math.sqrt(R[0, 0] * R[0, 0] + R[1, 0] * R[1, 0]))
+    out[6] = math.atan2(R[1, 0], R[0, 0])
+    return out
 
 
 # ----------------------------------------------------------------------------- small helpers
@@ -845,8 +876,9 @@ class PhysicsWorld:
         R = self._R[b]
         Rs = Ws[:3, :3] @ R
         pos = Ws[:3, :3] @ self._p[b] + Ws[:3, 3]
+        qr = _quat_rpy(Rs)
         return EntityState(
-            position=pos, quaternion_xyzw=np.array(quat_xyzw(Rs)), rpy=np.array(rpy_from_matrix(Rs)),
+            position=pos, quaternion_xyzw=qr[:4], rpy=qr[4:],
             v_world=Ws[:3, :3] @ self._v[b], w_world=Ws[:3, :3] @ self._w[b],
             v_body=R.T @ self._v[b], w_body=R.T @ self._w[b],
             joint_names=ent.joint_names, q=self._q[ent.joint_dofs].copy(),
