@@ -438,3 +438,44 @@ def test_project_blackbox_scene_builds_and_box_rests():
     pw.step(2000)
     assert pw.contact_counts()["blackbox"]["blackbox_link"] > 0
     assert np.linalg.norm(pw.entity_state("blackbox").position - p0) < TOL_REST_DRIFT_M
+
+
+def test_mesh_collision_shape_with_scale(tmp_path):
+    import trimesh
+
+    from uwscene.scene import ObjectPhysics
+    trimesh.creation.box(extents=(0.2, 0.2, 0.2)).export(str(tmp_path / "cube.stl"))
+    mesh = Geometry("mesh", filename=str(tmp_path / "cube.stl"), scale=(1.0, 1.0, 2.0))
+    lk = LinkSpec("base_link", inertial=box_inertial(2.0, (0.2, 0.2, 0.4)), collisions=(mesh,),
+                  hydro=Hydro(compensation=0.0, linear=(20, 20, 20, 1, 1, 1)))
+    spec = RobotSpec("m", (lk,), (), "base_link", "base_link")
+    slab = SceneObject("slab", "cube.stl", path=tmp_path / "cube.stl", scale=(20, 20, 1),
+                       physics=ObjectPhysics(mass=0.0))
+    pw = world_of({"m": spec}, Vehicle("m", "m.urdf", position=(0, 0, 0.6)), objects=[slab], surface=10.0)
+    pw.step(2000)
+    # slab top at z = 0.1; the mesh is 0.4 m tall after scaling: centre at 0.3
+    assert pw.entity_state("m").position[2] == pytest.approx(0.3, abs=0.005)
+
+
+def test_self_collision_between_arm_and_hull():
+    def robot(collide_l2=True):
+        base = LinkSpec("base_link", inertial=box_inertial(1e4, (1, 1, 0.4)),
+                        collisions=(Geometry("box", size=(1, 1, 0.4)),), hydro=Hydro(compensation=1.0))
+        l1 = LinkSpec("l1", inertial=box_inertial(0.1, (0.05, 0.05, 0.05)))
+        bar = Geometry("box", origin=Origin(xyz=(0, 0, -0.3)), size=(0.04, 0.04, 0.6))
+        l2 = LinkSpec("l2", inertial=box_inertial(0.5, (0.04, 0.04, 0.6), xyz=(0, 0, -0.3)),
+                      collisions=(bar,) if collide_l2 else ())
+        j1 = JointSpec("j1", "revolute", "base_link", "l1", origin=Origin(xyz=(0.6, 0, 0)), axis=(0, 0, 1),
+                       lower=-0.1, upper=0.1, effort=10.0)
+        j2 = JointSpec("j2", "revolute", "l1", "l2", axis=(0, 1, 0), lower=-1.5, upper=1.5, effort=10.0)
+        return RobotSpec("arm", (base, l1, l2), (j1, j2), "base_link", "base_link")
+
+    out = {}
+    for collide in (True, False):
+        pw = world_of({"arm": robot(collide)}, Vehicle("arm", "a.urdf", position=(0, 0, -5)))
+        pw.set_joint_efforts("arm", {"j2": 5.0})              # swings the bar's end towards the hull
+        pw.step(1500)
+        out[collide] = (pw.entity_state("arm").q[1], pw.contact_counts()["arm"])
+    # the bar's point at z = -0.1 (inside the hull's height) reaches the hull side x = 0.5 at 45 deg
+    assert out[True][0] < math.radians(45) and out[True][1]["l2"] > 0
+    assert out[False][0] == pytest.approx(1.5, abs=TOL_LIMIT_RAD)
