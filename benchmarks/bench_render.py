@@ -12,7 +12,6 @@ Figures are medians of several runs; on a shared machine they are only as good a
 from __future__ import annotations
 
 import importlib
-import math
 import os
 import statistics
 import subprocess

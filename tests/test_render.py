@@ -9,10 +9,10 @@ import pytest
 
 from uwscene.errors import SceneError
 from uwscene.render_osmesa import Renderer, look_at, render_command
-from uwscene.robot import Geometry, LinkSpec, Material, Origin, RobotSpec
+from uwscene.robot import Geometry, LinkSpec, Material, RobotSpec
 from uwscene.scene import (CameraParameters, Fog, OceanState, Scene, SimParams, Vehicle, VirtualCamera,
-                           VirtualRangeImage, urdf_rotation)
-from uwscene.water import WaterModel, clip_z, shade, to_uint8
+                           VirtualRangeImage)
+from uwscene.water import clip_z, shade, to_uint8
 
 from golden.scenes import CLEAR, TURBID, golden_world
 
@@ -469,7 +469,7 @@ def test_render_command_bad_camera_and_output(tmp_path):
     assert depth.shape == (120, 160) and depth.dtype == np.float32 and np.isfinite(depth).any()
 
 
-def _run_py(code: str, env_extra: dict) -> "subprocess.CompletedProcess":
+def _run_py(code: str, env_extra: dict):
     import os
     import subprocess
     import sys

@@ -214,7 +214,6 @@ class _MeshData:
 
 
 def _from_trimesh(m, flat: bool = False) -> _MeshData:
-    import trimesh
     if flat:
         m = m.copy()
         m.unmerge_vertices()
