@@ -54,15 +54,16 @@
     <lightRate>1.0</lightRate>
   </simParams>
 
-  <!-- the main view: from the port quarter, a little above, onto the recovery site -->
+  <!-- the main view: from the vehicle's starboard side, a little above, onto the site (the
+       paper's fig. 5 angle: the hook, the box and the seabed in profile) -->
   <camera>
     <freeMotion>0</freeMotion>
-    <fov>55</fov>
+    <fov>60</fov>
     <aspectRatio>1.33</aspectRatio>
     <near>0.1</near>
     <far>200</far>
-    <position><x>1.5</x><y>3.0</y><z>-9.8</z></position>
-    <lookAt><x>4.5</x><y>7.0</y><z>-12.3</z></lookAt>
+    <position><x>3.6</x><y>1.5</y><z>-10.6</z></position>
+    <lookAt><x>4.0</x><y>7.0</y><z>-11.6</z></lookAt>
   </camera>
 
   <vehicle>
@@ -77,15 +78,15 @@
     </jointValues>
     <position><x>3</x><y>6.5</y><z>-10</z></position>
     <orientation><r>0</r><p>0</p><y>0</y></orientation>
-    <!-- eye-in-hand camera under the bow, looking 60 degrees below the horizon at the hook and the
-         box; image up is the vehicle's forward direction -->
+    <!-- eye-in-hand camera on the starboard side of the bow, looking down and to port at the hook
+         and the box (clear of the arm); image up is about the vehicle's forward direction -->
     <virtualCamera>
       <name>eye_in_hand</name>
       <relativeTo>base_link</relativeTo>
       <resw>320</resw>
       <resh>240</resh>
-      <position><x>0.55</x><y>0</y><z>-0.43</z></position>
-      <orientation><r>0.5236</r><p>0</p><y>-M_PI_2</y></orientation>
+      <position><x>0.75</x><y>-0.15</y><z>-0.40</z></position>
+      <orientation><r>0.162</r><p>0.5124</p><y>-M_PI_2</y></orientation>
       <frameId>g500/eye_in_hand</frameId>
       <fovy>60</fovy>
       <std>0.005</std>
@@ -96,8 +97,8 @@
       <relativeTo>base_link</relativeTo>
       <resw>160</resw>
       <resh>120</resh>
-      <position><x>0.55</x><y>0.05</y><z>-0.43</z></position>
-      <orientation><r>0.5236</r><p>0</p><y>-M_PI_2</y></orientation>
+      <position><x>0.75</x><y>-0.20</y><z>-0.40</z></position>
+      <orientation><r>0.162</r><p>0.5124</p><y>-M_PI_2</y></orientation>
       <frameId>g500/eye_range</frameId>
       <fovy>60</fovy>
     </virtualRangeImage>

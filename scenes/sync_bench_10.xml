@@ -3,8 +3,8 @@
 <!--
   Ten entities for benchmarks/bench_sync.py: the g500 with its arm, three black boxes (vehicles:
   they carry hydro tags), the seabed, three rocks and two pipe sections (objects with UWSim
-  <physics>: static where mass is 0). Same frames as blackbox_recovery.xml: z up, surface at
-  z = 0, no offsetr.
+  <physics>: static where mass is 0), each placed on the seabed. Same frames as
+  blackbox_recovery.xml: z up, surface at z = 0, no offsetr.
 -->
 <UWSimScene>
   <oceanState>
@@ -92,7 +92,7 @@
   <object>
     <name>rock_1</name>
     <file>objects/rock.obj</file>
-    <position><x>6.5</x><y>5.8</y><z>-13.2</z></position>
+    <position><x>6.5</x><y>5.8</y><z>-13.19</z></position>
     <orientation><r>0</r><p>0</p><y>0.4</y></orientation>
     <physics>
       <mass>0</mass>
@@ -103,7 +103,7 @@
   <object>
     <name>rock_2</name>
     <file>objects/rock.obj</file>
-    <position><x>3.2</x><y>8.6</y><z>-13.3</z></position>
+    <position><x>3.2</x><y>8.6</y><z>-13.31</z></position>
     <orientation><r>0</r><p>0</p><y>2.1</y></orientation>
     <scaleFactor><x>0.6</x><y>0.5</y><z>0.5</z></scaleFactor>
     <physics>
@@ -129,7 +129,7 @@
   <object>
     <name>pipe_1</name>
     <file>objects/pipe.obj</file>
-    <position><x>5.5</x><y>4.5</y><z>-13.3</z></position>
+    <position><x>5.5</x><y>4.5</y><z>-13.27</z></position>
     <orientation><r>0</r><p>0</p><y>0.15</y></orientation>
     <physics>
       <mass>25</mass>
@@ -141,7 +141,7 @@
   <object>
     <name>pipe_2</name>
     <file>objects/pipe.obj</file>
-    <position><x>7.5</x><y>4.6</y><z>-13.3</z></position>
+    <position><x>7.5</x><y>4.6</y><z>-12.93</z></position>
     <orientation><r>0</r><p>0</p><y>0.15</y></orientation>
     <offsetp><x>-1</x><y>0</y><z>0</z></offsetp>
   </object>

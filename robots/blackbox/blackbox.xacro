@@ -5,14 +5,14 @@
   its long side; the grab handle is a bar along x on two posts above the lid (one at each end),
   with a clear gap under it that the arm's hook swings into from the side. Scenes name it blackbox_uwsim.urdf.
 
-  Wet weight: m g (1 - compensation) = 10 kg * 9.81 * 0.275 = 27.0 N (robots/STATICS.md).
+  Wet weight: m g (1 - compensation) = 10 kg * 9.81 * 0.305 = 29.9 N (robots/STATICS.md).
 -->
 <robot xmlns:xacro="http://www.ros.org/wiki/xacro" name="blackbox">
   <xacro:property name="bb_len" value="0.32"/>     <!-- x -->
   <xacro:property name="bb_wid" value="0.26"/>     <!-- y -->
   <xacro:property name="bb_hgt" value="0.24"/>     <!-- z -->
   <xacro:property name="bb_mass" value="9.6"/>
-  <xacro:property name="bb_compensation" value="0.725"/>
+  <xacro:property name="bb_compensation" value="0.695"/>
   <xacro:property name="hd_post_h" value="0.36"/>  <!-- lid to bar axis -->
   <xacro:property name="hd_bar_r" value="0.015"/>
   <xacro:property name="hd_post_x" value="0.14"/>  <!-- posts at x = +-hd_post_x -->

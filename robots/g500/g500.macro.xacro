@@ -81,8 +81,9 @@
       <inertial>
         <origin xyz="0 0 ${g500_cog_z}" rpy="0 0 0"/>
         <mass value="${g500_mass}"/>
-        <!-- hulls as solid cylinders (15 + 15 + 55 kg) plus 15 kg of frame, about the CoG -->
-        <inertia ixx="10.0" ixy="0" ixz="0" iyy="23.0" iyz="0" izz="21.0"/>
+        <!-- about the CoG: hulls as solid cylinders (15 + 15 + 55 kg) and 15 kg of frame,
+             thrusters and electronics (robots/statics.py, component_inertia) -->
+        <inertia ixx="11.6" ixy="0" ixz="0" iyy="25.7" iyz="0" izz="21.4"/>
       </inertial>
 
       <xacro:g500_hull_visual name="hull_port" y="${g500_upper_y}" z="${g500_upper_z}" material="g500_yellow"/>

@@ -3,7 +3,7 @@
 rock.obj: an icosphere (2 subdivisions, 320 triangles, radius about 0.5 m) with seeded radial
 noise and a flattened base, so it sits on the seabed. pipe.obj: a 2 m length of 0.3 m pipe
 (outer radius 0.15 m, wall 0.02 m) along x, 32 segments. Both in metres, z up, centred on the
-origin (the rock's base at z = -0.25). Deterministic: same seed, same bytes.
+origin (the rock's base at z = -0.25). Vertex colours: speckled grey rock, rusty pipe. Deterministic: same seed, same bytes.
 
 Run from anywhere:  .venv/bin/python scenes/objects/make_objects.py
 """
@@ -24,18 +24,22 @@ def make_rock(seed: int = SEED) -> trimesh.Trimesh:
     sphere = trimesh.creation.icosphere(subdivisions=2, radius=0.5)
     v = sphere.vertices * rng.uniform(0.8, 1.15, size=(len(sphere.vertices), 1))
     v[:, 2] = np.maximum(v[:, 2] * 0.7, -0.25)
-    return trimesh.Trimesh(vertices=v, faces=sphere.faces, process=False)
+    grey = rng.uniform(0.30, 0.45, size=len(v))
+    rgba = np.column_stack([grey * 255, grey * 240, grey * 215, np.full(len(v), 255)])
+    return trimesh.Trimesh(vertices=v, faces=sphere.faces, vertex_colors=rgba.astype(np.uint8),
+                           process=False)
 
 
 def make_pipe() -> trimesh.Trimesh:
     """A straight pipe section along x: outer radius 0.15 m, inner 0.13 m, length 2 m."""
     pipe = trimesh.creation.annulus(r_min=0.13, r_max=0.15, height=2.0, sections=32)
     pipe.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [0, 1, 0]))
+    pipe.visual.vertex_colors = np.tile(np.array([150, 120, 70, 255], np.uint8), (len(pipe.vertices), 1))
     return pipe
 
 
 def _write(mesh: trimesh.Trimesh, name: str) -> None:
-    text = trimesh.exchange.obj.export_obj(mesh, include_normals=True, include_color=False,
+    text = trimesh.exchange.obj.export_obj(mesh, include_normals=True, include_color=True,
                                            include_texture=False, digits=4,
                                            header=f"uwscene {name}: scenes/objects/make_objects.py")
     (HERE / name).write_text(text)

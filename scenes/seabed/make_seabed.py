@@ -4,7 +4,8 @@ A 99 x 99 cell height field (100 x 100 vertices, 19,602 triangles) over x in [-1
 y in [-8, 22] m, in the scene frame (z up, surface at z = 0): a mean depth of -13.45 m with
 smooth seeded relief (a few metres-long swells plus small ripples), flattened to exactly
 -13.45 m within FLAT_RADIUS of the recovery site so that the black box and the hook rest on a
-level floor. Deterministic: same seed, same bytes.
+level floor. Vertex colours: sand, darker in the troughs, speckled. Deterministic: same seed,
+same bytes.
 
 Run from anywhere:  .venv/bin/python scenes/seabed/make_seabed.py
 """
@@ -24,6 +25,7 @@ SITE_XY = (4.6, 7.0)              # between the hook's touch-down point and the 
 FLAT_RADIUS = 2.0                 # exactly level inside (m)
 BLEND_RADIUS = 4.5                # relief fully back beyond (m)
 SWELL_AMPLITUDE = 0.9             # m, long-wave relief
+SAND_RGB = np.array([0.62, 0.56, 0.42])   # base sand colour (linear 0..1)
 RIPPLE_AMPLITUDE = 0.05           # m, sand ripples
 OUT = Path(__file__).with_name("seabed.obj")
 
@@ -46,8 +48,18 @@ def height_field(x: np.ndarray, y: np.ndarray, rng: np.random.Generator) -> np.n
     return FLOOR_Z + weight * z
 
 
+def sand_colors(z: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Per-vertex RGBA uint8 (N, 4): sand, darker in the troughs, with seeded speckle (texture for
+    the cameras, so a visual servo has something to track)."""
+    shade = 0.85 + 0.25 * np.clip((z - FLOOR_Z) / (2 * SWELL_AMPLITUDE), -0.6, 0.6)
+    speckle = rng.uniform(0.85, 1.1, size=z.shape)
+    rgb = np.clip(SAND_RGB[None, :] * (shade * speckle)[:, None], 0.0, 1.0)
+    return np.column_stack([np.round(rgb * 255), np.full(len(z), 255)]).astype(np.uint8)
+
+
 def make_mesh(seed: int = SEED) -> trimesh.Trimesh:
-    """The seabed as a trimesh (vertices (N, 3) in metres, faces (M, 3), normals pointing up)."""
+    """The seabed as a trimesh (vertices (N, 3) in metres, faces (M, 3), normals pointing up,
+    vertex colours (N, 4) uint8)."""
     rng = np.random.default_rng(seed)
     xs = np.linspace(*X_RANGE, CELLS + 1)
     ys = np.linspace(*Y_RANGE, CELLS + 1)
@@ -59,12 +71,13 @@ def make_mesh(seed: int = SEED) -> trimesh.Trimesh:
     c, d = idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()
     # counter-clockwise seen from above (+z), so face normals point up into the water
     faces = np.concatenate([np.column_stack([a, b, c]), np.column_stack([a, c, d])])
-    return trimesh.Trimesh(vertices=vertices, faces=faces, process=False)
+    return trimesh.Trimesh(vertices=vertices, faces=faces, vertex_colors=sand_colors(vertices[:, 2], rng),
+                           process=False)
 
 
 def main() -> None:
     mesh = make_mesh()
-    text = trimesh.exchange.obj.export_obj(mesh, include_normals=True, include_color=False,
+    text = trimesh.exchange.obj.export_obj(mesh, include_normals=True, include_color=True,
                                            include_texture=False, digits=4,
                                            header="uwscene seabed: scenes/seabed/make_seabed.py")
     OUT.write_text(text)
