@@ -358,6 +358,26 @@ def test_silt_is_world_fixed_and_drifts_with_the_current():
     assert np.abs(moved - still).mean() > 0.2              # parallax when the camera moves (0.57)
 
 
+def test_main_camera_tracks_object_node_center():
+    """freeMotion 0 + objectToTrack: the eye keeps (position - lookAt) from the link origin."""
+    from uwscene.scene import MainCamera
+    sc, robots = _flat_world(4.0)
+    track = MainCamera(free_motion=0, object_to_track="rov/base", position=(-3.0, 1.0, -8.0),
+                       look_at=(0.0, 0.0, -10.0))
+    free = MainCamera(free_motion=1, object_to_track="rov/base", position=(-3.0, 1.0, -8.0),
+                      look_at=(0.0, 0.0, -10.0))
+    moved = _at(5.0, -2.0, -11.0) @ np.block([[_rz(0.7), np.zeros((3, 1))], [np.zeros((1, 3)), 1]])
+    for cam, follows in ((track, True), (free, False)):
+        scene = Scene(path=sc.path, camera=cam, vehicles=sc.vehicles)
+        with Renderer(scene, robots, particles=False) as r:
+            home = r.camera_pose("main")
+            after = r.camera_pose("main", {"rov": {"base": moved}})
+        assert np.allclose(home[:3, 3], (-3.0, 1.0, -8.0))           # initial: rov base at (0,0,-10)
+        assert np.allclose(after[:3, :3], home[:3, :3])              # NODE_CENTER: no rotation
+        expect = np.array([5.0 - 3.0, -2.0 + 1.0, -11.0 + 2.0]) if follows else home[:3, 3]
+        assert np.allclose(after[:3, 3], expect)
+
+
 def test_main_camera_look_at():
     sc, robots = golden_world_cached()
     m = look_at(sc.camera.position, sc.camera.look_at)

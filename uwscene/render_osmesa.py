@@ -123,6 +123,7 @@ class _Camera:
     std: float = 0.0
     frame_id: str = ""
     particles_in_depth: bool = False
+    track_offset: np.ndarray | None = None   # main camera tracking a link: eye - lookAt (world)
 
 
 def perspective(fovy_deg: float, aspect: float, near: float, far: float) -> np.ndarray:
@@ -180,7 +181,12 @@ def _virtual_camera(vehicle, cam, kind: str, width, height) -> _Camera:
                    particles_in_depth=bool(getattr(cam, "underwater_particles", False)))
 
 
-def _main_camera(scene, width, height) -> _Camera:
+def _main_camera(scene, robots: dict, width, height) -> _Camera:
+    """The scene's <camera>. With freeMotion 0 and an objectToTrack "vehicle[/link]" that exists,
+    UWSim uses osgGA's NodeTrackerManipulator in NODE_CENTER mode with (position, lookAt) as its
+    home: the view keeps the home orientation and distance |position - lookAt| and centres on the
+    tracked link's origin, so the eye is that origin + (position - lookAt). Otherwise the view
+    stays at its home pose (the trackball UWSim falls back to)."""
     c = scene.camera
     w, h = int(width or scene.sim.resw), int(height or scene.sim.resh)
     near = c.near if c.near is not None else MAIN_NEAR
@@ -188,9 +194,16 @@ def _main_camera(scene, width, height) -> _Camera:
     proj = perspective(c.fov, c.aspect_ratio, near, far)
     fy = (h / 2.0) * proj[1, 1]
     fx = (w / 2.0) * proj[0, 0]
-    return _Camera(name="main", kind="main", entity=None, link=None,
+    entity = link = offset = None
+    if not c.free_motion and c.object_to_track:
+        veh, _, lk = c.object_to_track.partition("/")
+        spec = robots.get(veh)
+        if spec is not None and (not lk or lk in {x.name for x in spec.links}):
+            entity, link = veh, (lk or spec.root)
+            offset = np.asarray(c.position, float) - np.asarray(c.look_at, float)
+    return _Camera(name="main", kind="main", entity=entity, link=link,
                    local=look_at(c.position, c.look_at), width=w, height=h, projection=proj,
-                   fx=fx, fy=fy, cx=w / 2.0, cy=h / 2.0, frame_id="main")
+                   fx=fx, fy=fy, cx=w / 2.0, cy=h / 2.0, frame_id="main", track_offset=offset)
 
 
 # ----------------------------------------------------------------------------------- meshes
@@ -635,7 +648,7 @@ class Renderer:
     def _build_cameras(self, width, height) -> dict[str, _Camera]:
         cams: dict[str, _Camera] = {}
         if self.scene.camera is not None:
-            cams["main"] = _main_camera(self.scene, width, height)
+            cams["main"] = _main_camera(self.scene, self.robots, width, height)
         for v in self.scene.vehicles:
             spec = self.robots.get(v.name)
             links = {lk.name for lk in spec.links} if spec is not None else set()
@@ -810,11 +823,16 @@ class Renderer:
     def camera_pose(self, camera: str, link_poses: dict | None = None) -> np.ndarray:
         """(4,4) camera frame in the OSG world (-Z forward, +Y up; optical frame = this @ Rx(pi))."""
         cam = self._camera(camera)
-        if cam.kind == "main":
+        if cam.kind == "main" and cam.entity is None:
             return cam.local.copy()
         poses = link_poses if link_poses is not None else {}
         lp = poses.get(cam.entity) or self.initial_link_poses()[cam.entity]
-        return np.asarray(lp[cam.link], dtype=float) @ cam.local
+        link = np.asarray(lp[cam.link], dtype=float)
+        if cam.kind == "main":   # tracking (NODE_CENTER): follows the link origin, keeps its rotation
+            m = cam.local.copy()
+            m[:3, 3] = link[:3, 3] + cam.track_offset
+            return m
+        return link @ cam.local
 
     def draw_list(self, link_poses: dict | None = None) -> list[tuple]:
         """What is drawn: [(positions (n,3), normals (n,3), indices (m,3), world (4,4), rgba (4,))].
