@@ -1,6 +1,6 @@
-"""Buoyancy with freefloating's surface fall-off and hydrodynamic damping, vectorized over links.
+"""Buoyancy with freefloating's surface fall-off and hydrodynamic damping, for all links at once.
 
-Pure numpy (no DART). The paper's eq. (1)-(3) as freefloating_gazebo codes them
+numpy arrays in, numpy arrays out; no DART. The paper's eq. (1)-(3) as freefloating_gazebo codes them
 (notes/freefloating-gazebo.md section 2): per link, at its centre of buoyancy (CoB),
 
 - buoyancy F_b = |g| m comp density * k along world +z, with k = 1 for d <= -r, 0 for d > r,
@@ -16,9 +16,8 @@ compiled step.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -28,6 +27,7 @@ G_STD = 9.81
 
 
 def _k(d: float, r: float) -> float:
+    """Fall-off of one link (see surface_factor); r = 0 is a step at the surface (k = 1 at d = 0)."""
     if d <= -r:
         return 1.0
     if d > r:
