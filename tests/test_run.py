@@ -123,9 +123,14 @@ def test_cli_run_writes_everything_and_is_byte_identical(tmp_path, SCENE):
     assert not list(tmp_path.glob(".a.tmp-*"))
 
 
-def test_passive_scene_run_is_byte_identical(tmp_path, SCENE):
+@pytest.mark.parametrize("which", ["two_vehicles", "project"])
+def test_passive_scene_run_is_byte_identical(tmp_path, SCENE, which):
+    """Issue 4: `uwscene run SCENE.xml` runs the scene without controllers, reproducibly."""
+    scene = SCENE if which == "two_vehicles" else PROJECT_SCENE
+    if not scene.is_file():
+        pytest.skip("scenes/blackbox_recovery.xml missing")
     for out in ("p1", "p2"):
-        r = run_cli(SCENE, "-o", tmp_path / out, "--duration", "0.5", "--current", "0.1,0,0")
+        r = run_cli(scene, "-o", tmp_path / out, "--duration", "0.5", "--current", "0.1,0,0")
         assert r.returncode == 0, r.stderr
     assert (tmp_path / "p1" / "log.csv").read_bytes() == (tmp_path / "p2" / "log.csv").read_bytes()
     log = read_log(tmp_path / "p1" / "log.csv")
@@ -233,3 +238,43 @@ def test_frames_png_mp4_and_mcap_images(tmp_path, SCENE):
     png0 = cv2.cvtColor(cv2.imread(str(pngs[0])), cv2.COLOR_BGR2RGB)
     raw0 = np.frombuffer(bytes(imgs[0].data), np.uint8).reshape(48, 64, 3)
     assert np.array_equal(png0, raw0)                  # the PNG is the published image, lossless
+
+
+def test_divergence_exits_3_and_keeps_the_log(tmp_path, SCENE):
+    out = tmp_path / "d"
+    r = run_cli(SCENE, "-o", out, "--duration", "1", "--current", "100000,0,0")
+    assert r.returncode == 3
+    assert r.stderr.strip().splitlines()[-1].startswith("simulation error: state diverged")
+    run = json.loads((out / "run.json").read_text())
+    assert run["error"].startswith("simulation error") and run["interrupted"] is False
+    log = read_log(out / "log.csv")
+    assert len(log["t"]) >= 1 and log["t"][0] == 0.0          # the rows up to the failing step
+    with open(out / "log.mcap", "rb") as f:
+        assert make_reader(f).get_summary() is not None
+
+
+class _Tty:
+    def __init__(self, tty: bool):
+        self.tty, self.text = tty, ""
+
+    def isatty(self) -> bool:
+        return self.tty
+
+    def write(self, s: str) -> None:
+        self.text += s
+
+    def flush(self) -> None:
+        pass
+
+
+def test_progress_bar_only_on_a_terminal():
+    from uwscene.scenario import Progress
+    tty, pipe = _Tty(True), _Tty(False)
+    for stream in (tty, pipe):
+        p = Progress(10.0, stream=stream, min_interval=0.0)
+        p.update(2.5)
+        p.close(10.0)
+    assert pipe.text == ""
+    first = tty.text.split("\r")[1]
+    assert "2.50/10.00 s" in first and "x real time" in first and "ETA" in first
+    assert tty.text.endswith("\n") and "10.00/10.00 s" in tty.text

@@ -738,7 +738,7 @@ class Simulation:
                 if isinstance(cmd, CurrentCommand):
                     self.world.set_current(self.current.value)
             self._next_cmd += 1
-        dt = (s - self._last_ctl_step) / self.rate if self._last_ctl_step is not None \
+        dt = (s - self._last_ctl_step) / self.rate if self._last_ctl_step not in (None, s) \
             else 1.0 / self.scenario.control_rate
         self._last_ctl_step = s
         if self.current.spec.tau is not None:
