@@ -479,3 +479,44 @@ def test_self_collision_between_arm_and_hull():
     # the bar's point at z = -0.1 (inside the hull's height) reaches the hull side x = 0.5 at 45 deg
     assert out[True][0] < math.radians(45) and out[True][1]["l2"] > 0
     assert out[False][0] == pytest.approx(1.5, abs=TOL_LIMIT_RAD)
+
+
+def wheel_robot(damping=0.0, friction=0.0, izz=0.01):
+    """A 1e4 kg neutral base and a flywheel (no hydro) on a vertical continuous joint."""
+    base = LinkSpec("base_link", inertial=box_inertial(1e4, (1, 1, 1)), hydro=Hydro(compensation=1.0))
+    wheel = LinkSpec("wheel", inertial=Inertial(mass=1.0, ixx=izz / 2, iyy=izz / 2, izz=izz))
+    j = JointSpec("spin", "continuous", "base_link", "wheel", origin=Origin(xyz=(0, 0, 1.0)),
+                  axis=(0, 0, 1), effort=10.0, damping=damping, friction=friction)
+    return RobotSpec("wheel", (base, wheel), (j,), "base_link", "base_link")
+
+
+def test_joint_viscous_damping_terminal_speed():
+    d, tau, izz = 0.5, 0.2, 0.01
+    pw = world_of({"w": wheel_robot(damping=d, izz=izz)}, Vehicle("w", "w.urdf", position=(0, 0, -5)))
+    pw.set_joint_efforts("w", {"spin": tau})
+    pw.step(100)                                              # 0.1 s = 5 time constants I/d
+    expect = tau / d * (1 - math.exp(-d / izz * 0.1))
+    assert pw.entity_state("w").qd[0] == pytest.approx(expect, rel=0.01)
+    pw.step(900)
+    assert pw.entity_state("w").qd[0] == pytest.approx(tau / d, rel=1e-3)
+
+
+def test_joint_coulomb_friction_holds_then_slips():
+    f, izz = 0.3, 0.01
+    pw = world_of({"w": wheel_robot(friction=f, izz=izz)}, Vehicle("w", "w.urdf", position=(0, 0, -5)))
+    pw.set_joint_efforts("w", {"spin": 0.2})                  # below the friction: no motion
+    pw.step(500)
+    assert abs(pw.entity_state("w").qd[0]) < 1e-6
+    pw.set_joint_efforts("w", {"spin": 0.5})                  # above: accelerates at (0.5 - 0.3) / I
+    pw.step(500)
+    assert pw.entity_state("w").qd[0] == pytest.approx((0.5 - f) / izz * 0.5, rel=0.01)
+
+
+def test_scene_gravity_scales_weight_and_buoyancy():
+    sim = SimParams(gravity=(0.0, 0.0, -1.62))
+    pw = world_of({"a": box_robot(name="a", hydro=Hydro(compensation=1.0), collide=False),
+                   "b": box_robot(name="b", hydro=Hydro(compensation=0.0), collide=False)},
+                  Vehicle("a", "a.urdf", position=(0, 0, -5)), Vehicle("b", "b.urdf", position=(3, 0, -5)), sim=sim)
+    pw.step(1000)
+    assert abs(pw.entity_state("a").position[2] + 5) < TOL_NEUTRAL_DRIFT_M
+    assert pw.entity_state("b").v_world[2] == pytest.approx(-1.62, rel=1e-9)
