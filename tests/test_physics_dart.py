@@ -28,6 +28,7 @@ TOL_REST_DRIFT_M = 1e-3           # box resting / landed on the seabed mesh
 TOL_PERIOD_REL = 0.01             # pendulum small-angle period
 TOL_POSE = 1e-9                   # compiled FK vs DART / robot.link_transforms
 TOL_LIMIT_RAD = 0.01              # joint limit overshoot under a large effort
+TOL_MIMIC_RAD = 1e-4              # mimic joint vs multiplier * master + offset (DART coupler)
 
 
 # ----------------------------------------------------------------------------- builders
@@ -287,7 +288,7 @@ def test_joint_limits_efforts_mimic():
     assert st.q[0] >= -1.0 - TOL_LIMIT_RAD and st.q[1] <= 0.8 + TOL_LIMIT_RAD
     assert st.q[1] > 0.5                                     # it did move to the limit
     jf = pw.world.getSkeleton("arm").getJoint("jf").getPosition(0)
-    assert jf == pytest.approx(-1.0 * st.q[1] + 0.1, abs=0.02)
+    assert jf == pytest.approx(-1.0 * st.q[1] + 0.1, abs=TOL_MIMIC_RAD)
     with pytest.raises(KeyError, match="expected one of"):
         pw.set_joint_efforts("arm", {"nope": 1.0})
 
