@@ -9,7 +9,7 @@ import pytest
 
 from uwscene.errors import SceneError
 from uwscene.render_osmesa import Renderer, look_at, render_command
-from uwscene.robot import Geometry, LinkSpec, Material, RobotSpec
+from uwscene.robot import Geometry, LinkSpec, Material, Origin, RobotSpec
 from uwscene.scene import (CameraParameters, Fog, OceanState, Scene, SimParams, Vehicle, VirtualCamera,
                            VirtualRangeImage)
 from uwscene.water import clip_z, shade, to_uint8
@@ -28,8 +28,29 @@ GREY = (0.5, 0.5, 0.5, 1.0)
 EYE_Z = -10.0
 
 
-def _plate(size=60.0, rgba=GREY) -> RobotSpec:
-    g = Geometry("box", size=(size, size, 0.01), material=Material("m", rgba))
+PLATE_CELL_M = 0.25   # the renderer interpolates the water terms between vertices, as osgOcean
+_PLATES: dict = {}    # does: a finely tessellated target keeps that within a fraction of a level
+
+
+def _plate(size=30.0, rgba=GREY) -> RobotSpec:
+    """A square plate of side `size` m, its top face at z = 0 of its link (a grid mesh, or a thin
+    box for sizes under 2 m)."""
+    if size < 2.0:
+        g = Geometry("box", origin=Origin((0.0, 0.0, -0.005)), size=(size, size, 0.01), material=Material("m", rgba))
+    else:
+        if size not in _PLATES:
+            import tempfile
+            import trimesh
+            n = int(round(size / PLATE_CELL_M)) + 1
+            x, y = np.meshgrid(np.linspace(-size / 2, size / 2, n), np.linspace(-size / 2, size / 2, n))
+            v = np.column_stack([x.ravel(), y.ravel(), np.zeros(n * n)])
+            i = np.arange(n - 1)
+            a = (i[:, None] * n + i[None, :]).ravel()
+            f = np.vstack([np.column_stack([a, a + 1, a + n]), np.column_stack([a + 1, a + n + 1, a + n])])
+            path = Path(tempfile.mkdtemp(prefix="uwscene-plate-")) / f"plate{size:g}.ply"
+            trimesh.Trimesh(v, f, process=False).export(path)
+            _PLATES[size] = path
+        g = Geometry("mesh", filename=str(_PLATES[size]), material=Material("m", rgba))
     return RobotSpec("plate", (LinkSpec("plate", visuals=(g,)),), (), root="plate", base_link="plate")
 
 
@@ -38,12 +59,12 @@ def _carrier() -> RobotSpec:
 
 
 def _flat_world(distance: float, ocean=OceanState(), std=0.0, res=(160, 120), cams=None,
-                ranges=(), plate_size=60.0, sim=SimParams()):
+                ranges=(), plate_size=30.0, sim=SimParams()):
     """A camera 10 m deep looking straight down (-Z) at a grey plate `distance` m below it."""
     cams = cams or (VirtualCamera("cam", "base", resw=res[0], resh=res[1], std=std),)
     plate_top = EYE_Z - distance
     sc = Scene(path=Path("flat.xml"), ocean=ocean, sim=sim, vehicles=(
-        Vehicle("target", "t.urdf", position=(0.0, 0.0, plate_top - 0.005)),
+        Vehicle("target", "t.urdf", position=(0.0, 0.0, plate_top)),
         Vehicle("rov", "r.urdf", position=(0.0, 0.0, EYE_Z), virtual_cameras=tuple(cams),
                 range_images=tuple(ranges))))
     return sc, {"target": _plate(plate_size), "rov": _carrier()}

@@ -285,6 +285,40 @@ def load_mesh_file(path: Path) -> list[_MeshData]:
 
 
 # ----------------------------------------------------------------------------------- shaders
+# The water terms that depend on distance and depth only are evaluated per vertex and
+# interpolated, as osgOcean's computeScattering does; fog stays per fragment (gl_FogFragCoord).
+# c = lit * v_ext + v_insc:  uwsim v_ext = lightRate exp(-2 att d), v_insc = diffuse (1 - ext e^-kd h);
+# jerlov v_ext = lightRate e^-c h e^-c d, v_insc = B (1 - e^-c d); none v_ext = lightRate, v_insc = 0.
+_WATER_VERTEX = """
+uniform vec3 u_eye;
+uniform int u_water;             // 0 uwsim, 1 jerlov, 2 none (disableShaders)
+uniform float u_light_rate;
+uniform vec3 u_diffuse;
+uniform vec3 u_att;
+uniform float u_surface_z;
+uniform vec3 u_absorb;
+uniform vec3 u_scatter;
+uniform vec3 u_background;
+out vec3 v_ext; out vec3 v_insc;
+void water_terms(vec3 p) {
+    float d = length(p - u_eye);
+    float h = max(u_surface_z - p.z, 0.0);
+    if (u_water == 0) {
+        vec3 ext = exp(-2.0 * u_att * d);
+        v_ext = u_light_rate * ext;
+        v_insc = u_diffuse * (1.0 - ext * exp(-%(kd)s * h));
+    } else if (u_water == 1) {
+        vec3 cc = u_absorb + u_scatter;
+        vec3 t = exp(-cc * d);
+        v_ext = u_light_rate * exp(-cc * h) * t;
+        v_insc = u_background * (1.0 - t);
+    } else {
+        v_ext = vec3(u_light_rate);
+        v_insc = vec3(0.0);
+    }
+}
+""" % {"kd": f"{INSCATTER_DEPTH_K:.6f}"}
+
 _VERT = """#version 330 core
 layout(location=0) in vec3 a_pos;
 layout(location=1) in vec3 a_normal;
@@ -295,12 +329,14 @@ uniform mat3 u_normal_mat;
 uniform mat4 u_view;
 uniform mat4 u_proj;
 out vec3 v_world; out vec3 v_normal; out vec2 v_uv; out vec4 v_color; out float v_clipz; out float v_eyez;
+""" + _WATER_VERTEX + """
 void main() {
     vec4 w = u_model * vec4(a_pos, 1.0);
     vec4 e = u_view * w;
     gl_Position = u_proj * e;
     v_world = w.xyz; v_normal = u_normal_mat * a_normal; v_uv = a_uv; v_color = a_color;
     v_clipz = gl_Position.z; v_eyez = e.z;
+    water_terms(w.xyz);
 }
 """
 
@@ -308,14 +344,13 @@ _PARTICLE_VERT = """#version 330 core
 layout(location=0) in vec3 a_unit;          // seeded uniform in [0,1)^3
 uniform mat4 u_view;
 uniform mat4 u_proj;
-uniform vec3 u_eye;
 uniform vec3 u_drift;                       // current * time (m, world)
 uniform float u_box;
 uniform float u_size;                       // particle diameter (m)
 uniform float u_px_per_m;                   // pixels per metre at unit depth
-uniform float u_surface_z;
 out vec3 v_world; out vec3 v_normal; out vec2 v_uv; out vec4 v_color; out float v_clipz; out float v_eyez;
 out float v_alpha;
+""" + _WATER_VERTEX + """
 void main() {
     // world-fixed periodic lattice of particles, wrapped into the cube around the eye: parallax
     // is exact and the cube never empties when the camera moves
@@ -328,12 +363,15 @@ void main() {
     v_alpha = (w.z > u_surface_z) ? 0.0 : min(px * px, 1.0);   // sub-pixel: coverage as alpha
     v_world = w; v_normal = vec3(0.0, 0.0, 1.0); v_uv = vec2(0.0); v_color = vec4(1.0);
     v_clipz = gl_Position.z; v_eyez = e.z;
+    water_terms(w);
 }
 """
 
 _BG_VERT = """#version 330 core
 out vec3 v_world; out vec3 v_normal; out vec2 v_uv; out vec4 v_color; out float v_clipz; out float v_eyez;
+out vec3 v_ext; out vec3 v_insc;
 void main() {
+    v_ext = vec3(0.0); v_insc = vec3(0.0);
     vec2 p = vec2(float((gl_VertexID & 1) * 4 - 1), float((gl_VertexID & 2) * 2 - 1));
     gl_Position = vec4(p, 1.0, 1.0);        // on the far plane: drawn only where nothing was hit
     v_world = vec3(0.0); v_normal = vec3(0.0); v_uv = vec2(0.0); v_color = vec4(1.0);
@@ -344,6 +382,7 @@ void main() {
 _FRAG = """#version 330 core
 #define MODE %(mode)d            // 0 surface, 1 particle, 2 background, 3 depth
 in vec3 v_world; in vec3 v_normal; in vec2 v_uv; in vec4 v_color; in float v_clipz; in float v_eyez;
+in vec3 v_ext; in vec3 v_insc;
 #if MODE == 1
 in float v_alpha;
 #endif
@@ -358,14 +397,8 @@ uniform int u_has_tex;
 uniform sampler2D u_tex;
 uniform vec3 u_eye;
 uniform int u_water;             // 0 uwsim, 1 jerlov, 2 none (disableShaders)
-uniform float u_light_rate;
 uniform float u_fog_density;
 uniform vec3 u_fog_color;
-uniform vec3 u_diffuse;
-uniform vec3 u_att;
-uniform float u_surface_z;
-uniform vec3 u_absorb;
-uniform vec3 u_scatter;
 uniform vec3 u_background;
 uniform float u_noise_std;
 uniform uint u_seed;
@@ -400,19 +433,11 @@ vec3 lighting(vec3 albedo, vec3 n, vec3 p) {
     return c;
 }
 
-vec3 water(vec3 lit, vec3 p, float clipz) {
-    if (u_water == 2) return u_light_rate * lit;
-    float d = length(p - u_eye);
-    float h = max(u_surface_z - p.z, 0.0);
-    if (u_water == 0) {
-        vec3 ext = exp(-2.0 * u_att * d);
-        vec3 c = u_light_rate * lit * ext + u_diffuse * (1.0 - ext * exp(-%(kd)s * h));
-        float f = exp(-(u_fog_density * clipz) * (u_fog_density * clipz));
-        return mix(u_fog_color, c, f);
-    }
-    vec3 cc = u_absorb + u_scatter;
-    vec3 t = exp(-cc * d);
-    return lit * u_light_rate * exp(-cc * h) * t + u_background * (1.0 - t);
+vec3 water(vec3 lit, float clipz) {
+    vec3 c = lit * v_ext + v_insc;
+    if (u_water != 0) return c;
+    float f = exp(-(u_fog_density * clipz) * (u_fog_density * clipz));
+    return mix(u_fog_color, c, f);
 }
 
 vec4 finish(vec3 c, float alpha) {
@@ -433,12 +458,12 @@ void main() {
     vec2 q = gl_PointCoord * 2.0 - 1.0;
     if (dot(q, q) > 1.0 && v_alpha >= 1.0) discard;
     if (v_alpha <= 0.0) discard;
-    frag = finish(water(vec3(u_particle_grey), v_world, v_clipz), v_alpha);
+    frag = finish(water(vec3(u_particle_grey), v_clipz), v_alpha);
 #else
     vec4 a = (u_use_vcolor == 1) ? v_color : u_rgba;
     if (u_has_tex == 1) a *= texture(u_tex, v_uv);
     vec3 n = normalize(v_normal);
-    frag = finish(water(lighting(a.rgb, n, v_world), v_world, v_clipz), 1.0);
+    frag = finish(water(lighting(a.rgb, n, v_world), v_clipz), 1.0);
 #endif
 }
 """

@@ -5,7 +5,7 @@ Two models, chosen per renderer (`water_model=`):
 * ``"uwsim"`` reproduces UWSim / osgOcean's default scene shader (notes/uwsim-scene-format.md
   section 2), evaluated per pixel::
 
-      lit  = lightRate * (amb*a + diff*max(N.L,0)*a + [N.L > 0] spec*max(R.E,0)^2)
+      lit  = lightRate * (amb*a + diff*max(N.L,0)*a + [N.L > 0] spec*max(R.E,0)^2)   (per pixel)
       ext  = exp(-2 * attenuation * d)                  d = |eye - p|      (per channel)
       c    = lit * ext + color * (1 - ext * exp(-0.001 * h))    h = max(surface_z - p.z, 0)
       out  = mix(fog_color, c, exp(-(fog_density * z_clip)^2))
@@ -27,6 +27,11 @@ Two models, chosen per renderer (`water_model=`):
 
 * ``"none"``: what UWSim draws with simParams disableShaders=1 (no scattering, no fog, no silt):
   ``out = lit``; the background stays the fog colour. Chosen by `from_scene`, not by users.
+
+The renderer evaluates the distance/depth terms (ext and in-scattering; for jerlov the two
+transmittances) per vertex and interpolates them, as osgOcean's computeScattering does, and the
+lighting and fog per pixel; on a finely tessellated surface it matches these functions to within
+rounding (tests/test_render.py::test_shader_matches_water_py).
 
 Colours are linear floats in [0, 1] (the shader writes them to an 8-bit buffer unchanged:
 `to_uint8`). Points and directions are in the OSG world frame (z up, surface at surface_z).
