@@ -3,7 +3,7 @@
 Two models, chosen per renderer (`water_model=`):
 
 * ``"uwsim"`` reproduces UWSim / osgOcean's default scene shader (notes/uwsim-scene-format.md
-  section 2), evaluated per pixel::
+  section 2)::
 
       lit  = lightRate * (amb*a + diff*max(N.L,0)*a + [N.L > 0] spec*max(R.E,0)^2)   (per pixel)
       ext  = exp(-2 * attenuation * d)                  d = |eye - p|      (per channel)
