@@ -278,3 +278,19 @@ def test_progress_bar_only_on_a_terminal():
     first = tty.text.split("\r")[1]
     assert "2.50/10.00 s" in first and "x real time" in first and "ETA" in first
     assert tty.text.endswith("\n") and "10.00/10.00 s" in tty.text
+
+
+def test_objects_with_physics_are_logged_like_entities(tmp_path):
+    scene = ROOT / "scenes" / "sync_bench_10.xml"
+    if not scene.is_file():
+        pytest.skip("scenes/sync_bench_10.xml missing")
+    with Simulation.from_file(scene, tmp_path / "o", duration=0.1, plots=False) as sim:
+        objects = [e for e in sim.entities if e not in sim.robots]
+        sim.run()
+    assert objects, "the scene has objects with <physics>"
+    log = read_log(tmp_path / "o" / "log.csv")
+    with open(tmp_path / "o" / "log.mcap", "rb") as f:
+        topics = {ch.topic for _, ch, _ in make_reader(f).iter_messages()}
+    for name in objects:
+        assert f"{name}.z" in log and f"{name}.qw" in log and f"/{name}/state" in topics
+        assert not any(c.startswith(f"{name}.joint.") for c in log)

@@ -640,10 +640,16 @@ class Simulation:
                    resolver=res, diag=diag, **kw)
 
     def _layout(self, entity: str):
+        """Columns/topics of one dynamic entity: a vehicle (its RobotSpec) or an object with
+        UWSim <physics> (one link named after it, no joints)."""
         from uwscene.record import EntityLayout
-        robot = self.robots[entity]
+        robot = self.robots.get(entity)
         ctl = self.controllers.get(entity)
         st = self.world.entity_state(entity)
+        if robot is None:
+            links = tuple(self.world.link_poses().get(entity, {})) or (entity,)
+            return EntityLayout(name=entity, root_link=links[0], joints=tuple(st.joint_names),
+                                contact_links=tuple(self.world.contact_counts().get(entity, {})))
         return EntityLayout(
             name=entity, root_link=robot.root, controlled=ctl is not None,
             thrusters=tuple(ctl.thruster_names) if ctl is not None else (),
