@@ -805,7 +805,7 @@ class PhysicsWorld:
     def step(self, n: int = 1, callback=None) -> None:
         """Advance n physics steps. `callback(self)` (optional) runs before each step (benchmarks,
         controllers). Raises SimulationError (entity, link, time) on divergence."""
-        world = self.world
+        world_step = self.world.step
         for _ in range(n):
             if callback is not None:
                 callback(self)
@@ -813,10 +813,13 @@ class PhysicsWorld:
                 self._compute()
             for skel, gen in self._gen_views:
                 skel.setForces(gen)
-            world.step(False)
+            world_step(False)          # keeps the forces just set; every step sets all of them
             self.steps += 1
-            self._read()
-            self._compute()
+            for skel, q, dq in self._qv:
+                q[:] = skel.getPositions()
+                dq[:] = skel.getVelocities()
+            if _world_step(self._fbuf, self._ibuf) >= 0:
+                self._compute()        # raises SimulationError with the details
 
     @property
     def time(self) -> float:
