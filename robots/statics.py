@@ -4,7 +4,8 @@
 
 Everything is computed from the xacros through uwscene.robot (RobotSpec, link_transforms) and
 uwscene.allocation, so the numbers follow the files. Frames: the g500 base link (x forward, y left,
-z up, origin at the centre of the frame); the scene is z up with the seabed at SEABED_Z.
+z up, origin at the centre of the frame); the scene is z up. The recovery poses come from
+scenes/blackbox_recovery.scenario.xml and the box from scenes/blackbox_recovery.xml.
 Pure numpy: no DART.
 """
 from __future__ import annotations
@@ -26,22 +27,50 @@ G = 9.81
 G500_ARM = HERE / "g500" / "g500_arm.xacro"
 BLACKBOX = HERE / "blackbox" / "blackbox.xacro"
 
-# The recovery of scenes/blackbox_recovery.xml, as checked in simulation (STATICS.md, section 6).
-SEABED_Z = -13.45                 # the level patch under the box (scenes/seabed/make_seabed.py)
-BOX_XYZ = (5.0, 7.0, -13.33)      # black-box centre in the scene
-IDLE = {"Slew": 0.0, "Shoulder": 1.12, "Elbow": -0.6}        # arm hanging, hook low (iteration 0)
-RECOVERY = {"Slew": 0.5, "Shoulder": 0.45, "Elbow": -0.9}    # hook over the lid (iteration 520)
-APPROACH_DEPTH_MARGIN = 0.22      # idle hook would sink this far into the seabed at the approach z
-RECOVERY_BAR_IN_CUP = 0.5         # the bar sits at this fraction of the cup width from the shank
+SCENES = HERE.parent / "scenes"
+SCENARIO = SCENES / "blackbox_recovery.scenario.xml"   # the poses checked here are the ones it plays
 
 HOOK_CUP = ((0.015, -0.19), (0.13, -0.19))   # shank and tip inner faces at the cup floor, hook frame
 HOOK_TIP_TOP = (0.145, -0.12)
 
 
-def _catch_pose(spec: RobotSpec) -> dict[str, float]:
+def _catch_pose(spec: RobotSpec, slew: float) -> dict[str, float]:
     """Where a hanging load drags the arm: Shoulder and Elbow at their upper limits."""
-    return {"Slew": RECOVERY["Slew"], "Shoulder": spec.joint("Shoulder").upper,
-            "Elbow": spec.joint("Elbow").upper}
+    return {"Slew": slew, "Shoulder": spec.joint("Shoulder").upper, "Elbow": spec.joint("Elbow").upper}
+
+
+def recovery_plan(path: Path = SCENARIO) -> dict:
+    """The recovery scenario's key poses: `idle` (joint setpoints at t = 0), `approach` (the first
+    body position setpoint, scene frame), `recovery` (the joint setpoints in force when the
+    last body position setpoint, the lift, is given), `lift_iteration`, and the scene file."""
+    from uwscene.scenario import BodyCommand, JointsCommand, parse_scenario
+
+    sc = parse_scenario(path)
+    joints: dict[str, float] = {}
+    idle = approach = None
+    recovery, lift_it = {}, None
+    for at in sc.timeline:
+        for cmd in at.commands:
+            if isinstance(cmd, JointsCommand) and cmd.mode == "position":
+                joints.update(cmd.values)
+            elif isinstance(cmd, BodyCommand) and cmd.mode == "position":
+                if approach is None:
+                    approach = dict(cmd.values)
+                else:
+                    recovery, lift_it = dict(joints), at.iteration
+        if at.time == 0.0:
+            idle = dict(joints)
+    return {"idle": idle, "approach": approach, "recovery": recovery, "lift_iteration": lift_it,
+            "scene": sc.scene}
+
+
+def _seabed_floor_z() -> float:
+    """The level floor of the recovery site, from the seabed generator."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("make_seabed", SCENES / "seabed" / "make_seabed.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return float(mod.FLOOR_Z)
 
 
 def _point(T: np.ndarray, xyz) -> np.ndarray:
@@ -128,7 +157,7 @@ def compute() -> dict:
     base = veh.link("base_link")
     zg, inertia = component_inertia()
     r.update(component_cog_z=zg, component_inertia=inertia)
-    hb = mass_and_buoyancy(veh, IDLE)
+    hb = mass_and_buoyancy(veh)         # the arm is neutral: its pose does not matter
     r.update(vehicle_mass=hb["mass"], vehicle_net_up=hb["net_up"],
              base_mass=base.inertial.mass, base_compensation=base.hydro.compensation)
     bg = base.hydro.cob[2] - base.inertial.origin.xyz[2]
@@ -150,7 +179,14 @@ def compute() -> dict:
     r.update(box_mass=bb["mass"], box_wet_weight=wet,
              lift_margin=r["vertical_capacity"] + hb["net_up"] - wet)
 
-    catch = _catch_pose(veh)
+    from uwscene.scene import parse_scene
+
+    plan = recovery_plan()
+    idle, rec, ap = plan["idle"], plan["recovery"], plan["approach"]
+    scene = parse_scene(plan["scene"])
+    box_xyz = np.array(scene.vehicle("blackbox").position)
+    seabed_z = _seabed_floor_z()
+    catch = _catch_pose(veh, rec["Slew"])
     hp_catch = hook_points(veh, catch)
     hang = (hp_catch["shank"] + hp_catch["tip"]) / 2        # the bar settles on the cup floor
     # carrying: thrusters hold heave and pitch about the base origin with the keel at zero pitch
@@ -170,32 +206,40 @@ def compute() -> dict:
     residual = need[1] - z_pitch[1] @ f_cap
     r["pitch_fore_saturated_deg"] = math.degrees(abs(residual) / k)
 
-    hp_rec = hook_points(veh, RECOVERY)
-    bar = hp_rec["shank"] + RECOVERY_BAR_IN_CUP * (hp_rec["tip"] - hp_rec["shank"])
-    tau_rec = holding_torques(veh, RECOVERY, wet, bar)
+    hp_rec = hook_points(veh, rec)
+    approach = np.array([ap["x"], ap["y"], ap["z"]])
+    box_rel = box_xyz - approach          # the box in the base frame at the approach (level, yaw 0)
+    bar_rel = hp_rec["shank"].copy()
+    bar_rel[1] = box_rel[1]               # the load hangs where the bar crosses the cup
+    tau_rec = holding_torques(veh, rec, wet, bar_rel)
     tau_catch = holding_torques(veh, catch, wet, hang)
     r.update(torque_recovery=tau_rec, torque_catch=tau_catch,
              effort_limits={j.name: j.effort for j in veh.movable_joints},
              velocity_limits={j.name: j.velocity for j in veh.movable_joints})
 
-    hp_idle = hook_points(veh, IDLE)
+    hp_idle = hook_points(veh, idle)
     idle_low = hp_idle["corners"][:, 2].min()
-    approach_z = SEABED_Z - idle_low - APPROACH_DEPTH_MARGIN
     case = box.link(box.root).collisions[0]
-    lid_z = BOX_XYZ[2] + case.size[2] / 2
+    lid_rel = box_rel[2] + case.size[2] / 2
     bar_geom = next(g for g in box.link("handle").collisions if g.kind == "cylinder")
-    bar_z = lid_z + bar_geom.origin.xyz[2]
+    posts = [g for g in box.link("handle").collisions if g.kind == "box"]
+    bar_z = lid_rel + bar_geom.origin.xyz[2]
     hull_bottom = min(g.origin.xyz[2] - g.radius for g in base.collisions if g.kind == "cylinder")
-    r.update(idle_hook_low=idle_low, approach_z=approach_z,
-             approach_xy=(BOX_XYZ[0] - hp_rec["corners"][:, 0].mean(), BOX_XYZ[1] - bar[1]),
-             recovery_hook_above_lid=approach_z + hp_rec["corners"][:, 2].min() - lid_z,
-             recovery_tip_below_bar=(bar_z - bar_geom.radius) - (approach_z + hp_rec["tip_top"][2]),
-             hull_above_handle=approach_z + hull_bottom - (bar_z + bar_geom.radius),
-             # at the approach the box's right face is at y = bar[1] - half width (base frame)
-             idle_hook_clear_of_box=bar[1] - case.size[1] / 2 - hp_idle["corners"][:, 1].max(),
+    rec_pts = hp_rec["corners"]
+    r.update(idle=idle, recovery=rec, approach=approach, lift_iteration=plan["lift_iteration"],
+             idle_hook_low=idle_low,
+             idle_hook_into_seabed=(seabed_z - approach[2]) - idle_low,
+             idle_hook_clear_of_box=(box_rel[1] - case.size[1] / 2) - hp_idle["corners"][:, 1].max(),
+             recovery_hook_above_lid=rec_pts[:, 2].min() - lid_rel,
+             recovery_tip_below_bar=(bar_z - bar_geom.radius) - hp_rec["tip_top"][2],
+             recovery_bar_across_cup=(box_rel[1] - hp_rec["shank"][1]) / (hp_rec["tip"][1] - hp_rec["shank"][1]),
+             # the hook's x extent (3 boxes, lean included) against the posts' inner faces
+             recovery_hook_x_span=(rec_pts[:, 0].min() - box_rel[0], rec_pts[:, 0].max() - box_rel[0]),
+             post_inner_x=min(abs(p.origin.xyz[0]) - p.size[0] / 2 for p in posts),
+             hull_above_handle=hull_bottom - (bar_z + bar_geom.radius),
              catch_hook_level=abs(hp_catch["shank"][2] - hp_catch["tip"][2]))
     # the carried box as a pendulum hung at the bar: period from its wet weight and inertia
-    arm_len = bar_z - BOX_XYZ[2] + 0.02     # bar to the box's centre of mass (0.02 m below centre)
+    arm_len = bar_z - box_rel[2] - box.link(box.root).inertial.origin.xyz[2]   # bar to the box's CoM
     i_pivot = box.link(box.root).inertial.iyy + bb["mass"] * arm_len ** 2
     r["box_pendulum_period"] = 2 * math.pi * math.sqrt(i_pivot / (wet * arm_len))
     return r

@@ -208,12 +208,15 @@ def test_statics_of_the_recovery(statics):
         assert s["torque_recovery"][j] > s["effort_limits"][j]
         assert s["torque_catch"][j] > s["effort_limits"][j]
     assert s["torque_catch"]["Slew"] == pytest.approx(0.0, abs=1e-9)
-    # geometry of the approach: hook over the lid and under the bar, hull above the handle,
-    # idle hook beside the box rather than over it
+    # geometry of the scenario's poses: the idle hook sinks into the seabed at the approach
+    # (the arm cannot follow), lands beside the box, comes up over the lid and under the bar with
+    # the bar across its cup; the hull stays above the handle
+    assert 0.05 < s["idle_hook_into_seabed"] < 0.4
+    assert s["idle_hook_clear_of_box"] > 0.0
     assert 0.0 < s["recovery_hook_above_lid"] < 0.2
     assert s["recovery_tip_below_bar"] > 0.05
+    assert 0.2 < s["recovery_bar_across_cup"] < 0.8
     assert s["hull_above_handle"] > 0.0
-    assert s["idle_hook_clear_of_box"] > 0.05
     assert s["catch_hook_level"] == pytest.approx(0.0, abs=1e-9)
 
 
