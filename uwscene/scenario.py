@@ -10,7 +10,6 @@ floating-point drift never shifts an event by one step. Iteration k means t = k 
 """
 from __future__ import annotations
 
-import json
 import math
 import os
 import shutil
@@ -18,9 +17,8 @@ import signal
 import sys
 import tempfile
 import time as _time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -36,6 +34,7 @@ CONTROLLERS = ("parallel", "cascaded")
 ALLOCATIONS = ("scale", "saturate")
 GAIN_LOOPS = ("position", "velocity")
 _EVENT_EPS = 1e-9          # relative slack when turning an event time into a physics step index
+                           # (70 / 30 * 1000 must give step 2334, not 2335 from rounding up)
 DEFAULT_SCENE_DURATION = 10.0
 
 
@@ -462,7 +461,8 @@ def _root_tag(path: Path) -> tuple[str, int]:
 
 def load_run_inputs(path: str | Path, resolver=None, diag: Diagnostics | None = None,
                     duration: float | None = None):
-    """FILE (scenario or scene) -> (Scenario, Scene, {vehicle: RobotSpec}). Raises SceneError."""
+    """FILE (scenario or scene) -> (Scenario, Scene, {vehicle: RobotSpec}, Resolver of the scene's
+    folder). `duration` (s) overrides the scenario's. Raises SceneError."""
     from uwscene.resolve import Resolver
     from uwscene.scene import check_scene
 
@@ -478,7 +478,7 @@ def load_run_inputs(path: str | Path, resolver=None, diag: Diagnostics | None = 
     if duration is not None:
         if not duration > 0:
             raise SceneError(None, 0, f"--duration {duration:g} must be a positive number of seconds")
-        scenario = _replace(scenario, duration=float(duration))
+        scenario = replace(scenario, duration=float(duration))
     if not scenario.scene.is_file():
         raise SceneError(path, 1, f"scene '{scenario.scene}' does not exist")
     res = resolver.with_scene_dir(scenario.scene.parent) if resolver is not None else Resolver(scenario.scene.parent)
@@ -491,14 +491,9 @@ def load_run_inputs(path: str | Path, resolver=None, diag: Diagnostics | None = 
     return scenario, scene, robots, res
 
 
-def _replace(obj, **kw):
-    from dataclasses import replace
-    return replace(obj, **kw)
-
-
 def _step_of(t: float, rate: float) -> int:
     """Index of the first physics step with step / rate >= t (robust to float rounding)."""
-    return max(0, math.ceil(t * rate - 1e-6))
+    return max(0, math.ceil(t * rate - _EVENT_EPS * max(1.0, t * rate)))
 
 
 def _build_controllers(scenario: Scenario, robots: dict, diag: Diagnostics) -> dict:
@@ -572,9 +567,9 @@ class Simulation:
 
         self.diag = diag if diag is not None else Diagnostics()
         if seed is not None:
-            scenario = _replace(scenario, seed=int(seed))
+            scenario = replace(scenario, seed=int(seed))
         if current is not None:
-            scenario = _replace(scenario, current=CurrentSpec(tuple(float(c) for c in current)))
+            scenario = replace(scenario, current=CurrentSpec(tuple(float(c) for c in current)))
         if not validated:
             check_scenario(scenario, robots, self.diag)
         self.scenario, self.scene, self.robots = scenario, scene, robots
