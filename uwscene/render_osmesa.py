@@ -5,7 +5,8 @@ entities are placed from the scene frame with `scene_to_world(scene.sim)`. A cam
 of its frame with +Y up; the ROS optical frame is that frame rotated by Rx(pi). Images come back
 with a top-left origin (the projection is flipped vertically, so no copy is needed).
 
-The water stage is the GLSL twin of `uwscene.water` (same names, same order of operations).
+The water stage is the GLSL twin of `uwscene.water` (same formulas and order of operations; the
+distance/depth terms per vertex as osgOcean evaluates them, lighting and fog per pixel).
 GL resources belong to the Renderer (meshes cached by content hash), never to data objects.
 """
 from __future__ import annotations
@@ -22,15 +23,24 @@ import numpy as np
 
 from . import render_backend_osmesa as _backend  # sets PYOPENGL_PLATFORM before OpenGL loads
 from .errors import Diagnostics, SceneError
-from .scene import scene_to_world, urdf_rotation, vehicle_rotation
+from .scene import check_joint_values, scene_to_world, urdf_rotation, vehicle_rotation
 from .water import (AMBIENT, DIFFUSE, INSCATTER_DEPTH_K, SPECULAR, SPECULAR_EXPONENT,
                     SUN_DIRECTION, WATER_MODELS, WaterModel)
 
 GL = _backend.GL
+# unchecked entry points for the per-draw hot loop (PyOpenGL's wrappers cost ~10 us a call)
+from OpenGL.raw.GL.VERSION.GL_1_0 import glReadPixels as _raw_read_pixels  # noqa: E402
+from OpenGL.raw.GL.VERSION.GL_1_1 import glDrawElements as _raw_draw_elements  # noqa: E402
+from OpenGL.raw.GL.VERSION.GL_2_0 import glUniform1i as _raw_uniform_1i  # noqa: E402
+from OpenGL.raw.GL.VERSION.GL_2_0 import glUniform4f as _raw_uniform_4f  # noqa: E402
+from OpenGL.raw.GL.VERSION.GL_2_0 import glUniformMatrix3fv as _raw_uniform_m3  # noqa: E402
+from OpenGL.raw.GL.VERSION.GL_2_0 import glUniformMatrix4fv as _raw_uniform_m4  # noqa: E402
+from OpenGL.raw.GL.VERSION.GL_3_0 import glBindVertexArray as _raw_bind_vao  # noqa: E402
 
 #: UWSim virtual camera near/far without `parameters` (notes section 3).
 VCAM_NEAR, VCAM_FAR = 0.18, 2000.0
-#: UWSim main camera near/far when the scene gives none (osgViewer's defaults before auto near/far).
+#: Main camera near/far when the scene gives none: UWSim sets (1, 10) and lets OSG fit the far
+#: plane to the scene's bounds every frame; we keep its near plane and a far plane beyond any scene.
 MAIN_NEAR, MAIN_FAR = 1.0, 10000.0
 #: osgOcean SiltEffect (notes section 2) at UWSim's intensity.
 SILT_INTENSITY = 0.07
@@ -58,7 +68,6 @@ def _transform(r: np.ndarray | None = None, t=(0.0, 0.0, 0.0), scale=(1.0, 1.0, 
 def initial_link_poses(scene, robots: dict) -> dict[str, dict[str, np.ndarray]]:
     """entity -> link -> (4,4) world pose at spawn (vehicle order Rx*Ry*Rz, scaleFactor, jointValues)."""
     from .robot import link_transforms
-    from .scene import check_joint_values
     w = scene_to_world(scene.sim)
     out = {}
     for v in scene.vehicles:
@@ -625,15 +634,6 @@ class _Target:
         GL.glDeleteRenderbuffers(4, self.rbs)
 
 
-from OpenGL.raw.GL.VERSION.GL_1_0 import glReadPixels as _raw_read_pixels  # noqa: E402
-from OpenGL.raw.GL.VERSION.GL_1_1 import glDrawElements as _raw_draw_elements  # noqa: E402
-from OpenGL.raw.GL.VERSION.GL_2_0 import glUniform1i as _raw_uniform_1i  # noqa: E402
-from OpenGL.raw.GL.VERSION.GL_2_0 import glUniform4f as _raw_uniform_4f  # noqa: E402
-from OpenGL.raw.GL.VERSION.GL_2_0 import glUniformMatrix3fv as _raw_uniform_m3  # noqa: E402
-from OpenGL.raw.GL.VERSION.GL_2_0 import glUniformMatrix4fv as _raw_uniform_m4  # noqa: E402
-from OpenGL.raw.GL.VERSION.GL_3_0 import glBindVertexArray as _raw_bind_vao  # noqa: E402
-
-
 def _read_into(arr: np.ndarray, w: int, h: int, fmt, typ) -> np.ndarray:
     _raw_read_pixels(0, 0, w, h, fmt, typ, arr.ctypes.data_as(ctypes.c_void_p))
     return arr
@@ -659,15 +659,20 @@ class Renderer:
         # silt is one of the shader effects that disableShaders=1 turns off in UWSim
         self.particles = bool(particles) and self.water.kind != "none"
         self.seed = int(seed)
-        self._closed = False
+        self._closed = True
         self._cameras = self._build_cameras(width, height)
-        self._backend = _backend.OSMesaBackend()
         self._meshes: dict[str, _GpuMesh] = {}
         self._file_cache: dict[str, list[_MeshData]] = {}
         self._targets: dict[tuple[int, int], _Target] = {}
-        self._init_gl()
-        self._draws = self._build_draws()
         self._initial_poses: dict | None = None
+        self._backend = _backend.OSMesaBackend()
+        self._closed = False
+        try:
+            self._init_gl()
+            self._draws = self._build_draws()
+        except BaseException:
+            self.close()   # no context left behind by a failed set-up
+            raise
 
     # ---- set-up
     def _build_cameras(self, width, height) -> dict[str, _Camera]:
@@ -1077,11 +1082,12 @@ class Renderer:
                 GL.glDeleteBuffers(2, list(gm.buffers))
                 if gm.texture:
                     GL.glDeleteTextures(1, [gm.texture])
-            GL.glDeleteBuffers(1, [self._particle_vbo])
-            GL.glDeleteVertexArrays(2, [self._particle_vao, self._empty_vao])
-            for prog in (self._prog, self._prog_particle, self._prog_bg, self._prog_depth,
-                         self._prog_depth_particle):
-                GL.glDeleteProgram(prog.id)
+            if hasattr(self, "_particle_vbo"):
+                GL.glDeleteBuffers(1, [self._particle_vbo])
+                GL.glDeleteVertexArrays(2, [self._particle_vao, self._empty_vao])
+            for name in ("_prog", "_prog_particle", "_prog_bg", "_prog_depth", "_prog_depth_particle"):
+                if hasattr(self, name):   # a set-up that failed half-way has only some of them
+                    GL.glDeleteProgram(getattr(self, name).id)
         finally:
             self._targets.clear()
             self._meshes.clear()
