@@ -178,10 +178,8 @@ def _csv_row(sample: Sample, layouts: Sequence[EntityLayout]) -> str:
 # --------------------------------------------------------------------------------------------
 def quat_from_rpy(rpy) -> np.ndarray:
     """URDF-order rpy (R = Rz(y) Ry(p) Rx(r)) -> quaternion (x, y, z, w); NaN in, NaN out."""
-    r, p, y = (0.5 * float(a) for a in rpy)
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    return np.array([sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
-                     cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy])
+    from uwscene.scene import urdf_rotation
+    return quats_from_matrices(urdf_rotation(np.asarray(rpy, dtype=float))[None])[0]
 
 
 def _stamp(t: float) -> tuple[int, int]:
