@@ -213,7 +213,15 @@ def compute() -> dict:
     bar_rel[1] = box_rel[1]               # the load hangs where the bar crosses the cup
     tau_rec = holding_torques(veh, rec, wet, bar_rel)
     tau_catch = holding_torques(veh, catch, wet, hang)
-    r.update(torque_recovery=tau_rec, torque_catch=tau_catch,
+    # on the way down (the joint-space segment recovery -> limits) the load never gets weaker
+    # than the motors: the arm cannot stop before the limits
+    lo = {j: math.inf for j in ("Shoulder", "Elbow")}
+    for t in np.linspace(0.0, 1.0, 21):
+        q = {j: rec[j] + t * (catch[j] - rec[j]) for j in catch}
+        hp = hook_points(veh, q)
+        tau = holding_torques(veh, q, wet, (hp["shank"] + hp["tip"]) / 2)
+        lo = {j: min(lo[j], tau[j]) for j in lo}
+    r.update(torque_recovery=tau_rec, torque_catch=tau_catch, torque_min_on_the_way=lo,
              effort_limits={j.name: j.effort for j in veh.movable_joints},
              velocity_limits={j.name: j.velocity for j in veh.movable_joints})
 

@@ -207,6 +207,7 @@ def test_statics_of_the_recovery(statics):
     for j in ("Shoulder", "Elbow"):
         assert s["torque_recovery"][j] > s["effort_limits"][j]
         assert s["torque_catch"][j] > s["effort_limits"][j]
+        assert s["torque_min_on_the_way"][j] > s["effort_limits"][j]
     assert s["torque_catch"]["Slew"] == pytest.approx(0.0, abs=1e-9)
     # geometry of the scenario's poses: the idle hook sinks into the seabed at the approach
     # (the arm cannot follow), lands beside the box, comes up over the lid and under the bar with
