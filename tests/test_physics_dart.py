@@ -521,3 +521,28 @@ def test_scene_gravity_scales_weight_and_buoyancy():
     pw.step(1000)
     assert abs(pw.entity_state("a").position[2] + 5) < TOL_NEUTRAL_DRIFT_M
     assert pw.entity_state("b").v_world[2] == pytest.approx(-1.62, rel=1e-9)
+
+
+def test_links_on_fixed_joints_keep_their_hydro():
+    # the project's black box: body (9.6 kg) + handle (0.4 kg) on a fixed joint, both comp 0.725
+    diag = Diagnostics()
+    spec = load_robot(REPO / "robots" / "blackbox" / "blackbox.xacro", None, diag)
+    masses = {lk.name: lk.inertial.mass for lk in spec.links}
+    comps = {lk.name: lk.hydro.compensation for lk in spec.links}
+    assert len(masses) == 2 and all(c > 0 for c in comps.values())
+    pw = world_of({"bb": spec}, Vehicle("bb", "bb.urdf", position=(0, 0, -20)), diag=diag)
+    pw.step(1)
+    m = sum(masses.values())
+    a = G * (sum(masses[k] * comps[k] for k in masses) - m) / m     # from rest: no drag yet
+    assert pw.entity_state("bb").v_world[2] == pytest.approx(a * pw.dt, rel=1e-6)
+
+
+def test_object_limits_warn(tmp_path):
+    import trimesh
+
+    from uwscene.scene import ObjectPhysics
+    trimesh.creation.box(extents=(0.2, 0.2, 0.2)).export(str(tmp_path / "cube.stl"))
+    ph = ObjectPhysics(mass=1.0, min_linear_limit=(0, 0, 0), max_linear_limit=(0, 0, 0))
+    diag = Diagnostics()
+    world_of({}, objects=[SceneObject("c", "cube.stl", path=tmp_path / "cube.stl", physics=ph)], diag=diag)
+    assert any("limits are not simulated" in w for w in diag.warnings)

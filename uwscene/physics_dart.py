@@ -719,6 +719,10 @@ class PhysicsWorld:
             skel.setMobile(False)
             self.world.addSkeleton(skel)
             return dof0
+        if any(lo <= hi for lo, hi in zip(ph.min_linear_limit + ph.min_angular_limit,
+                                          ph.max_linear_limit + ph.max_angular_limit)):
+            self.diag.warn(self.scene.path, ph.line or obj.line, f"object '{obj.name}': "
+                           "physics linear/angular limits are not simulated (the body moves freely)")
         inertia = np.asarray(ph.inertia, float)
         if not inertia.any():
             I = shp.computeInertia(float(ph.mass))
