@@ -546,3 +546,17 @@ def test_object_limits_warn(tmp_path):
     diag = Diagnostics()
     world_of({}, objects=[SceneObject("c", "cube.stl", path=tmp_path / "cube.stl", physics=ph)], diag=diag)
     assert any("limits are not simulated" in w for w in diag.warnings)
+
+
+def test_object_linear_damping_matches_bullet_decay(tmp_path):
+    import trimesh
+
+    from uwscene.scene import ObjectPhysics
+    trimesh.creation.box(extents=(0.2, 0.2, 0.2)).export(str(tmp_path / "cube.stl"))
+    d = 0.5                       # Bullet: v *= (1 - d)^dt, i.e. dv/dt = ln(1 - d) v - g
+    obj = SceneObject("c", "cube.stl", path=tmp_path / "cube.stl", position=(0, 0, 50),
+                      physics=ObjectPhysics(mass=3.0, linear_damping=d))
+    pw = world_of({}, objects=[obj], surface=100.0)
+    pw.step(1000)
+    c = -math.log(1 - d)
+    assert pw.entity_state("c").v_world[2] == pytest.approx(-G / c * (1 - math.exp(-c * 1.0)), rel=1e-3)
