@@ -30,7 +30,7 @@
   <xacro:property name="hook_cup_len" value="0.16"/>      <!-- shank to tip, along +x -->
   <xacro:property name="hook_tip_h" value="0.10"/>        <!-- tip height from the hook bottom -->
   <xacro:property name="hook_bar_t" value="0.03"/>        <!-- thickness of every hook piece -->
-  <xacro:property name="hook_w" value="0.04"/>            <!-- width along y -->
+  <xacro:property name="hook_w" value="0.04"/>            <!-- width, along the hook frame y -->
 
   <material name="arm_steel"><color rgba="0.55 0.57 0.60 1"/></material>
   <material name="arm_dark"><color rgba="0.15 0.16 0.18 1"/></material>

@@ -3,7 +3,8 @@
   The flight-recorder "black box" of the recovery experiment, as a floating robot (it carries hydro
   tags, so scenes declare it as a vehicle). Frame: origin at the centre of the box, z up, x along
   its long side; the grab handle is a bar along x on two posts above the lid (one at each end),
-  with a clear gap under it that the arm's hook swings into from the side. Scenes name it blackbox_uwsim.urdf.
+  with a clear gap under it that the arm's hook swings into from the side. Scenes name it
+  blackbox_uwsim.urdf (the paper's convention: sync writes that lean file from this xacro).
 
   Wet weight: m g (1 - compensation) = 10 kg * 9.81 * 0.305 = 29.9 N (robots/STATICS.md).
 -->

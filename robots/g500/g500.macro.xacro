@@ -4,8 +4,8 @@
 
   Body frame (REP 103): x forward, y left, z up; origin at the centre of the frame, between the
   three hulls. Two buoyant upper hulls and one heavy lower hull make a keel: the centre of
-  gravity sits g500_bg metres below the centre of buoyancy, so roll is passively stable (and not
-  actuated: no thruster has a roll component).
+  gravity sits 0.23 m below the centre of buoyancy (g500_cob_z - g500_cog_z), so roll is
+  passively stable (and not actuated: no thruster has a roll component).
 
   Thruster columns of T are written about the base_link origin in this frame. Thrusters carry no
   <name>, so they are thr0..thr4 in file order:
