@@ -19,10 +19,14 @@
       <joint name="Slew" value="0"/><joint name="Shoulder" value="1.15"/><joint name="Elbow" value="-0.55"/>
     </joints>
   </at>
-  <!-- 2. body position control: approach to the right of the box, low enough that the hook ends on
-       the seabed beside it and the arm can no longer follow its setpoint (from about iteration 350) -->
+  <!-- 2. body position control: approach to the right of the box, first above the site, then down,
+       low enough that the hook ends on the seabed beside the box and the arm can no longer follow
+       its setpoint (from about iteration 350) -->
   <at iteration="70">
-    <body vehicle="g500" mode="position" x="4.03" y="6.68" z="-12.30" pitch="0" yaw="0"/>
+    <body vehicle="g500" mode="position" x="4.03" y="6.68" z="-11.6" pitch="0" yaw="0"/>
+  </at>
+  <at iteration="290">
+    <body vehicle="g500" mode="position" z="-12.30"/>
   </at>
   <!-- 3. prepare the recovery: the hook comes up beside the box to just under the handle's height -->
   <at iteration="520">
