@@ -40,27 +40,30 @@ def _catch_pose(spec: RobotSpec, slew: float) -> dict[str, float]:
 
 
 def recovery_plan(path: Path = SCENARIO) -> dict:
-    """The recovery scenario's key poses: `idle` (joint setpoints at t = 0), `approach` (the first
-    body position setpoint, scene frame), `recovery` (the joint setpoints in force when the
-    last body position setpoint, the lift, is given), `lift_iteration`, and the scene file."""
+    """The recovery scenario's key poses: `idle` (joint setpoints at t = 0), `approach` (the body
+    position setpoint in force just before the last one, scene frame), `recovery` (the joint
+    setpoints in force then), `lift_iteration` (the last body position command: the lift), and
+    the scene file."""
     from uwscene.scenario import BodyCommand, JointsCommand, parse_scenario
 
     sc = parse_scenario(path)
+    body_cmds = [(at, c) for at in sc.timeline for c in at.commands
+                 if isinstance(c, BodyCommand) and c.mode == "position"]
+    lift_at = body_cmds[-1][0]
     joints: dict[str, float] = {}
-    idle = approach = None
-    recovery, lift_it = {}, None
+    body: dict[str, float] = {}
+    idle = None
     for at in sc.timeline:
+        if at.time >= lift_at.time:
+            break
         for cmd in at.commands:
             if isinstance(cmd, JointsCommand) and cmd.mode == "position":
                 joints.update(cmd.values)
             elif isinstance(cmd, BodyCommand) and cmd.mode == "position":
-                if approach is None:
-                    approach = dict(cmd.values)
-                else:
-                    recovery, lift_it = dict(joints), at.iteration
+                body.update(cmd.values)
         if at.time == 0.0:
             idle = dict(joints)
-    return {"idle": idle, "approach": approach, "recovery": recovery, "lift_iteration": lift_it,
+    return {"idle": idle, "approach": body, "recovery": joints, "lift_iteration": lift_at.iteration,
             "scene": sc.scene}
 
 
