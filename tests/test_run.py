@@ -294,3 +294,12 @@ def test_objects_with_physics_are_logged_like_entities(tmp_path):
     for name in objects:
         assert f"{name}.z" in log and f"{name}.qw" in log and f"/{name}/state" in topics
         assert not any(c.startswith(f"{name}.joint.") for c in log)
+
+
+def test_run_without_frames_never_imports_gl(tmp_path, SCENE):
+    code = ("import sys; from uwscene.scenario import Simulation; "
+            f"s = Simulation.from_file({str(SCENE)!r}, {str(tmp_path / 'o')!r}, duration=0.05); s.run(); s.close(); "
+            "bad = [m for m in sys.modules if m.split('.')[0] == 'OpenGL' or m.startswith('uwscene.render')]; "
+            "print(bad); sys.exit(1 if bad else 0)")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 0, r.stdout + r.stderr
