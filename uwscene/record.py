@@ -135,7 +135,7 @@ class Sample:
     t: float
     iteration: int
     entities: list                  # EntitySample per layout, same order
-    current: np.ndarray             # (3,) m/s, scene frame
+    current: np.ndarray             # (3,) m/s, world frame, as given to the physics
 
 
 def csv_columns(layouts: Sequence[EntityLayout]) -> list[str]:
@@ -190,9 +190,9 @@ def _stamp(t: float) -> tuple[int, int]:
 def quats_from_matrices(m: np.ndarray) -> np.ndarray:
     """(n,3,3) rotations -> (n,4) quaternions (x, y, z, w), w >= 0.
 
-    Closed form (Shepperd's method, the largest of the four candidates on the diagonal for
-    stability), vectorized: scipy's Rotation.from_matrix validates and orthogonalises each
-    matrix and costs about 40 us a call, too much for every link at every log tick.
+    Closed form (Shepperd's method: the largest of the four diagonal candidates, for stability),
+    a few microseconds per matrix: scipy's Rotation.from_matrix validates and orthogonalises and
+    costs about 40 us a call, too much for every link at every log tick.
     """
     m = np.asarray(m, dtype=float)
     tr = m[:, 0, 0] + m[:, 1, 1] + m[:, 2, 2]
