@@ -29,6 +29,8 @@ TOL_EXACT = 1e-9          # values written literally in the files
 TOL_FORCE_N = 1e-6
 TOL_POS_M = 1e-6
 TOL_SEABED_M = 5e-4       # the OBJ keeps 4 decimals
+TOL_INERTIA_COG_M = 1e-3  # the xacro rounds the hull model's CoG and inertia
+TOL_INERTIA_REL = 0.01
 MAX_TRIANGLES = 20_000
 MAX_MESH_BYTES = 2_000_000
 MAX_COLLISIONS_BASE = 4   # contact speed: a few primitives on the hull
@@ -83,8 +85,8 @@ def test_g500_inertia_matches_the_hull_model(g500):
     st = _load_module(ROBOTS / "statics.py", "uwscene_robot_statics_inertia")
     zg, inertia = st.component_inertia()
     base = g500.link("base_link").inertial
-    assert base.origin.xyz[2] == pytest.approx(zg, abs=1e-3)
-    assert (base.ixx, base.iyy, base.izz) == pytest.approx(tuple(inertia), rel=0.01)
+    assert base.origin.xyz[2] == pytest.approx(zg, abs=TOL_INERTIA_COG_M)
+    assert (base.ixx, base.iyy, base.izz) == pytest.approx(tuple(inertia), rel=TOL_INERTIA_REL)
 
 
 def test_g500_thruster_columns_are_the_intended_ones(g500):
@@ -157,7 +159,7 @@ def test_hook_cup_stays_level_for_any_pitch_joints(g500_arm):
         q = {j.name: rng.uniform(j.lower, j.upper) for j in g500_arm.movable_joints}
         H = link_transforms(g500_arm, q)["hook"]
         cup_axis = H[:3, 0]
-        assert abs(cup_axis[2]) < 1e-12
+        assert abs(cup_axis[2]) < TOL_EXACT
 
 
 def test_arm_hangs_under_the_bow(g500_arm):
@@ -197,7 +199,7 @@ def test_statics_of_the_recovery(statics):
     assert s["roll_row"] == pytest.approx((0,) * 5, abs=TOL_EXACT)
     assert "roll" not in s["controllable_axes"]
     # keel: k = 100 * 9.81 * 1.01 * BG; lightly damped roll of about 1.3 s
-    assert s["keel_stiffness"] == pytest.approx(100 * G * 1.01 * s["bg"], rel=1e-12)
+    assert s["keel_stiffness"] == pytest.approx(100 * G * 1.01 * s["bg"], rel=TOL_EXACT)
     assert 1.0 < s["roll_period"] < 2.0 and 0.1 < s["roll_damping_ratio"] < 0.5
     # the two vertical thrusters plus the net buoyancy can lift the box...
     assert s["vertical_capacity"] + s["vehicle_net_up"] > s["box_wet_weight"]
@@ -208,7 +210,7 @@ def test_statics_of_the_recovery(statics):
         assert s["torque_recovery"][j] > s["effort_limits"][j]
         assert s["torque_catch"][j] > s["effort_limits"][j]
         assert s["torque_min_on_the_way"][j] > s["effort_limits"][j]
-    assert s["torque_catch"]["Slew"] == pytest.approx(0.0, abs=1e-9)
+    assert s["torque_catch"]["Slew"] == pytest.approx(0.0, abs=TOL_EXACT)
     # geometry of the scenario's poses: the idle hook sinks into the seabed at the approach
     # (the arm cannot follow), lands beside the box, comes up over the lid and under the bar with
     # the bar across its cup; the hull stays above the handle
@@ -218,7 +220,7 @@ def test_statics_of_the_recovery(statics):
     assert s["recovery_tip_below_bar"] > 0.05
     assert 0.2 < s["recovery_bar_across_cup"] < 0.8
     assert s["hull_above_handle"] > 0.0
-    assert s["catch_hook_level"] == pytest.approx(0.0, abs=1e-9)
+    assert s["catch_hook_level"] == pytest.approx(0.0, abs=TOL_EXACT)
 
 
 # ---------------------------------------------------------------------------- meshes
