@@ -303,3 +303,19 @@ def test_run_without_frames_never_imports_gl(tmp_path, SCENE):
             "print(bad); sys.exit(1 if bad else 0)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_command_on_uncontrollable_roll_warns_and_is_ignored(tmp_path, SCENE):
+    sc = scenario(tmp_path, scene=SCENE, body="""<at time="0.1"><body vehicle="g500" mode="position" roll="0.3" z="-10"/></at>""",
+                  duration=0.3)
+    diag = Diagnostics()
+    with Simulation.from_file(sc, tmp_path / "o", diag=diag, plots=False) as sim:
+        sim.run()
+        assert sim.controller("g500").body_mode("z") == "position"
+    assert any(":6: warning:" in w and "roll" in w and "not controllable" in w for w in diag.warnings), diag.warnings
+    run = json.loads((tmp_path / "o" / "run.json").read_text())
+    assert run["warnings"] == diag.warnings
+    log = read_log(tmp_path / "o" / "log.csv")
+    assert np.all(np.isnan(log["g500.sp.roll"])) and log["g500.sp.z"][-1] == -10.0
+    with pytest.raises(SceneError):
+        Simulation.from_file(sc, None, strict=True)
