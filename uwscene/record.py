@@ -178,8 +178,8 @@ def _csv_row(sample: Sample, layouts: Sequence[EntityLayout]) -> str:
 # --------------------------------------------------------------------------------------------
 def quat_from_rpy(rpy) -> np.ndarray:
     """URDF-order rpy (R = Rz(y) Ry(p) Rx(r)) -> quaternion (x, y, z, w); NaN in, NaN out."""
-    from uwscene.scene import urdf_rotation
-    return quats_from_matrices(urdf_rotation(np.asarray(rpy, dtype=float))[None])[0]
+    from uwscene.pid import rpy_to_quat  # the controller's closed form (scipy's costs ~40 us)
+    return np.array(rpy_to_quat(*(float(a) for a in rpy)))
 
 
 def _stamp(t: float) -> tuple[int, int]:
