@@ -319,3 +319,41 @@ def test_command_on_uncontrollable_roll_warns_and_is_ignored(tmp_path, SCENE):
     assert np.all(np.isnan(log["g500.sp.roll"])) and log["g500.sp.z"][-1] == -10.0
     with pytest.raises(SceneError):
         Simulation.from_file(sc, None, strict=True)
+
+
+def test_real_run_mcap_matches_csv(tmp_path, SCENE):
+    """On a simulated run: /E/state, /E/joint_states and /tf carry the CSV's numbers."""
+    from scipy.spatial.transform import Rotation
+    sc = scenario(tmp_path, scene=SCENE, body="""<at iteration="3"><body vehicle="g500" mode="position" z="-10.5" yaw="0.3"/></at>""",
+                  duration=0.5)
+    with Simulation.from_file(sc, tmp_path / "o", plots=False) as sim:
+        sim.run()
+    log = read_log(tmp_path / "o" / "log.csv")
+    msgs: dict = {}
+    with open(tmp_path / "o" / "log.mcap", "rb") as f:
+        for _, ch, m, d in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+            msgs.setdefault(ch.topic, []).append((m.log_time, d))
+    n = len(log["t"])
+    for e in ("g500", "blackbox"):
+        states = msgs[f"/{e}/state"]
+        assert len(states) == n
+        for k, (t_ns, odo) in enumerate(states):
+            assert t_ns == round(log["t"][k] * 1e9)
+            p, q = odo.pose.pose.position, odo.pose.pose.orientation
+            assert (p.x, p.y, p.z, q.w) == (log[f"{e}.x"][k], log[f"{e}.y"][k], log[f"{e}.z"][k], log[f"{e}.qw"][k])
+            # twist is in the body frame: rotating it gives the CSV's scene-frame velocity
+            R = Rotation.from_quat([q.x, q.y, q.z, q.w]).as_matrix()
+            v = R @ [odo.twist.twist.linear.x, odo.twist.twist.linear.y, odo.twist.twist.linear.z]
+            assert np.allclose(v, [log[f"{e}.v{a}"][k] for a in "xyz"], atol=1e-12)
+    for k, (_, tf) in enumerate(msgs["/tf"]):
+        roots = {t.child_frame_id: t.transform for t in tf.transforms if t.header.frame_id == "world"}
+        for e, root in (("g500", "g500/base_link"), ("blackbox", "blackbox/blackbox_link")):
+            tr = roots[root]
+            assert np.allclose([tr.translation.x, tr.translation.y, tr.translation.z],
+                               [log[f"{e}.{a}"][k] for a in "xyz"], atol=1e-12)
+            qq = [tr.rotation.x, tr.rotation.y, tr.rotation.z, tr.rotation.w]
+            assert abs(abs(np.dot(qq, [log[f"{e}.q{a}"][k] for a in "xyzw"])) - 1.0) < 1e-12
+    js = msgs["/g500/joint_states"]
+    assert [d.position[1] for _, d in js] == log["g500.joint.Shoulder.pos"].tolist()
+    sp = [d.pose.position.z for _, d in msgs["/g500/body_position_setpoint"]]
+    assert np.isnan(sp[0]) and sp[-1] == -10.5
