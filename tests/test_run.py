@@ -357,3 +357,24 @@ def test_real_run_mcap_matches_csv(tmp_path, SCENE):
     assert [d.position[1] for _, d in js] == log["g500.joint.Shoulder.pos"].tolist()
     sp = [d.pose.position.z for _, d in msgs["/g500/body_position_setpoint"]]
     assert np.isnan(sp[0]) and sp[-1] == -10.5
+
+
+def test_scene_offsets_tf_stays_in_the_scene_frame(tmp_path):
+    """With simParams offsetp/offsetr the scene frame is not DART's world: the CSV and /tf both
+    give scene-frame poses (UWSim's usual NED scene: offsetr = (pi, 0, -pi/2))."""
+    text = SCENE_XML.format(**ROBOTS).replace(
+        "<resh>600</resh></simParams>",
+        "<resh>600</resh><offsetp><x>1</x><y>-2</y><z>0</z></offsetp>"
+        "<offsetr><x>M_PI</x><y>0</y><z>-M_PI_2</z></offsetr></simParams>")
+    scene = tmp_path / "ned.xml"
+    scene.write_text(text.replace("<z>-10</z>", "<z>10</z>").replace("<z>-13.25</z>", "<z>13.25</z>"))
+    with Simulation.from_file(scene, tmp_path / "o", duration=0.2, plots=False) as sim:
+        sim.run()
+    log = read_log(tmp_path / "o" / "log.csv")
+    assert abs(log["g500.z"][0] - 10.0) < 1e-9            # the spawn pose, in the scene frame
+    with open(tmp_path / "o" / "log.mcap", "rb") as f:
+        tfs = [d for _, _, _, d in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(topics=["/tf"])]
+    for k, tf in enumerate(tfs):
+        tr = next(t.transform for t in tf.transforms if t.child_frame_id == "g500/base_link")
+        assert np.allclose([tr.translation.x, tr.translation.y, tr.translation.z],
+                           [log[f"g500.{a}"][k] for a in "xyz"], atol=1e-9)

@@ -612,7 +612,6 @@ class Simulation:
             self.recorder = Recorder(self.outdir, self.layouts, mcap=mcap)
             if frames:
                 self._open_frames(resolver)
-        self._t_start = _time.perf_counter()
 
     # ---------------------------------------------------------------- construction helpers
     @classmethod
@@ -784,14 +783,14 @@ class Simulation:
         world = self.world
         poses = world.link_poses()
         contacts = world.contact_counts()
-        s2w = self._scene_from_world
+        from_world = self._scene_from_world
         ents = []
         for lay in self.layouts:
             e = lay.name
             st = world.entity_state(e)
             lp = poses.get(e, {})
-            if s2w is not None:
-                lp = {k: s2w @ m for k, m in lp.items()}
+            if from_world is not None:
+                lp = {k: from_world @ m for k, m in lp.items()}
             cc = contacts.get(e, {})
             es = EntitySample(st.position, st.quaternion_xyzw, st.rpy, st.v_world, st.w_world, st.v_body,
                               st.w_body, st.q, st.qd, st.effort, st.effort_limit,
