@@ -93,13 +93,17 @@ def time_ticks(fn, args) -> float:
 
 
 def control_in_the_loop() -> dict:
-    """bench_physics' world: full step with control every 10th step vs without, both over bare."""
+    """bench_physics' world: full step with control every 10th step vs without, both over bare.
+
+    The callback also times its own parts (state read-back, controller update, handing the output
+    back) with perf_counter: inside the loop they run with caches cold from DART's step.
+    """
     sys.path.insert(0, str(REPO / "benchmarks"))
     import bench_physics
 
     pw = bench_physics.build_world()
-    robot = pw_robot = load_vehicle()
-    assert pw_robot.name == "g500_arm"
+    robot = load_vehicle()
+    assert robot.name == "g500_arm"
     gains = load_gains([REPO / "robots" / "g500" / "body.yaml", REPO / "robots" / "arm" / "joints.yaml"],
                        robot, Diagnostics())
     ctrl = VehicleController(robot, gains, diag=Diagnostics())
@@ -108,26 +112,31 @@ def control_in_the_loop() -> dict:
     names = pw.entity_state("g500").joint_names
     order = [names.index(j) for j in ctrl.joint_names]
     every = 10                                    # 100 Hz control in 1 kHz physics
+    parts = {"state": [], "update": [], "apply": []}
+    clock = time.perf_counter
 
     def callback(world):
         if world.steps % every:
             return
+        t0 = clock()
         st = world.entity_state("g500")
+        t1 = clock()
         out = ctrl.update(every * world.dt, st.position, st.quaternion_xyzw, st.v_body, st.w_body,
                           st.q[order], st.qd[order])
+        t2 = clock()
         world.set_body_wrench("g500", out.body_wrench)
         world.set_joint_efforts("g500", out.joint_effort_dict)
+        t3 = clock()
+        parts["state"].append(t1 - t0)
+        parts["update"].append(t2 - t1)
+        parts["apply"].append(t3 - t2)
 
     plain = bench_physics.measure(pw)
     controlled = bench_physics.measure(pw, callback)
-    # where a control tick's time goes: the physics' state read-back vs the controller itself
-    st = pw.entity_state("g500")
-    state_us = statistics.median(time_ticks(lambda: pw.entity_state("g500"), ()) for _ in range(REPEATS))
-    args = (0.01, st.position, st.quaternion_xyzw, st.v_body, st.w_body, st.q[order], st.qd[order])
-    update_us = statistics.median(time_ticks(ctrl.update, args) for _ in range(REPEATS))
     return {"full_over_bare": plain["full"] / plain["bare"],
             "control_over_bare": controlled["full"] / controlled["bare"],
-            "bare_us": controlled["bare"] * 1e6, "state_us": state_us, "update_us": update_us}
+            "bare_us": controlled["bare"] * 1e6,
+            **{f"{k}_us": statistics.median(v) * 1e6 for k, v in parts.items()}}
 
 
 def main() -> None:
@@ -158,11 +167,13 @@ def main() -> None:
     if "--tick" not in sys.argv:
         m = control_in_the_loop()
         print(f"in the loop: full_over_bare {m['full_over_bare']:.2f}, control_over_bare "
-              f"{m['control_over_bare']:.2f}; per control tick: entity_state {m['state_us']:.1f} us, "
-              f"update {m['update_us']:.1f} us (bare step {m['bare_us']:.1f} us)")
+              f"{m['control_over_bare']:.2f} (bare step {m['bare_us']:.1f} us); per control tick in "
+              f"the loop (wall, median): entity_state {m['state_us']:.1f} us, update {m['update_us']:.1f} us, "
+              f"set_body_wrench + set_joint_efforts {m['apply_us']:.1f} us")
         tail = (f" full_over_bare={m['full_over_bare']:.2f} control_over_bare={m['control_over_bare']:.2f}"
                 f" control_minus_full={m['control_over_bare'] - m['full_over_bare']:.2f}"
-                f" entity_state_us={m['state_us']:.1f}")
+                f" loop_state_us={m['state_us']:.1f} loop_update_us={m['update_us']:.1f}"
+                f" loop_apply_us={m['apply_us']:.1f}")
     print(f"bench_control: tick_us={us:.1f} baseline_us={ub:.1f} speedup={ub / us:.2f} "
           f"per_physics_step_us={per_phys:.2f}" + tail)
 
