@@ -233,11 +233,14 @@ class _Cdr:
     direct encoders do the same bytes in a fraction of that. Every message written is decoded by
     mcap_ros2.decoder in tests/test_record.py, so the layout is checked against the reference.
     Alignment counts from the end of the 4-byte encapsulation header, as CDR requires.
+    `holes` records where the stamps and float64 runs went: a topic's later messages differ only
+    there (constant frame ids, names and lengths), so `_Fill` rewrites just those bytes.
     """
-    __slots__ = ("b",)
+    __slots__ = ("b", "holes")
 
     def __init__(self) -> None:
         self.b = bytearray(b"\x00\x01\x00\x00")
+        self.holes: list[tuple[int, int]] = []
 
     def _align(self, n: int) -> None:
         pad = -(len(self.b) - 4) % n
@@ -264,21 +267,54 @@ class _Cdr:
     def f64(self, values) -> None:
         """Fixed-size float64 run (a struct's fields or a float64[N] array)."""
         self._align(8)
-        self.b += np.asarray(values, dtype="<f8").tobytes()
+        data = np.asarray(values, dtype="<f8").tobytes()
+        self.holes.append((len(self.b), len(data)))
+        self.b += data
 
     def f64_seq(self, values) -> None:
         self.u32(len(values))
         if len(values):
             self.f64(values)
 
-    def header(self, stamp: tuple[int, int], frame_id: str) -> None:
+    def stamp(self, stamp: tuple[int, int]) -> None:
         self._align(4)
+        self.holes.append((len(self.b), 8))
         self.b += _TIME.pack(*stamp)
+
+    def header(self, stamp: tuple[int, int], frame_id: str) -> None:
+        self.stamp(stamp)
         self.string(frame_id)
 
     def bytes_seq(self, data: bytes) -> None:
         self.u32(len(data))
         self.b += data
+
+
+class _Fill:
+    """Stands in for _Cdr once a topic's first message has fixed its layout: the same builder
+    calls collect only the variable bytes (stamps, float64 runs), in the same order."""
+    __slots__ = ("parts",)
+
+    def __init__(self) -> None:
+        self.parts: list[bytes] = []
+
+    def stamp(self, stamp: tuple[int, int]) -> None:
+        self.parts.append(_TIME.pack(*stamp))
+
+    def header(self, stamp: tuple[int, int], frame_id: str) -> None:
+        self.parts.append(_TIME.pack(*stamp))
+
+    def f64(self, values) -> None:
+        self.parts.append(np.asarray(values, dtype="<f8").tobytes())
+
+    def f64_seq(self, values) -> None:
+        if len(values):
+            self.parts.append(np.asarray(values, dtype="<f8").tobytes())
+
+    def u8(self, v) -> None:
+        pass
+
+    u32 = string = strings = u8
 
 
 _U32 = struct.Struct("<I")
@@ -319,6 +355,7 @@ class Recorder:
         self._mcap_file = self._mcap = None
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}
+        self._templates: dict[str, tuple[bytes, tuple]] = {}
         self._static_tf: list = []
         if mcap:
             from mcap.writer import Writer
@@ -332,7 +369,24 @@ class Recorder:
                     c.string(lay.robot_description)
                     self._put(f"/{lay.name}/robot_description", "std_msgs/String", c, 0.0)
 
-    def _put(self, topic: str, datatype: str, c: _Cdr, t: float) -> None:
+    def _new(self, topic: str):
+        """The encoder for the next message on `topic`: a _Cdr the first time, then a _Fill."""
+        return _Fill() if topic in self._templates else _Cdr()
+
+    def _put(self, topic: str, datatype: str, c, t: float) -> None:
+        if isinstance(c, _Fill):
+            data, holes = self._templates[topic]
+            if len(c.parts) != len(holes):
+                raise RuntimeError(f"MCAP {topic}: message layout changed ({len(c.parts)} fields, expected {len(holes)})")
+            buf = bytearray(data)
+            for (start, n), part in zip(holes, c.parts):
+                if len(part) != n:
+                    raise RuntimeError(f"MCAP {topic}: a field changed size ({len(part)} bytes, expected {n})")
+                buf[start:start + n] = part
+            payload = bytes(buf)
+        else:
+            payload = bytes(c.b)
+            self._templates.setdefault(topic, (payload, tuple(c.holes)))
         ch = self._channels.get(topic)
         if ch is None:
             sid = self._schemas.get(datatype)
@@ -341,7 +395,7 @@ class Recorder:
                     ros_type(datatype), "ros2msg", msgdef(datatype).encode())
             ch = self._channels[topic] = self._mcap.register_channel(topic, "cdr", sid)
         ns = int(round(t * 1e9))
-        self._mcap.add_message(ch, log_time=ns, data=bytes(c.b), publish_time=ns)
+        self._mcap.add_message(ch, log_time=ns, data=payload, publish_time=ns)
 
     def add_static_transforms(self, transforms: list[tuple[str, str, np.ndarray]]) -> None:
         """(parent_frame, child_frame, (4,4)) published with the first row on /tf_static."""
@@ -361,12 +415,12 @@ class Recorder:
         for lay, s in zip(self.layouts, sample.entities):
             n = lay.name
             root = f"{n}/{lay.root_link}"
-            c = _Cdr()                                  # nav_msgs/Odometry
+            c = self._new(f"/{n}/state")  # nav_msgs/Odometry
             c.header(st, WORLD_FRAME)
             c.string(root)
             c.f64(np.concatenate((s.position, s.quaternion_xyzw, _ZERO36, s.v_body, s.w_body, _ZERO36)))
             self._put(f"/{n}/state", "nav_msgs/Odometry", c, t)
-            c = _Cdr()                                  # sensor_msgs/JointState
+            c = self._new(f"/{n}/joint_states")  # sensor_msgs/JointState
             c.header(st, "")
             c.strings(lay.joints)
             c.f64_seq(s.q)
@@ -374,7 +428,7 @@ class Recorder:
             c.f64_seq(s.effort)
             self._put(f"/{n}/joint_states", "sensor_msgs/JointState", c, t)
             if lay.controlled:
-                c = _Cdr()                              # std_msgs/Float64MultiArray
+                c = self._new(f"/{n}/thruster_use")  # std_msgs/Float64MultiArray
                 c.u32(1)
                 c.string("thrusters")
                 c.u32(len(lay.thrusters))
@@ -382,20 +436,20 @@ class Recorder:
                 c.u32(0)
                 c.f64_seq(s.thruster_load)
                 self._put(f"/{n}/thruster_use", "std_msgs/Float64MultiArray", c, t)
-                c = _Cdr()                              # geometry_msgs/PoseStamped
+                c = self._new(f"/{n}/body_position_setpoint")  # geometry_msgs/PoseStamped
                 c.header(st, WORLD_FRAME)
                 c.f64(np.concatenate((s.setpoint[:3], quat_from_rpy(s.setpoint[3:]))))
                 self._put(f"/{n}/body_position_setpoint", "geometry_msgs/PoseStamped", c, t)
-                c = _Cdr()                              # geometry_msgs/TwistStamped
+                c = self._new(f"/{n}/body_velocity_setpoint")  # geometry_msgs/TwistStamped
                 c.header(st, root)
                 c.f64(s.velocity_setpoint)
                 self._put(f"/{n}/body_velocity_setpoint", "geometry_msgs/TwistStamped", c, t)
-                c = _Cdr()                              # geometry_msgs/WrenchStamped
+                c = self._new(f"/{n}/body_command")  # geometry_msgs/WrenchStamped
                 c.header(st, root)
                 c.f64(s.body_command)
                 self._put(f"/{n}/body_command", "geometry_msgs/WrenchStamped", c, t)
                 if lay.joints:
-                    c = _Cdr()                          # sensor_msgs/JointState (commands)
+                    c = self._new(f"/{n}/joint_command")  # sensor_msgs/JointState (commands)
                     c.header(st, "")
                     c.strings(lay.joints)
                     c.f64_seq(s.joint_setpoint)
@@ -409,18 +463,18 @@ class Recorder:
                     rel = relative_transform(poses[parent], poses[child])
                     (static if fixed else tf).append((f"{n}/{parent}", f"{n}/{child}", rel))
         if self.rows == 0:
-            c = _Cdr()
+            c = self._new("/tf_static")
             _transforms(c, st, static + self._static_tf)
             self._put("/tf_static", "tf2_msgs/TFMessage", c, t)
-        c = _Cdr()
+        c = self._new("/tf")
         _transforms(c, st, tf)
         self._put("/tf", "tf2_msgs/TFMessage", c, t)
-        c = _Cdr()                                      # geometry_msgs/Vector3Stamped
+        c = self._new("/gazebo/current")  # geometry_msgs/Vector3Stamped
         c.header(st, WORLD_FRAME)
         c.f64(sample.current)
         self._put("/gazebo/current", "geometry_msgs/Vector3Stamped", c, t)
-        c = _Cdr()                                      # rosgraph_msgs/Clock
-        c.b += _TIME.pack(*st)
+        c = self._new("/clock")  # rosgraph_msgs/Clock
+        c.stamp(st)
         self._put("/clock", "rosgraph_msgs/Clock", c, t)
 
     def write_camera(self, image_topic: str, info_topic: str, t: float, image: np.ndarray,
