@@ -378,3 +378,18 @@ def test_scene_offsets_tf_stays_in_the_scene_frame(tmp_path):
         tr = next(t.transform for t in tf.transforms if t.child_frame_id == "g500/base_link")
         assert np.allclose([tr.translation.x, tr.translation.y, tr.translation.z],
                            [log[f"g500.{a}"][k] for a in "xyz"], atol=1e-9)
+
+
+def test_axes_without_values_hold_the_measured_pose(tmp_path, SCENE):
+    sc = scenario(tmp_path, scene=SCENE, body="""<at time="0.2"><body vehicle="g500" mode="position" axes="x y z yaw"/></at>
+  <at time="0.5"><body vehicle="g500" mode="depth" depth="-10.2"/></at>""", duration=0.8)
+    with Simulation.from_file(sc, tmp_path / "o", plots=False) as sim:
+        sim.run()
+    log = read_log(tmp_path / "o" / "log.csv")
+    k = int(np.argmax(np.isfinite(log["g500.sp.x"])))
+    assert log["t"][k] == pytest.approx(0.2, abs=1 / 30)
+    for a in ("x", "y", "z", "yaw"):
+        assert abs(log[f"g500.sp.{a}"][k] - log[f"g500.{a}"][k]) < 0.01      # held where it was
+    assert np.isnan(log["g500.sp.pitch"][k])                                   # not named: untouched
+    # depth alias: z in position mode at -10.2, the other axes in velocity mode (no position setpoint)
+    assert log["g500.sp.z"][-1] == -10.2 and np.isnan(log["g500.sp.x"][-1])
