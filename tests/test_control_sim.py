@@ -168,10 +168,6 @@ def test_arm_joint_position_control():
 
 def test_arm_joint_effort_saturates_at_the_urdf_limit():
     loop = Loop(G500_ARM, [BODY_YAML, JOINTS_YAML])
-    loop.world.set_link_force("veh", "hook", np.zeros(3))   # registered before stepping, load later
-    # one uncontrolled step refreshes the link poses: physics_dart at 7850f47 leaves them zeroed
-    # after set_link_force registers a new link until the next step (reported to the physics helper)
-    loop.world.step(1)
     hold_all(loop)
     loop.ctrl.set_joint_setpoint("position", {"Slew": 0.0, "Shoulder": 0.3, "Elbow": -1.0})
     loop.run(2.0)
