@@ -6,7 +6,7 @@ position setpoints one waypoint at a time (the next one when the vehicle is with
 the current one and nearly still), stows the arm, and halfway through turns the constant current
 into a seeded Gauss-Markov one. The low-level PIDs and thruster allocation are uwscene's.
 
-    .venv/bin/python examples/main_control.py [OUTDIR]      # records in OUTDIR (default none)
+    .venv/bin/python examples/main_control.py [OUTDIR [SECONDS]]   # records in OUTDIR (default none)
 """
 from __future__ import annotations
 
@@ -26,8 +26,9 @@ STILL_MPS = 0.05
 STOWED = {"Slew": 0.0, "Shoulder": 0.3, "Elbow": -1.0}
 
 
-def main(outdir: str | None = None) -> int:
-    with Simulation.from_file(HERE / "waypoints.scenario.xml", outdir) as sim:
+def main(outdir: str | None = None, duration: float | None = None) -> int:
+    """Run the mission; returns how many waypoints were reached."""
+    with Simulation.from_file(HERE / "waypoints.scenario.xml", outdir, duration=duration) as sim:
         sim.set_joint_setpoint("g500", "position", STOWED)
         goal = 0
         x, y, z, yaw = WAYPOINTS[goal]
@@ -48,8 +49,10 @@ def main(outdir: str | None = None) -> int:
                 sim.set_body_setpoint("g500", "position", x=x, y=y, z=z, pitch=0.0, yaw=yaw)
         print(f"stopped at t={sim.time:.2f} s after {goal} of {len(WAYPOINTS)} waypoints; "
               f"{sim.wall_time:.1f} s of wall time ({sim.time / max(sim.wall_time, 1e-9):.1f}x real time)")
-    return 0 if goal == len(WAYPOINTS) else 1
+    return goal
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1] if len(sys.argv) > 1 else None))
+    out = sys.argv[1] if len(sys.argv) > 1 else None
+    reached = main(out, float(sys.argv[2]) if len(sys.argv) > 2 else None)
+    sys.exit(0 if reached == len(WAYPOINTS) else 1)

@@ -393,3 +393,11 @@ def test_axes_without_values_hold_the_measured_pose(tmp_path, SCENE):
     assert np.isnan(log["g500.sp.pitch"][k])                                   # not named: untouched
     # depth alias: z in position mode at -10.2, the other axes in velocity mode (no position setpoint)
     assert log["g500.sp.z"][-1] == -10.2 and np.isnan(log["g500.sp.x"][-1])
+
+
+def test_example_main_control_runs(tmp_path):
+    """examples/main_control.py: its own high-level controller reaches its first waypoint."""
+    r = subprocess.run([sys.executable, str(ROOT / "examples" / "main_control.py"), str(tmp_path / "o"), "6"],
+                       capture_output=True, text=True, cwd=ROOT)
+    assert "waypoint 0 reached" in r.stdout, r.stdout + r.stderr
+    assert (tmp_path / "o" / "log.csv").is_file() and (tmp_path / "o" / "run.json").is_file()
