@@ -26,6 +26,7 @@ import numpy as np
 from lxml import etree
 
 from .errors import Diagnostics, SceneError
+from .frames import homogeneous, matrix_quaternion, matrix_rpy, quaternion_matrix, rpy_rotation
 from .resolve import Resolver, expand_xacro
 from .xmlutil import (children, elem_float, elem_int, find_child, fmt_float, parse_bool_attr,
                       parse_flag, parse_float, parse_floats, parse_xml_file, parse_xml_string,
@@ -40,48 +41,33 @@ _ONE: Vec3 = (1.0, 1.0, 1.0)
 
 def vehicle_rotation(rpy) -> np.ndarray:
     """(3,3) rotation of a vehicle `orientation` (r, p, y): UWSim's order R = Rx(r) Ry(p) Rz(y)."""
-    from scipy.spatial.transform import Rotation
-    return Rotation.from_euler("XYZ", np.asarray(rpy, dtype=float)).as_matrix()
+    return rpy_rotation(rpy, "vehicle")
 
 
 def urdf_rotation(rpy) -> np.ndarray:
     """(3,3) rotation of an object/sensor/camera `orientation` or a URDF rpy:
     R = Rz(y) Ry(p) Rx(r)."""
-    from scipy.spatial.transform import Rotation
-    return Rotation.from_euler("xyz", np.asarray(rpy, dtype=float)).as_matrix()
+    return rpy_rotation(rpy, "urdf")
 
 
 def rpy_from_matrix(R) -> Vec3:
-    """(r, p, y) with urdf_rotation(rpy) == R (3,3); pitch in [-pi/2, pi/2]."""
-    from scipy.spatial.transform import Rotation
-    import warnings
-    with warnings.catch_warnings():   # gimbal lock: scipy picks yaw=0, which is a valid answer
-        warnings.simplefilter("ignore", UserWarning)
-        r, p, y = Rotation.from_matrix(np.asarray(R, dtype=float)).as_euler("xyz")
-    return (float(r), float(p), float(y))
+    """(r, p, y) with urdf_rotation(rpy) == R (3,3); pitch in [-pi/2, pi/2], yaw 0 at gimbal lock."""
+    return matrix_rpy(R)
 
 
 def quat_xyzw(R) -> tuple[float, float, float, float]:
     """Unit quaternion (x, y, z, w), w >= 0, of a (3,3) rotation matrix."""
-    from scipy.spatial.transform import Rotation
-    q = Rotation.from_matrix(np.asarray(R, dtype=float)).as_quat()
-    if q[3] < 0:
-        q = -q
-    return (float(q[0]), float(q[1]), float(q[2]), float(q[3]))
+    return matrix_quaternion(R)
 
 
 def quat_to_matrix(q_xyzw) -> np.ndarray:
     """(3,3) rotation of a quaternion (x, y, z, w) (normalised first)."""
-    from scipy.spatial.transform import Rotation
-    return Rotation.from_quat(np.asarray(q_xyzw, dtype=float)).as_matrix()
+    return quaternion_matrix(q_xyzw)
 
 
 def transform(R, t) -> np.ndarray:
     """(4,4) homogeneous transform from a (3,3) rotation and a (3,) translation."""
-    T = np.eye(4)
-    T[:3, :3] = np.asarray(R, dtype=float)
-    T[:3, 3] = np.asarray(t, dtype=float)
-    return T
+    return homogeneous(np.asarray(R, dtype=float), np.asarray(t, dtype=float))
 
 
 def scene_to_world(sim: "SimParams") -> np.ndarray:
