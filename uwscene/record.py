@@ -182,11 +182,6 @@ def quat_from_rpy(rpy) -> np.ndarray:
     return np.array(rpy_to_quat(*(float(a) for a in rpy)))
 
 
-def _stamp(t: float) -> tuple[int, int]:
-    ns = int(round(t * 1e9))
-    return ns // 1_000_000_000, ns % 1_000_000_000
-
-
 def quats_from_matrices(m: np.ndarray) -> np.ndarray:
     """(n,3,3) rotations -> (n,4) quaternions (x, y, z, w), w >= 0.
 
@@ -367,13 +362,14 @@ class Recorder:
                 if lay.robot_description:
                     c = _Cdr()
                     c.string(lay.robot_description)
-                    self._put(f"/{lay.name}/robot_description", "std_msgs/String", c, 0.0)
+                    self._put(f"/{lay.name}/robot_description", "std_msgs/String", c, 0)
 
     def _new(self, topic: str):
         """The encoder for the next message on `topic`: a _Cdr the first time, then a _Fill."""
         return _Fill() if topic in self._templates else _Cdr()
 
-    def _put(self, topic: str, datatype: str, c, t: float) -> None:
+    def _put(self, topic: str, datatype: str, c, ns: int) -> None:
+        """Write the message encoded in `c` (a _Cdr or a _Fill) on `topic` at `ns` (sim time, ns)."""
         if isinstance(c, _Fill):
             data, holes = self._templates[topic]
             if len(c.parts) != len(holes):
@@ -383,7 +379,7 @@ class Recorder:
                 if len(part) != n:
                     raise RuntimeError(f"MCAP {topic}: a field changed size ({len(part)} bytes, expected {n})")
                 buf[start:start + n] = part
-            payload = bytes(buf)
+            payload = buf
         else:
             payload = bytes(c.b)
             self._templates.setdefault(topic, (payload, tuple(c.holes)))
@@ -394,7 +390,6 @@ class Recorder:
                 sid = self._schemas[datatype] = self._mcap.register_schema(
                     ros_type(datatype), "ros2msg", msgdef(datatype).encode())
             ch = self._channels[topic] = self._mcap.register_channel(topic, "cdr", sid)
-        ns = int(round(t * 1e9))
         self._mcap.add_message(ch, log_time=ns, data=payload, publish_time=ns)
 
     def add_static_transforms(self, transforms: list[tuple[str, str, np.ndarray]]) -> None:
@@ -409,8 +404,8 @@ class Recorder:
         self.rows += 1
 
     def _write_mcap(self, sample: Sample) -> None:
-        t = sample.t
-        st = _stamp(t)
+        ns = int(round(sample.t * 1e9))
+        st = divmod(ns, 1_000_000_000)
         tf, static = [], []
         for lay, s in zip(self.layouts, sample.entities):
             n = lay.name
@@ -419,14 +414,14 @@ class Recorder:
             c.header(st, WORLD_FRAME)
             c.string(root)
             c.f64(np.concatenate((s.position, s.quaternion_xyzw, _ZERO36, s.v_body, s.w_body, _ZERO36)))
-            self._put(f"/{n}/state", "nav_msgs/Odometry", c, t)
+            self._put(f"/{n}/state", "nav_msgs/Odometry", c, ns)
             c = self._new(f"/{n}/joint_states")  # sensor_msgs/JointState
             c.header(st, "")
             c.strings(lay.joints)
             c.f64_seq(s.q)
             c.f64_seq(s.qd)
             c.f64_seq(s.effort)
-            self._put(f"/{n}/joint_states", "sensor_msgs/JointState", c, t)
+            self._put(f"/{n}/joint_states", "sensor_msgs/JointState", c, ns)
             if lay.controlled:
                 c = self._new(f"/{n}/thruster_use")  # std_msgs/Float64MultiArray
                 c.u32(1)
@@ -435,19 +430,19 @@ class Recorder:
                 c.u32(1)
                 c.u32(0)
                 c.f64_seq(s.thruster_load)
-                self._put(f"/{n}/thruster_use", "std_msgs/Float64MultiArray", c, t)
+                self._put(f"/{n}/thruster_use", "std_msgs/Float64MultiArray", c, ns)
                 c = self._new(f"/{n}/body_position_setpoint")  # geometry_msgs/PoseStamped
                 c.header(st, WORLD_FRAME)
                 c.f64(np.concatenate((s.setpoint[:3], quat_from_rpy(s.setpoint[3:]))))
-                self._put(f"/{n}/body_position_setpoint", "geometry_msgs/PoseStamped", c, t)
+                self._put(f"/{n}/body_position_setpoint", "geometry_msgs/PoseStamped", c, ns)
                 c = self._new(f"/{n}/body_velocity_setpoint")  # geometry_msgs/TwistStamped
                 c.header(st, root)
                 c.f64(s.velocity_setpoint)
-                self._put(f"/{n}/body_velocity_setpoint", "geometry_msgs/TwistStamped", c, t)
+                self._put(f"/{n}/body_velocity_setpoint", "geometry_msgs/TwistStamped", c, ns)
                 c = self._new(f"/{n}/body_command")  # geometry_msgs/WrenchStamped
                 c.header(st, root)
                 c.f64(s.body_command)
-                self._put(f"/{n}/body_command", "geometry_msgs/WrenchStamped", c, t)
+                self._put(f"/{n}/body_command", "geometry_msgs/WrenchStamped", c, ns)
                 if lay.joints:
                     c = self._new(f"/{n}/joint_command")  # sensor_msgs/JointState (commands)
                     c.header(st, "")
@@ -455,7 +450,7 @@ class Recorder:
                     c.f64_seq(s.joint_setpoint)
                     c.f64_seq(())
                     c.f64_seq(s.joint_command)
-                    self._put(f"/{n}/joint_command", "sensor_msgs/JointState", c, t)
+                    self._put(f"/{n}/joint_command", "sensor_msgs/JointState", c, ns)
             poses = s.link_poses
             tf.append((WORLD_FRAME, root, poses[lay.root_link]))
             for parent, child, fixed in lay.tf_edges:
@@ -465,17 +460,17 @@ class Recorder:
         if self.rows == 0:
             c = self._new("/tf_static")
             _transforms(c, st, static + self._static_tf)
-            self._put("/tf_static", "tf2_msgs/TFMessage", c, t)
+            self._put("/tf_static", "tf2_msgs/TFMessage", c, ns)
         c = self._new("/tf")
         _transforms(c, st, tf)
-        self._put("/tf", "tf2_msgs/TFMessage", c, t)
+        self._put("/tf", "tf2_msgs/TFMessage", c, ns)
         c = self._new("/gazebo/current")  # geometry_msgs/Vector3Stamped
         c.header(st, WORLD_FRAME)
         c.f64(sample.current)
-        self._put("/gazebo/current", "geometry_msgs/Vector3Stamped", c, t)
+        self._put("/gazebo/current", "geometry_msgs/Vector3Stamped", c, ns)
         c = self._new("/clock")  # rosgraph_msgs/Clock
         c.stamp(st)
-        self._put("/clock", "rosgraph_msgs/Clock", c, t)
+        self._put("/clock", "rosgraph_msgs/Clock", c, ns)
 
     def write_camera(self, image_topic: str, info_topic: str, t: float, image: np.ndarray,
                      k: Sequence[float], p: Sequence[float], frame_id: str,
@@ -484,7 +479,8 @@ class Recorder:
         sensor_msgs/CameraInfo on `info_topic` (K (9,), P (12,), D plumb_bob; optical frame)."""
         if self._mcap is None:
             return
-        st = _stamp(t)
+        ns = int(round(t * 1e9))
+        st = divmod(ns, 1_000_000_000)
         h, w = image.shape[:2]
         enc, ch = ("rgb8", 3) if image.ndim == 3 else ("mono8", 1)
         c = _Cdr()
@@ -495,7 +491,7 @@ class Recorder:
         c.u8(0)
         c.u32(w * ch)
         c.bytes_seq(np.ascontiguousarray(image, dtype=np.uint8).tobytes())
-        self._put(image_topic, "sensor_msgs/Image", c, t)
+        self._put(image_topic, "sensor_msgs/Image", c, ns)
         c = _Cdr()
         c.header(st, frame_id)
         c.u32(h)
@@ -508,7 +504,7 @@ class Recorder:
         for _ in range(4):
             c.u32(0)
         c.u8(0)
-        self._put(info_topic, "sensor_msgs/CameraInfo", c, t)
+        self._put(info_topic, "sensor_msgs/CameraInfo", c, ns)
 
     def close(self) -> None:
         """Flush and close the CSV and finalize the MCAP (summary, index). Safe twice."""
