@@ -4,7 +4,8 @@ Frames: T (6, n_fixed) maps fixed-thruster efforts u (N) to the wrench [f; tau] 
 frame, torques about the base-link ORIGIN (where the maps are written and where the physics
 applies the wrench; freefloating applies it at the CoG, which is a bug not copied here).
 Steering thrusters (on a moving link) are not allocated: they are driven directly (thruster mode).
-Pure numpy, no DART import.
+Pure numpy + numba (no DART): `allocate_into` / `direct_into` are the one implementation of eq.
+4/5, called by `Allocator` from Python and by the controller's compiled tick (pid.py).
 """
 from __future__ import annotations
 
@@ -15,6 +16,58 @@ from .robot import RobotSpec, thruster_matrix
 AXES: tuple[str, ...] = ("x", "y", "z", "roll", "pitch", "yaw")
 ZERO_THRESHOLD = 0.07      # freefloating's threshold: |T_ij| below it is treated as 0
 MODES = ("scale", "saturate")
+
+try:
+    import numba as _numba
+    njit = _numba.njit(cache=True)
+except ImportError:  # pragma: no cover - numba is a dependency; this keeps the module importable
+    def njit(f):
+        return f
+
+
+@njit
+def _finish_into(T_raw, umax, u, wrench, load):
+    """wrench (6,) = T_raw (6,n) u (n,); load (n,) = signed 100 u / umax."""
+    n = u.shape[0]
+    for a in range(6):
+        s = 0.0
+        for j in range(n):
+            s += T_raw[a, j] * u[j]
+        wrench[a] = s
+    for j in range(n):
+        load[j] = 100.0 * u[j] / umax[j]
+
+
+@njit
+def allocate_into(pinv6, T_raw, umax, scale, wrench_des, u, wrench, load):
+    """u (n,) = pinv6 (n,6) wrench_des (6,), then eq. 5 (`scale` true: all scaled by
+    min_i umax_i / |u_i| when any saturates) or eq. 4 (clip each to +-umax); fills wrench, load."""
+    n = u.shape[0]
+    ratio = 0.0
+    for j in range(n):
+        s = 0.0
+        for a in range(6):
+            s += pinv6[j, a] * wrench_des[a]
+        u[j] = s
+        r = abs(s) / umax[j]
+        if r > ratio:
+            ratio = r
+    if scale:
+        if ratio > 1.0:
+            for j in range(n):
+                u[j] = u[j] / ratio
+    else:
+        for j in range(n):
+            u[j] = min(max(u[j], -umax[j]), umax[j])
+    _finish_into(T_raw, umax, u, wrench, load)
+
+
+@njit
+def direct_into(T_raw, umax, efforts, u, wrench, load):
+    """Thruster mode: u (n,) = efforts (n,) clipped to +-umax; fills wrench, load."""
+    for j in range(u.shape[0]):
+        u[j] = min(max(efforts[j], -umax[j]), umax[j])
+    _finish_into(T_raw, umax, u, wrench, load)
 
 
 class Allocator:
@@ -39,7 +92,7 @@ class Allocator:
         fixed = [t for t in robot.thrusters if t.kind == "fixed"]
         self.names: tuple[str, ...] = tuple(t.name for t in fixed)
         n = len(fixed)
-        self.T_raw = thruster_matrix(robot)
+        self.T_raw = np.ascontiguousarray(thruster_matrix(robot))
         self.T = np.where(np.abs(self.T_raw) < ZERO_THRESHOLD, 0.0, self.T_raw)
         self.umax = np.array([t.effort for t in fixed], dtype=float)
         self.max_wrench = np.abs(self.T) @ self.umax if n else np.zeros(6)
@@ -59,8 +112,6 @@ class Allocator:
         self._pinv6 = np.zeros((n, 6))
         if rows:
             self._pinv6[:, self.rows] = self.pinv
-        self._inv_umax = 1.0 / self.umax if n else self.umax
-        self._load_scale = 100.0 * self._inv_umax
 
     @property
     def n(self) -> int:
@@ -71,19 +122,13 @@ class Allocator:
 
         Components on uncontrollable axes are dropped. `load` is the signed 100 u / umax.
         """
-        u = self._pinv6 @ wrench_des
-        return self._finish(u)
+        u, wrench, load = np.empty(self.n), np.empty(6), np.empty(self.n)
+        allocate_into(self._pinv6, self.T_raw, self.umax, self.mode == "scale",
+                      np.asarray(wrench_des, dtype=float), u, wrench, load)
+        return u, wrench, load
 
     def apply_direct(self, efforts) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Direct efforts (n,) (thruster mode): clip each to +-umax -> (u, wrench, load)."""
-        u = np.minimum(np.maximum(np.asarray(efforts, dtype=float), -self.umax), self.umax)
-        return u, self.T_raw @ u, u * self._load_scale
-
-    def _finish(self, u: np.ndarray):
-        if self.mode == "saturate":                      # eq. 4: clip each thruster
-            u = np.minimum(np.maximum(u, -self.umax), self.umax)
-        elif u.size:                                     # eq. 5: scale all when any saturates
-            ratio = (np.abs(u) * self._inv_umax).max()
-            if ratio > 1.0:
-                u = u / ratio
-        return u, self.T_raw @ u, u * self._load_scale
+        u, wrench, load = np.empty(self.n), np.empty(6), np.empty(self.n)
+        direct_into(self.T_raw, self.umax, np.asarray(efforts, dtype=float), u, wrench, load)
+        return u, wrench, load

@@ -22,8 +22,12 @@ a large D term on a moving vehicle, it relaxes back to the clamp over RELAX_S fr
 the inactive PID is reset. The first command on an uncontrolled axis/joint starts from a zero
 integral.
 
-Pure numpy + math: no DART import. The tick (`VehicleController.update`) is scalar Python on
-purpose: for 5-10 channels it is faster than numpy's per-call overhead.
+Pure numpy + numba: no DART import. The tick (`VehicleController.update`) is one compiled call
+(`_tick`, numba) over a channel table (one row per axis/joint) and the allocation: scalar code,
+because for 5-10 channels numpy's per-call overhead would dominate, and compiled because the
+tick runs inside the 1 kHz physics loop (benchmarks/bench_control.py). The `_Channel` objects
+the commands use are views of that table, so the compiled functions are the only implementation
+of the control law.
 """
 from __future__ import annotations
 
@@ -34,7 +38,7 @@ from typing import Iterable
 
 import numpy as np
 
-from .allocation import AXES, Allocator
+from .allocation import AXES, Allocator, allocate_into, direct_into, njit
 from .errors import Diagnostics, SceneError
 from .robot import RobotSpec
 
@@ -240,6 +244,7 @@ def load_gains(paths: Iterable[str | Path], robot: RobotSpec, diag: Diagnostics 
 
 
 # ------------------------------------------------------------------------------- rotation helpers
+@njit
 def quat_to_rpy(qx: float, qy: float, qz: float, qw: float) -> tuple[float, float, float]:
     """Unit quaternion (x y z w) -> URDF roll, pitch, yaw (R = Rz Ry Rx). Scalar, for the tick."""
     r21 = 2.0 * (qy * qz + qw * qx)
@@ -250,6 +255,7 @@ def quat_to_rpy(qx: float, qy: float, qz: float, qw: float) -> tuple[float, floa
     return math.atan2(r21, r22), math.asin(max(-1.0, min(1.0, -r20))), math.atan2(r10, r00)
 
 
+@njit
 def rpy_to_quat(r: float, p: float, y: float) -> tuple[float, float, float, float]:
     """URDF roll, pitch, yaw -> quaternion (x y z w) of Rz(y) Ry(p) Rx(r)."""
     cr, sr = math.cos(0.5 * r), math.sin(0.5 * r)
@@ -259,10 +265,8 @@ def rpy_to_quat(r: float, p: float, y: float) -> tuple[float, float, float, floa
             cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy)
 
 
-def orientation_error(q, qd) -> tuple[float, float, float]:
-    """Rotation vector (rad, body frame) of R(q)^T R(qd); both quaternions (x y z w), unit."""
-    x1, y1, z1, w1 = q
-    x2, y2, z2, w2 = qd
+@njit
+def _orientation_error(x1, y1, z1, w1, x2, y2, z2, w2):
     # conj(q1) * q2
     w = w1 * w2 + x1 * x2 + y1 * y2 + z1 * z2
     x = w1 * x2 - x1 * w2 - y1 * z2 + z1 * y2
@@ -277,10 +281,14 @@ def orientation_error(q, qd) -> tuple[float, float, float]:
     return k * x, k * y, k * z
 
 
-def rotate_inverse(q, v) -> tuple[float, float, float]:
-    """R(q)^T v for a unit quaternion q (x y z w) and a 3-vector v."""
-    ux, uy, uz, w = -q[0], -q[1], -q[2], q[3]
-    vx, vy, vz = v
+def orientation_error(q, qd) -> tuple[float, float, float]:
+    """Rotation vector (rad, body frame) of R(q)^T R(qd); both quaternions (x y z w), unit."""
+    return _orientation_error(*(float(c) for c in q), *(float(c) for c in qd))
+
+
+@njit
+def _rotate_inverse(qx, qy, qz, qw, vx, vy, vz):
+    ux, uy, uz, w = -qx, -qy, -qz, qw
     tx = 2.0 * (uy * vz - uz * vy)
     ty = 2.0 * (uz * vx - ux * vz)
     tz = 2.0 * (ux * vy - uy * vx)
@@ -288,12 +296,21 @@ def rotate_inverse(q, v) -> tuple[float, float, float]:
             vz + w * tz + ux * ty - uy * tx)
 
 
-def _floats(a) -> tuple:
-    """A short array or sequence as a tuple of Python floats (one call: cheaper than indexing)."""
-    return tuple(np.asarray(a, dtype=float).tolist())
+def rotate_inverse(q, v) -> tuple[float, float, float]:
+    """R(q)^T v for a unit quaternion q (x y z w) and a 3-vector v."""
+    return _rotate_inverse(*(float(c) for c in q), *(float(c) for c in v))
 
 
 # ------------------------------------------------------------------------------------ one channel
+# A channel (one body axis or joint) is one row of the controller's channel table (float64), so
+# that the whole tick runs in one compiled call. Columns:
+(_C_MODE, _C_SWF, _C_IP, _C_IV, _C_VPREV, _C_HAS_VPREV, _C_SP, _C_HAS_SP, _C_VSP, _C_FSP, _C_OUT,
+ _C_VREF, _C_POS, _C_HAS_POS, _C_VEL, _C_HAS_VEL, _C_UMAX, _C_VMAX, _C_CASC) = (
+    0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 15, 16, 19, 20, 21, 22)
+NCOL = 23           # _C_POS and _C_VEL hold p, i, d (3 columns each); _C_SWF is -1 for "none"
+
+
+@njit
 def _closest_to_zero(target: float, pd: float, lim: float) -> float:
     """The integral I nearest 0 with clamp(pd + I, +-lim) == target (may exceed +-lim: see _pid)."""
     lo = hi = target - pd
@@ -304,26 +321,153 @@ def _closest_to_zero(target: float, pd: float, lim: float) -> float:
     return 0.0 if lo <= 0.0 <= hi else (lo if lo > 0.0 else hi)
 
 
+@njit
+def _pid(c, g: int, e: float, deriv: float, integral: float, lim: float, dt: float, relax: bool):
+    """-> (output clamped to +-lim, new integral) of the loop whose gains start at column g of
+    row c: conditional integration + integral clamp.
+
+    An integral beyond +-lim only exists after a bumpless initialisation that needed it (a
+    large D term at the switch); from the tick after the switch (`relax`) it relaxes to the
+    clamp with time constant RELAX_S, and integration cannot push it further out.
+    """
+    decay = max(0.0, 1.0 - dt / RELAX_S) if relax else 1.0
+    pd = c[g] * e - c[g + 2] * deriv
+    y = pd + integral
+    i_new = integral
+    if not ((y > lim and e > 0.0) or (y < -lim and e < 0.0)):
+        i_new += c[g + 1] * e * dt
+    if i_new > lim:
+        i_new = lim if integral <= lim else min(i_new, lim + (integral - lim) * decay)
+    elif i_new < -lim:
+        i_new = -lim if integral >= -lim else max(i_new, -lim + (integral + lim) * decay)
+    y = pd + i_new
+    return max(-lim, min(lim, y)), i_new
+
+
+@njit
+def _bumpless(c, old: int, e: float, v: float, acc: float) -> None:
+    """Integrals of row c after a switch from mode `old`: the output continues (see module doc)."""
+    new = int(c[_C_MODE])
+    cascaded = c[_C_CASC] != 0.0
+    umax = c[_C_UMAX]
+    keep_iv = cascaded and ((old == _POS and new == _VEL) or (old == _VEL and new == _POS))
+    c[_C_IP] = 0.0
+    if not keep_iv:
+        c[_C_IV] = 0.0
+    if old == _OFF or new == _OFF or new == _EFF or new == _THR:
+        return
+    y0 = c[_C_OUT]
+    P, V = _C_POS, _C_VEL
+    if new == _VEL:
+        if not keep_iv:
+            c[_C_IV] = _closest_to_zero(y0, c[V] * (c[_C_VSP] - v) - c[V + 2] * acc, umax)
+    elif not cascaded:
+        c[_C_IP] = _closest_to_zero(y0, c[P] * e - c[P + 2] * v, umax)
+    else:
+        # the outer loop continues the previous velocity reference (or the measured velocity)
+        target = c[_C_VREF] if old == _VEL else v
+        c[_C_IP] = _closest_to_zero(target, c[P] * e - c[P + 2] * v, c[_C_VMAX])
+        if not keep_iv:
+            c[_C_IV] = _closest_to_zero(y0, c[V] * (target - v) - c[V + 2] * acc, umax)
+
+
+@njit
+def _channel_update(c, e: float, v: float, dt: float) -> float:
+    """Effort (N, N m) of row c for position error `e` and measured velocity `v` along it."""
+    mode = int(c[_C_MODE])
+    acc = (v - c[_C_VPREV]) / dt if c[_C_HAS_VPREV] != 0.0 else 0.0
+    c[_C_VPREV] = v
+    c[_C_HAS_VPREV] = 1.0
+    relax = c[_C_SWF] < 0.0
+    if not relax:
+        _bumpless(c, int(c[_C_SWF]), e, v, acc)
+        c[_C_SWF] = -1.0
+    umax = c[_C_UMAX]
+    if mode == _OFF:
+        out = 0.0
+    elif mode == _EFF:
+        out = max(-umax, min(umax, c[_C_FSP]))
+    elif mode == _VEL:
+        c[_C_VREF] = c[_C_VSP]
+        out, c[_C_IV] = _pid(c, _C_VEL, c[_C_VSP] - v, acc, c[_C_IV], umax, dt, relax)
+    elif c[_C_CASC] != 0.0:
+        vref, c[_C_IP] = _pid(c, _C_POS, e, v, c[_C_IP], c[_C_VMAX], dt, relax)
+        c[_C_VREF] = vref
+        out, c[_C_IV] = _pid(c, _C_VEL, vref - v, acc, c[_C_IV], umax, dt, relax)
+    else:
+        out, c[_C_IP] = _pid(c, _C_POS, e, v, c[_C_IP], umax, dt, relax)
+    c[_C_OUT] = out
+    return out
+
+
+def _column(col: int, kind=float):
+    """Attribute of _Channel stored in column `col` of its row."""
+    return property(lambda self: kind(self.row[col]),
+                    lambda self, val: self.row.__setitem__(col, float(val)))
+
+
+def _optional(col: int, flag: int, kind=float):
+    """Attribute that may be None (flag column 0)."""
+    def get(self):
+        return kind(self.row[col]) if self.row[flag] != 0.0 else None
+
+    def set_(self, val):
+        self.row[flag] = 0.0 if val is None else 1.0
+        if val is not None:
+            self.row[col] = float(val)
+    return property(get, set_)
+
+
+def _gains(col: int, flag: int):
+    """[p, i, d] of one loop, or None when the loop has no gains."""
+    def get(self):
+        return self.row[col:col + 3].tolist() if self.row[flag] != 0.0 else None
+
+    def set_(self, val):
+        self.row[flag] = 0.0 if val is None else 1.0
+        self.row[col:col + 3] = (0.0, 0.0, 0.0) if val is None else val
+    return property(get, set_)
+
+
 class _Channel:
-    """One body axis or joint: its two PIDs, mode, setpoints and state (all scalars)."""
+    """One body axis or joint: its two PIDs, mode, setpoints and state, stored in `row` (a view
+    of the controller's channel table, columns _C_*) for the compiled tick."""
 
-    __slots__ = ("name", "pos", "vel", "umax", "vmax", "cascaded", "mode", "switched_from",
-                 "ip", "iv", "v_prev", "sp", "vsp", "fsp", "out", "vref")
+    __slots__ = ("name", "row")
+    mode = _column(_C_MODE, int)
+    switched_from = property(   # old mode code, handled at the next update; None: no switch pending
+        lambda self: int(self.row[_C_SWF]) if self.row[_C_SWF] >= 0.0 else None,
+        lambda self, val: self.row.__setitem__(_C_SWF, -1.0 if val is None else float(val)))
+    ip = _column(_C_IP)
+    iv = _column(_C_IV)
+    v_prev = _optional(_C_VPREV, _C_HAS_VPREV)
+    sp = _optional(_C_SP, _C_HAS_SP)   # position setpoint; None = latch the measured value next update
+    vsp = _column(_C_VSP)
+    fsp = _column(_C_FSP)
+    out = _column(_C_OUT)               # last effort demand
+    vref = _column(_C_VREF)             # last velocity reference of the velocity loop
+    pos = _gains(_C_POS, _C_HAS_POS)
+    vel = _gains(_C_VEL, _C_HAS_VEL)
+    umax = _column(_C_UMAX)
+    vmax = _column(_C_VMAX)
+    cascaded = _column(_C_CASC, bool)
 
-    def __init__(self, name: str, gains: ChannelGains | None, umax: float, vmax: float, cascaded: bool):
+    def __init__(self, name: str, row: np.ndarray, gains: ChannelGains | None, umax: float, vmax: float,
+                 cascaded: bool):
         self.name = name
+        self.row = row
         self.pos = [gains.position.p, gains.position.i, gains.position.d] if gains and gains.position else None
         self.vel = [gains.velocity.p, gains.velocity.i, gains.velocity.d] if gains and gains.velocity else None
         self.umax, self.vmax, self.cascaded = umax, vmax, cascaded
         self.mode = _OFF
-        self.switched_from = None   # old mode code, handled at the next update
+        self.switched_from = None
         self.ip = self.iv = 0.0
         self.v_prev = None
-        self.sp = None              # position setpoint; None = latch the measured value next update
+        self.sp = None
         self.vsp = 0.0
         self.fsp = 0.0
-        self.out = 0.0              # last effort demand
-        self.vref = 0.0             # last velocity reference of the velocity loop
+        self.out = 0.0
+        self.vref = 0.0
 
     def needs(self, mode: int) -> str | None:
         """Name of the missing gains loop for `mode`, or None when it can run."""
@@ -344,78 +488,106 @@ class _Channel:
         setattr(self, {_POS: "sp", _VEL: "vsp", _EFF: "fsp"}[mode], value)
         self.set_mode(mode)
 
-    def _pid(self, g, e: float, deriv: float, integral: float, lim: float, dt: float, relax: bool = True):
-        """-> (output clamped to +-lim, new integral): conditional integration + integral clamp.
-
-        An integral beyond +-lim only exists after a bumpless initialisation that needed it (a
-        large D term at the switch); from the tick after the switch (`relax`) it relaxes to the
-        clamp with time constant RELAX_S, and integration cannot push it further out.
-        """
-        decay = max(0.0, 1.0 - dt / RELAX_S) if relax else 1.0
-        pd = g[0] * e - g[2] * deriv
-        y = pd + integral
-        i_new = integral
-        if not ((y > lim and e > 0.0) or (y < -lim and e < 0.0)):
-            i_new += g[1] * e * dt
-        if i_new > lim:
-            i_new = lim if integral <= lim else min(i_new, lim + (integral - lim) * decay)
-        elif i_new < -lim:
-            i_new = -lim if integral >= -lim else max(i_new, -lim + (integral + lim) * decay)
-        y = pd + i_new
-        return max(-lim, min(lim, y)), i_new
-
     def update(self, e: float, v: float, dt: float) -> float:
         """Effort (N, N m) for position error `e` and measured velocity `v` along this channel."""
-        mode = self.mode
-        acc = 0.0 if self.v_prev is None else (v - self.v_prev) / dt
-        self.v_prev = v
-        relax = self.switched_from is None
-        if not relax:
-            self._bumpless(self.switched_from, e, v, acc)
-            self.switched_from = None
-        if mode == _OFF:
-            out = 0.0
-        elif mode == _EFF:
-            out = max(-self.umax, min(self.umax, self.fsp))
-        elif mode == _VEL:
-            self.vref = self.vsp
-            out, self.iv = self._pid(self.vel, self.vsp - v, acc, self.iv, self.umax, dt, relax)
-        elif self.cascaded:
-            vref, self.ip = self._pid(self.pos, e, v, self.ip, self.vmax, dt, relax)
-            self.vref = vref
-            out, self.iv = self._pid(self.vel, vref - v, acc, self.iv, self.umax, dt, relax)
-        else:
-            out, self.ip = self._pid(self.pos, e, v, self.ip, self.umax, dt, relax)
-        self.out = out
-        return out
-
-    def _bumpless(self, old: int, e: float, v: float, acc: float) -> None:
-        new = self.mode
-        keep_iv = self.cascaded and ((old == _POS and new == _VEL) or (old == _VEL and new == _POS))
-        self.ip = 0.0
-        if not keep_iv:
-            self.iv = 0.0
-        if old == _OFF or new in (_OFF, _EFF, _THR):
-            return
-        y0 = self.out
-        if new == _VEL:
-            if not keep_iv:
-                g = self.vel
-                self.iv = _closest_to_zero(y0, g[0] * (self.vsp - v) - g[2] * acc, self.umax)
-        elif not self.cascaded:
-            g = self.pos
-            self.ip = _closest_to_zero(y0, g[0] * e - g[2] * v, self.umax)
-        else:
-            # the outer loop continues the previous velocity reference (or the measured velocity)
-            target = self.vref if old == _VEL else v
-            g = self.pos
-            self.ip = _closest_to_zero(target, g[0] * e - g[2] * v, self.vmax)
-            if not keep_iv:
-                gv = self.vel
-                self.iv = _closest_to_zero(y0, gv[0] * (target - v) - gv[2] * acc, self.umax)
+        return _channel_update(self.row, e, v, dt)
 
     def set_loop(self, loop: str, p: float, i: float, d: float) -> None:
         setattr(self, "pos" if loop == "position" else "vel", [p, i, d])
+
+
+# ------------------------------------------------------------------------------ the compiled tick
+_IHEAD = 5   # ibuf: nb (body channels), nj, n (fixed thrusters), scale (eq. 5), thruster mode; body axes
+_MEAS = 13   # measurement: position (3), quaternion_xyzw (4), v_body (3), w_body (3); then q, qd (nj)
+_RES = 24    # result: demand, position setpoint, position error, velocity setpoint (6 each);
+#              then joint efforts, joint setpoints (nj), wrench T_raw u (6), u (n), load (n)
+
+
+@njit
+def _layout(fbuf, ibuf):
+    """Views into the packed buffers: (channel table (nb+nj, NCOL), pinv6 (n,6), T_raw (6,n),
+    umax (n,), direct efforts (n,), measurement (13+2nj,), result (24+2nj+6+2n,))."""
+    nb, nj, n = ibuf[0], ibuf[1], ibuf[2]
+    o = (nb + nj) * NCOL
+    table = fbuf[:o].reshape((nb + nj, NCOL))
+    pinv6 = fbuf[o:o + 6 * n].reshape((n, 6))
+    o += 6 * n
+    T_raw = fbuf[o:o + 6 * n].reshape((6, n))
+    o += 6 * n
+    umax = fbuf[o:o + n]
+    direct = fbuf[o + n:o + 2 * n]
+    o += 2 * n
+    meas = fbuf[o:o + _MEAS + 2 * nj]
+    o += _MEAS + 2 * nj
+    res = fbuf[o:o + _RES + 2 * nj + 6 + 2 * n]
+    return table, pinv6, T_raw, umax, direct, meas, res
+
+
+@njit
+def _tick(fbuf, ibuf, dt):
+    """One control tick of every channel and the allocation, from the measurement into the result."""
+    table, pinv6, T_raw, umax, direct, meas, res = _layout(fbuf, ibuf)
+    nb, nj, n = ibuf[0], ibuf[1], ibuf[2]
+    body_index = ibuf[_IHEAD:_IHEAD + nb]
+    res[:_RES] = math.nan
+    res[0:6] = 0.0                         # the demand
+    w0 = _RES + 2 * nj
+    wrench = res[w0:w0 + 6]
+    u = res[w0 + 6:w0 + 6 + n]
+    load = res[w0 + 6 + n:w0 + 6 + 2 * n]
+    if ibuf[4] != 0:                       # thruster mode
+        direct_into(T_raw, umax, direct, u, wrench, load)
+        for k in range(nb):
+            a = body_index[k]
+            c = table[k]
+            c[_C_OUT] = wrench[a]          # what a later switch to a PID continues from
+            c[_C_VPREV] = meas[7 + a]
+            c[_C_HAS_VPREV] = 1.0
+            c[_C_SWF] = -1.0               # a later switch starts from thruster mode
+    else:
+        err = np.zeros(6)
+        any_pos = False
+        for k in range(nb):
+            any_pos = any_pos or table[k, _C_MODE] == _POS
+        if any_pos:
+            # body-frame pose error of the position-mode axes; the others keep the measured pose
+            px, py, pz = meas[0], meas[1], meas[2]
+            qx, qy, qz, qw = meas[3], meas[4], meas[5], meas[6]
+            r, p, y = quat_to_rpy(qx, qy, qz, qw)
+            des = np.array((px, py, pz, r, p, y))
+            for k in range(nb):
+                c = table[k]
+                if c[_C_MODE] == _POS:
+                    a = body_index[k]
+                    if c[_C_HAS_SP] == 0.0:
+                        c[_C_SP] = (px, py, pz, r, p, y)[a]
+                        c[_C_HAS_SP] = 1.0
+                    des[a] = c[_C_SP]
+                    res[6 + a] = c[_C_SP]
+            err[0], err[1], err[2] = _rotate_inverse(qx, qy, qz, qw, des[0] - px, des[1] - py, des[2] - pz)
+            dx, dy, dz, dw = rpy_to_quat(des[3], des[4], des[5])
+            err[3], err[4], err[5] = _orientation_error(qx, qy, qz, qw, dx, dy, dz, dw)
+        for k in range(nb):
+            a = body_index[k]
+            c = table[k]
+            res[a] = _channel_update(c, err[a], meas[7 + a], dt)
+            if c[_C_MODE] == _POS:
+                res[12 + a] = err[a]
+            elif c[_C_MODE] == _VEL:
+                res[18 + a] = c[_C_VSP]
+        allocate_into(pinv6, T_raw, umax, ibuf[3] != 0, res[0:6], u, wrench, load)
+    for k in range(nj):
+        c = table[nb + k]
+        q, qd = meas[_MEAS + k], meas[_MEAS + nj + k]
+        res[_RES + nj + k] = math.nan
+        if c[_C_MODE] == _POS:
+            if c[_C_HAS_SP] == 0.0:
+                c[_C_SP] = q
+                c[_C_HAS_SP] = 1.0
+            res[_RES + nj + k] = c[_C_SP]
+            res[_RES + k] = _channel_update(c, c[_C_SP] - q, qd, dt)
+        else:
+            res[_RES + k] = _channel_update(c, 0.0, qd, dt)
 
 
 # -------------------------------------------------------------------------------- the controller
@@ -510,22 +682,25 @@ class VehicleController:
             pass
         self.body_axes: tuple[str, ...] = al.axes
         self._body_index = tuple(int(a) for a in al.rows)
+        joints = robot.movable_joints
+        self._pack(len(self._body_index), len(joints))
         self._body: list[_Channel] = []
         for a in self._body_index:
             g = gains.body.get(AXES[a])
             vmax = g.max_velocity if g and g.max_velocity else terminal_velocity(
                 al.max_wrench[a], hydro.linear[a] * hydro.density if hydro else 0.0,
                 hydro.quadratic[a] * hydro.density if hydro else 0.0)
-            self._body.append(_Channel(AXES[a], g, float(al.max_wrench[a]), vmax, body_casc))
+            self._body.append(_Channel(AXES[a], self._table[len(self._body)], g, float(al.max_wrench[a]),
+                                       vmax, body_casc))
         self._body_by_name = {c.name: c for c in self._body}
-        joints = robot.movable_joints
         self.joint_names: tuple[str, ...] = tuple(j.name for j in joints)
         self._joint_specs = {j.name: j for j in joints}
         self._joints: list[_Channel] = []
         for j in joints:
             umax = j.effort if j.effort and j.effort > 0 else _INF
             vmax = j.velocity if j.velocity and j.velocity > 0 else _INF
-            self._joints.append(_Channel(j.name, gains.joints.get(j.name), umax, vmax, joint_casc))
+            self._joints.append(_Channel(j.name, self._table[len(self._body) + len(self._joints)],
+                                         gains.joints.get(j.name), umax, vmax, joint_casc))
         self._joint_by_name = {c.name: c for c in self._joints}
         # thrusters: fixed ones are allocated; steering ones only take direct efforts
         self.thruster_names: tuple[str, ...] = tuple(t.name for t in robot.thrusters)
@@ -534,14 +709,33 @@ class VehicleController:
         self._steer = [(i, t.name, t.link, float(t.effort)) for i, t in enumerate(robot.thrusters)
                        if t.kind != "fixed"]
         self._steer_u = {name: 0.0 for _, name, _, _ in self._steer}
-        self._direct = np.zeros(al.n)          # fixed thrusters' direct efforts (thruster mode)
-        self.thruster_mode = False
-        self._any_pos = False
         missing = [c.name for c in self._body + self._joints if c.pos is None and c.vel is None]
         if missing and (gains.body or gains.joints):
             self.diag.warn(gains.files[0] if gains.files else robot.source, 0,
                            f"no gains for {', '.join(missing)} of '{robot.name}': only effort mode "
                            "is available there")
+
+    def _pack(self, nb: int, nj: int) -> None:
+        """The packed buffers of the compiled tick (`_tick`) and the views the API uses."""
+        al = self.allocator
+        n = al.n
+        nf = (nb + nj) * NCOL + 14 * n + _MEAS + 2 * nj + _RES + 2 * nj + 6 + 2 * n
+        self._fbuf = np.zeros(nf)
+        self._ibuf = np.zeros(_IHEAD + nb, np.int64)
+        self._ibuf[:_IHEAD] = nb, nj, n, al.mode == "scale", 0
+        self._ibuf[_IHEAD:] = self._body_index
+        self._table, pinv6, T_raw, umax, self._direct, self._meas, self._res = _layout(self._fbuf, self._ibuf)
+        pinv6[:], T_raw[:], umax[:] = al._pinv6, al.T_raw, al.umax
+        self._nmeas = _MEAS + 2 * nj
+
+    @property
+    def thruster_mode(self) -> bool:
+        """True while the fixed thrusters take direct efforts (body mode "thruster")."""
+        return bool(self._ibuf[4])
+
+    @thruster_mode.setter
+    def thruster_mode(self, on: bool) -> None:
+        self._ibuf[4] = bool(on)
 
     # ---------------------------------------------------------------------------- commands
     def _body_channels(self, axes, mode: str, file, line) -> list[_Channel]:
@@ -592,7 +786,6 @@ class VehicleController:
         self._leave_thruster_mode()
         for ch in chans:
             ch.set_mode(_MODE_CODE[mode])
-        self._any_pos = any(c.mode == _POS for c in self._body)
 
     def set_body_setpoint(self, mode: str, values: dict[str, float], file=None, line=None) -> None:
         """Command `mode` on the axes named by `values` and set their setpoints.
@@ -613,7 +806,6 @@ class VehicleController:
         code = _MODE_CODE[mode]
         for ch in chans:
             ch.command(code, float(values[keys[AXES.index(ch.name)]]))
-        self._any_pos = any(c.mode == _POS for c in self._body)
 
     def set_depth(self, z: float, file=None, line=None) -> None:
         """freefloating's `depth` alias: z in position mode at `z` (scene frame), every other axis
@@ -726,31 +918,33 @@ class VehicleController:
         position (3,) scene frame; quaternion_xyzw (4,) body orientation in the scene frame;
         v_body (3,), w_body (3,) body frame (base-link origin); q, qd (nj,) in `joint_names` order.
         """
-        nan = math.nan
-        psp = [nan] * 6
-        perr = [nan] * 6
-        vsp = [nan] * 6
-        demand = [0.0] * 6
-        vel = _floats(v_body) + _floats(w_body)
-        if self.thruster_mode:
-            u, wrench, load = self.allocator.apply_direct(self._direct)
-            for ch, a in zip(self._body, self._body_index):
-                ch.out = float(wrench[a])   # what a later switch to a PID continues from
-                ch.v_prev = vel[a]
-                ch.switched_from = None     # a later switch starts from thruster mode
-        else:
-            err = (0.0,) * 6
-            if self._any_pos:
-                err = self._pose_error(position, quaternion_xyzw, psp)
-            for ch, a in zip(self._body, self._body_index):
-                demand[a] = ch.update(err[a], vel[a], dt)
-                if ch.mode == _POS:
-                    perr[a] = err[a]
-                elif ch.mode == _VEL:
-                    vsp[a] = ch.vsp
-            u, wrench, load = self.allocator.allocate(demand)
+        m = self._meas
+        m[0:3] = position
+        m[3:7] = quaternion_xyzw
+        m[7:10] = v_body
+        m[10:13] = w_body
+        nj = len(self._joints)
+        if nj:
+            m[13:13 + nj] = q
+            m[13 + nj:] = qd
+        return self._run(dt)
+
+    def update_packed(self, dt: float, state: np.ndarray) -> ControlOutput:
+        """`update` from one array: state[:13 + 2 nj] = [position (3), quaternion_xyzw (4),
+        v_body (3), w_body (3), q (nj), qd (nj)], frames as in `update`, joints in `joint_names`
+        order. `PhysicsWorld.read_state` returns this block first (the fast path of a run loop)."""
+        self._meas[:] = state[:self._nmeas]
+        return self._run(dt)
+
+    def _run(self, dt: float) -> ControlOutput:
+        _tick(self._fbuf, self._ibuf, dt)
+        flat = self._res.copy()        # one copy, then views: the output's arrays are new each tick
+        nj = len(self._joints)
+        n = self.allocator.n
+        w0 = _RES + 2 * nj
+        wrench, u, load = flat[w0:w0 + 6], flat[w0 + 6:w0 + 6 + n], flat[w0 + 6 + n:]
         n_all = len(self.thruster_names)
-        if n_all == self.allocator.n:
+        if n_all == n:
             efforts, loads = u, load
         else:
             efforts = np.zeros(n_all)
@@ -763,36 +957,5 @@ class VehicleController:
             efforts[i] = us
             loads[i] = 100.0 * us / umax
             link_forces[link] = np.array((0.0, 0.0, -us))
-        nj = len(self._joints)
-        jeff = [0.0] * nj
-        jsp = [nan] * nj
-        if nj:
-            qs, qds = _floats(q), _floats(qd)
-        for k, ch in enumerate(self._joints):
-            if ch.mode == _POS:
-                if ch.sp is None:
-                    ch.sp = qs[k]
-                jsp[k] = ch.sp
-                jeff[k] = ch.update(ch.sp - qs[k], qds[k], dt)
-            else:
-                jeff[k] = ch.update(0.0, qds[k], dt)
-        # one conversion, then views: each np.array() of a short list costs ~1 us
-        flat = np.array(demand + psp + perr + vsp + jeff + jsp)
         return ControlOutput(wrench, flat[:6], efforts, loads, link_forces, flat[24:24 + nj],
-                             self.joint_names, flat[6:12], flat[12:18], flat[18:24], flat[24 + nj:])
-
-    def _pose_error(self, position, quat, psp: list) -> tuple:
-        """Body-frame pose error (6,) of the position-mode axes; fills `psp` (scene frame setpoints)."""
-        px, py, pz = _floats(position)
-        qm = _floats(quat)
-        meas = (px, py, pz) + quat_to_rpy(*qm)
-        des = list(meas)
-        for ch, a in zip(self._body, self._body_index):
-            if ch.mode == _POS:
-                if ch.sp is None:
-                    ch.sp = meas[a]
-                des[a] = ch.sp
-                psp[a] = ch.sp
-        el = rotate_inverse(qm, (des[0] - px, des[1] - py, des[2] - pz))
-        ea = orientation_error(qm, rpy_to_quat(des[3], des[4], des[5]))
-        return el + ea
+                             self.joint_names, flat[6:12], flat[12:18], flat[18:24], flat[24 + nj:24 + 2 * nj])
