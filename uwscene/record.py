@@ -154,23 +154,24 @@ def csv_columns(layouts: Sequence[EntityLayout]) -> list[str]:
     return cols
 
 
-def _fmt(values) -> str:
-    # repr of Python floats/ints round-trips exactly (numpy scalars would print 'np.float64(..)')
-    return ",".join(map(repr, values))
-
-
 def _csv_row(sample: Sample, layouts: Sequence[EntityLayout]) -> str:
-    parts = [repr(float(sample.t)), repr(int(sample.iteration))]
+    # repr of Python floats/ints round-trips exactly (numpy scalars would print 'np.float64(..)')
+    vals: list = [float(sample.t), int(sample.iteration)]
     for lay, s in zip(layouts, sample.entities):
-        parts.append(_fmt(np.concatenate((s.position, s.rpy, s.quaternion_xyzw, s.v_world, s.w_world)).tolist()))
+        vals += s.position.tolist()
+        vals += s.rpy.tolist()
+        vals += s.quaternion_xyzw.tolist()
+        vals += s.v_world.tolist()
+        vals += s.w_world.tolist()
         if lay.controlled:
-            parts.append(_fmt(np.concatenate((s.setpoint, s.error, s.thruster_load)).tolist()))
+            vals += s.setpoint.tolist()
+            vals += s.error.tolist()
+            vals += s.thruster_load.tolist()
         if lay.joints:
             sp = s.joint_setpoint if s.joint_setpoint is not None else np.full(len(lay.joints), np.nan)
-            parts.append(_fmt(np.column_stack((s.q, s.qd, sp, s.effort, s.effort_limit)).ravel().tolist()))
-        if lay.contact_links:
-            parts.append(_fmt([int(c) for c in s.contacts]))
-    return ",".join(p for p in parts if p) + "\n"
+            vals += np.column_stack((s.q, s.qd, sp, s.effort, s.effort_limit)).ravel().tolist()
+        vals += [int(c) for c in s.contacts]
+    return ",".join(map(repr, vals)) + "\n"
 
 
 # --------------------------------------------------------------------------------------------
@@ -454,7 +455,7 @@ class Recorder:
             poses = s.link_poses
             tf.append((WORLD_FRAME, root, poses[lay.root_link]))
             for parent, child, fixed in lay.tf_edges:
-                if parent in poses and child in poses:
+                if parent in poses and child in poses and (not fixed or self.rows == 0):
                     rel = relative_transform(poses[parent], poses[child])
                     (static if fixed else tf).append((f"{n}/{parent}", f"{n}/{child}", rel))
         if self.rows == 0:
