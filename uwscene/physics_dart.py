@@ -127,10 +127,10 @@ def _unpack(fbuf, ibuf):
     nb, ndof, ne, nlf = ibuf[0], ibuf[1], ibuf[2], ibuf[3]
     o = 0
     out = []
-    for size in (ndof, ndof, ndof, ndof):
+    for size in (ndof, ndof, ndof, ndof, ndof, ndof):
         out.append(fbuf[o:o + size])
         o += size
-    q, dq, effort, gen = out[0], out[1], out[2], out[3]
+    q, dq, effort, gen, gen0, elim = out[0], out[1], out[2], out[3], out[4], out[5]
     Ro = fbuf[o:o + 9 * nb].reshape((nb, 3, 3))
     o += 9 * nb
     R = fbuf[o:o + 9 * nb].reshape((nb, 3, 3))
@@ -148,8 +148,8 @@ def _unpack(fbuf, ibuf):
     o += 6 * nb
     quad = fbuf[o:o + 6 * nb].reshape((nb, 6))
     o += 6 * nb
-    scal = fbuf[o:o + 6]            # current xyz, surface z, position and speed limits
-    o += 6
+    scal = fbuf[o:o + 18]   # current xyz, surface z, position and speed limits, scene_from_world[:3]
+    o += 18
     ent_wrench = fbuf[o:o + 6 * ne].reshape((ne, 6))
     o += 6 * ne
     lf_force = fbuf[o:o + 3 * nlf].reshape((nlf, 3))
@@ -159,21 +159,22 @@ def _unpack(fbuf, ibuf):
     dof = ibuf[4 + 2 * nb:4 + 3 * nb]
     ent_base = ibuf[4 + 3 * nb:4 + 3 * nb + ne]
     lf_body = ibuf[4 + 3 * nb + ne:4 + 3 * nb + ne + nlf]
-    return (q, dq, effort, gen, Ro, R, po, ax, cob, p, w, v, buoy, radius, lin, quad, scal,
-            ent_wrench, lf_force, par, jtype, dof, ent_base, lf_body, o)
+    return (q, dq, effort, gen, gen0, elim, Ro, R, po, ax, cob, p, w, v, buoy, radius, lin, quad,
+            scal, ent_wrench, lf_force, par, jtype, dof, ent_base, lf_body, o)
 
 
 def _buffer_sizes(nb: int, ndof: int, ne: int, nlf: int) -> tuple[int, int]:
-    return 4 * ndof + 36 * nb + 2 * nb + 12 * nb + 6 + 6 * ne + 3 * nlf, 4 + 3 * nb + ne + nlf
+    return 6 * ndof + 36 * nb + 2 * nb + 12 * nb + 18 + 6 * ne + 3 * nlf, 4 + 3 * nb + ne + nlf
 
 
 @_njit
 def _world_step(fbuf, ibuf):
-    """FK of all bodies into R (nb,3,3), p, w, v (nb,3) world; forces into gen (ndof,).
+    """FK of all bodies into R (nb,3,3), p, w, v (nb,3) world; hydro's generalized forces into
+    gen0 (ndof,), gen0 plus the inputs' (`_add_inputs`) into gen.
 
     Returns -1, or the index of the first body whose state is non-finite or beyond the limits.
     """
-    (q, dq, effort, gen, Ro, R, po, ax, cob, p, w, v, buoy, radius, lin, quad, scal,
+    (q, dq, effort, gen, gen0, elim, Ro, R, po, ax, cob, p, w, v, buoy, radius, lin, quad, scal,
      ent_wrench, lf_force, par, jtype, dof, ent_base, lf_body, _) = _unpack(fbuf, ibuf)
     current = scal[0:3]
     surface_z, lim_p, lim_v = scal[3], scal[4], scal[5]
@@ -241,12 +242,25 @@ def _world_step(fbuf, ibuf):
                 bad = b
     if bad >= 0:
         return bad
-    gen[:] = effort
+    gen0[:] = 0.0
     p_cob, force, torque = _hydro.link_wrenches(R, p, v, w, cob, buoy, radius, lin, quad,
                                                 current, surface_z)
     for b in range(nb):
         if buoy[b] != 0.0 or lin[b].any() or quad[b].any():
-            _project(b, p_cob[b], force[b], torque[b], par, jtype, dof, ax, R, p, gen)
+            _project(b, p_cob[b], force[b], torque[b], par, jtype, dof, ax, R, p, gen0)
+    _add_inputs(effort, gen, gen0, R, p, ax, scal, ent_wrench, lf_force, par, jtype, dof,
+                ent_base, lf_body)
+    return -1
+
+
+@_njit
+def _add_inputs(effort, gen, gen0, R, p, ax, scal, ent_wrench, lf_force, par, jtype, dof,
+                ent_base, lf_body):
+    """gen = gen0 + joint efforts + J^T of the thrust wrenches and link forces (under water only),
+    at the state `_world_step` last evaluated: the inputs' part, cheap to redo when only they change."""
+    surface_z = scal[3]
+    for i in range(gen.shape[0]):
+        gen[i] = gen0[i] + effort[i]
     fw = np.empty(3)
     tw = np.empty(3)
     zero = np.zeros(3)
@@ -263,7 +277,32 @@ def _world_step(fbuf, ibuf):
             continue
         _matvec(R[b], lf_force[m], fw)
         _project(b, p[b], fw, zero, par, jtype, dof, ax, R, p, gen)
-    return -1
+
+
+@_njit
+def _inputs_step(fbuf, ibuf):
+    """`_add_inputs` on the packed buffers (after set_body_wrench / set_joint_efforts / set_link_force)."""
+    (q, dq, effort, gen, gen0, elim, Ro, R, po, ax, cob, p, w, v, buoy, radius, lin, quad, scal,
+     ent_wrench, lf_force, par, jtype, dof, ent_base, lf_body, _) = _unpack(fbuf, ibuf)
+    _add_inputs(effort, gen, gen0, R, p, ax, scal, ent_wrench, lf_force, par, jtype, dof,
+                ent_base, lf_body)
+
+
+@_njit
+def _control_inputs(fbuf, ibuf, ent, wrench, efforts):
+    """One entity's held inputs in one call: wrench (6,) base-link frame; efforts (nj,) in its
+    joint order, clamped to the effort limits; then `_add_inputs`. ent (int64) = [entity index,
+    root body, nj, joint dofs (nj)]."""
+    (q, dq, effort, gen, gen0, elim, Ro, R, po, ax, cob, p, w, v, buoy, radius, lin, quad, scal,
+     ent_wrench, lf_force, par, jtype, dof, ent_base, lf_body, _) = _unpack(fbuf, ibuf)
+    e, nj = ent[0], ent[2]
+    for i in range(6):
+        ent_wrench[e, i] = wrench[i]
+    for k in range(nj):
+        d = ent[3 + k]
+        effort[d] = min(max(efforts[k], -elim[d]), elim[d])
+    _add_inputs(effort, gen, gen0, R, p, ax, scal, ent_wrench, lf_force, par, jtype, dof,
+                ent_base, lf_body)
 
 
 @_njit
@@ -295,6 +334,33 @@ def _quat_rpy(R):
     out[5] = math.atan2(-R[2, 0], math.sqrt(R[0, 0] * R[0, 0] + R[1, 0] * R[1, 0]))
     out[6] = math.atan2(R[1, 0], R[0, 0])
     return out
+
+
+@_njit
+def _state_into(fbuf, ibuf, ent, out):
+    """One entity's state into out (STATE_SIZE + 3 nj,), layout STATE_* (see PhysicsWorld.read_state);
+    ent as in `_control_inputs`."""
+    (q, dq, effort, gen, gen0, elim, Ro, R, po, ax, cob, p, w, v, buoy, radius, lin, quad, scal,
+     ent_wrench, lf_force, par, jtype, dof, ent_base, lf_body, _) = _unpack(fbuf, ibuf)
+    b, nj = ent[1], ent[2]
+    W = scal[6:18].reshape((3, 4))          # scene_from_world rows
+    Rs = np.empty((3, 3))
+    _mul33(W[:, 0:3], R[b], Rs)
+    qr = _quat_rpy(Rs)
+    for i in range(3):
+        out[i] = W[i, 0] * p[b, 0] + W[i, 1] * p[b, 1] + W[i, 2] * p[b, 2] + W[i, 3]
+        out[7 + i] = R[b, 0, i] * v[b, 0] + R[b, 1, i] * v[b, 1] + R[b, 2, i] * v[b, 2]   # R^T v
+        out[10 + i] = R[b, 0, i] * w[b, 0] + R[b, 1, i] * w[b, 1] + R[b, 2, i] * w[b, 2]
+        out[13 + 3 * nj + i] = qr[4 + i]
+        out[16 + 3 * nj + i] = W[i, 0] * v[b, 0] + W[i, 1] * v[b, 1] + W[i, 2] * v[b, 2]
+        out[19 + 3 * nj + i] = W[i, 0] * w[b, 0] + W[i, 1] * w[b, 1] + W[i, 2] * w[b, 2]
+    for i in range(4):
+        out[3 + i] = qr[i]
+    for k in range(nj):
+        d = ent[3 + k]
+        out[13 + k] = q[d]
+        out[13 + nj + k] = dq[d]
+        out[13 + 2 * nj + k] = effort[d]
 
 
 # ----------------------------------------------------------------------------- small helpers
@@ -447,6 +513,8 @@ class PhysicsWorld:
         self._nb = len(self._par)
         self._hp = _hydro.HydroParams.stack(self._hyd, float(np.linalg.norm(gvec)))
         self._lf_keys: list[tuple[str, str]] = []
+        self._info: dict[str, np.ndarray] = {}
+        self._state_out: dict[str, np.ndarray] = {}
         self._alloc(np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros(3),
                     np.zeros((len(self._ents), 6)), np.zeros(ndof))
         self._ent_index = {e.name: i for i, e in enumerate(self._ents)}
@@ -773,9 +841,9 @@ class PhysicsWorld:
         nf, ni = _buffer_sizes(nb, ndof, ne, nlf)
         self._fbuf, self._ibuf = np.zeros(nf), np.zeros(ni, np.int64)
         self._ibuf[:4] = nb, ndof, ne, nlf
-        (self._q, self._dq, self._effort, self._gen, Ro, self._R, po, ax, cob, self._p, self._w,
-         self._v, buoy, radius, lin, quad, scal, self._ent_wrench, self._lf_force, par, jt, dof,
-         ent_base, self._lf_body, used) = _unpack(self._fbuf, self._ibuf)
+        (self._q, self._dq, self._effort, self._gen, _, elim, Ro, self._R, po, ax, cob, self._p,
+         self._w, self._v, buoy, radius, lin, quad, scal, self._ent_wrench, self._lf_force, par, jt,
+         dof, ent_base, self._lf_body, used) = _unpack(self._fbuf, self._ibuf)
         assert used == nf
         Ro[:], po[:], ax[:] = np.reshape(self._Ro, (nb, 3, 3)), np.reshape(self._po, (nb, 3)), \
             np.reshape(self._ax, (nb, 3))
@@ -787,17 +855,22 @@ class PhysicsWorld:
         self._lf_force[:] = lf_force
         self._current = scal[0:3]
         self._current[:] = current
-        scal[3:] = self.surface_z, DIVERGE_POS_M, DIVERGE_VEL_MS
+        scal[3:6] = self.surface_z, DIVERGE_POS_M, DIVERGE_VEL_MS
+        scal[6:18] = self._scene_from_world[:3].ravel()
+        elim[:] = np.inf
+        for e in self._ents:
+            elim[e.joint_dofs] = e.effort_limit
         self._ent_wrench[:] = ent_wrench
         self._effort[:] = effort
         self._gen_views = [(s, self._gen[a:b]) for s, a, b in
                            [(e.skel, e.dof0, e.dof1) for e in self._ents]]
         self._qv = [(e.skel, self._q[e.dof0:e.dof1], self._dq[e.dof0:e.dof1]) for e in self._ents]
         self._dirty = True
+        self._stale_inputs = False
 
     def _compute(self):
         bad = _world_step(self._fbuf, self._ibuf)
-        self._dirty = False
+        self._dirty = self._stale_inputs = False
         if bad >= 0:
             ent, link = self._body_owner[bad]
             p, v = self._p[bad], self._v[bad]
@@ -815,6 +888,9 @@ class PhysicsWorld:
                 callback(self)
             if self._dirty:
                 self._compute()
+            elif self._stale_inputs:   # only the inputs changed: hydro's part (gen0) still holds
+                _inputs_step(self._fbuf, self._ibuf)
+                self._stale_inputs = False
             for skel, gen in self._gen_views:
                 skel.setForces(gen)
             world_step(False)          # keeps the forces just set; every step sets all of them
@@ -845,7 +921,7 @@ class PhysicsWorld:
         """(6,) [force; torque] in the base-link frame at its origin; held; applied only while the
         base-link origin is under water."""
         self._ent_wrench[self._ent_index[self._ent(entity).name]] = np.asarray(wrench, float)
-        self._dirty = True
+        self._stale_inputs = True
 
     def set_link_force(self, entity: str, link: str, force_local) -> None:
         """(3,) force at a link's origin in its frame (steering thrusters); held; under water only."""
@@ -861,7 +937,7 @@ class PhysicsWorld:
             self._read()
             self._compute()
         self._lf_force[self._lf_keys.index(key)] = np.asarray(force_local, float)
-        self._dirty = True
+        self._stale_inputs = True
 
     def set_joint_efforts(self, entity: str, efforts: dict[str, float]) -> None:
         """Joint efforts (N m or N) by joint name, clamped to the URDF effort limits; held."""
@@ -873,23 +949,49 @@ class PhysicsWorld:
             k = ent.joint_names.index(name)
             lim = ent.effort_limit[k]
             self._effort[ent.joint_dofs[k]] = min(max(float(val), -lim), lim)
-        self._dirty = True
+        self._stale_inputs = True
+
+    def apply_control(self, entity: str, wrench: np.ndarray, efforts: np.ndarray) -> None:
+        """Fast form of set_body_wrench + set_joint_efforts, one compiled call: wrench (6,)
+        [force; torque] base-link frame at its origin; efforts (nj,) float64 in the entity's
+        `joint_names` order (EntityState), clamped to the effort limits; both held."""
+        _control_inputs(self._fbuf, self._ibuf, self._ent_info(entity), wrench, efforts)
+
+    def _ent_info(self, entity: str) -> np.ndarray:
+        """[entity index, root body, nj, joint dofs (nj)] (int64), the compiled calls' handle."""
+        info = self._info.get(entity)
+        if info is None:
+            ent = self._ent(entity)
+            info = np.r_[self._ent_index[ent.name], ent.body0, len(ent.joint_dofs),
+                         ent.joint_dofs].astype(np.int64)
+            self._info[entity] = info
+        return info
 
     # ------------------------------------------------------------------ outputs
+    def read_state(self, entity: str) -> np.ndarray:
+        """The state of `entity` as one float64 array (22 + 3 nj,), one compiled call; the same
+        array each call for an entity, overwritten by the next call (copy what you keep).
+
+        Layout (EntityState's fields and frames): position [0:3], quaternion_xyzw [3:7], v_body
+        [7:10], w_body [10:13], q [13:13+nj], qd [13+nj:13+2nj], effort [13+2nj:13+3nj], rpy
+        [13+3nj:16+3nj], v_world [16+3nj:19+3nj], w_world [19+3nj:22+3nj]. The first 13 + 2 nj
+        are VehicleController.update_packed's input when the joint orders agree.
+        """
+        out = self._state_out.get(entity)
+        if out is None:
+            out = self._state_out[entity] = np.empty(22 + 3 * len(self._ent(entity).joint_names))
+        _state_into(self._fbuf, self._ibuf, self._ent_info(entity), out)
+        return out
+
     def entity_state(self, entity: str) -> EntityState:
         ent = self._ent(entity)
-        b = ent.body0                                  # root link origin
-        Ws = self._scene_from_world
-        R = self._R[b]
-        Rs = Ws[:3, :3] @ R
-        pos = Ws[:3, :3] @ self._p[b] + Ws[:3, 3]
-        qr = _quat_rpy(Rs)
+        s = self.read_state(entity).copy()
+        nj = len(ent.joint_names)
         return EntityState(
-            position=pos, quaternion_xyzw=qr[:4], rpy=qr[4:],
-            v_world=Ws[:3, :3] @ self._v[b], w_world=Ws[:3, :3] @ self._w[b],
-            v_body=R.T @ self._v[b], w_body=R.T @ self._w[b],
-            joint_names=ent.joint_names, q=self._q[ent.joint_dofs].copy(),
-            qd=self._dq[ent.joint_dofs].copy(), effort=self._effort[ent.joint_dofs].copy(),
+            position=s[0:3], quaternion_xyzw=s[3:7], rpy=s[13 + 3 * nj:16 + 3 * nj],
+            v_world=s[16 + 3 * nj:19 + 3 * nj], w_world=s[19 + 3 * nj:22 + 3 * nj],
+            v_body=s[7:10], w_body=s[10:13], joint_names=ent.joint_names, q=s[13:13 + nj],
+            qd=s[13 + nj:13 + 2 * nj], effort=s[13 + 2 * nj:13 + 3 * nj],
             effort_limit=ent.effort_limit.copy())
 
     def link_poses(self) -> dict[str, dict[str, np.ndarray]]:
