@@ -3,10 +3,12 @@
 1. tick: ours = `VehicleController.update` (scalar rotations, per-channel scalar PIDs, one
    allocation matmul); baseline = the same control law written the obvious numpy/scipy way (scipy
    Rotation for the pose error, vectorised numpy PID over all channels). Goal: <= 30 us a tick.
-2. in the loop (issue 5): bench_physics' black-box world and `measure`, full step with a per-step
-   callback that every 10th step reads the state, runs the controller and sets wrench + joint
-   efforts (what the scenario run loop does), against DART's bare step: `control_over_bare`, goal
-   at most 0.15 above `full_over_bare` (printed side by side).
+2. in the loop (issue 5): bench_physics' black-box world and `measure_all`, full step with a
+   per-step callback (`control_callback`, also used by bench_physics) that every 10th step reads
+   the state, runs the controller and hands wrench + joint efforts back, against DART's bare step:
+   `control_over_bare`, goal at most 0.15 above `full_over_bare` (printed side by side), for the
+   fast path (read_state / update_packed / apply_control) and the legacy calls (entity_state /
+   update / set_body_wrench + set_joint_efforts).
 Medians of several repeats; last line `bench_control: ...`. `--tick` runs part 1 only.
 """
 from __future__ import annotations
@@ -92,16 +94,9 @@ def time_ticks(fn, args) -> float:
     return (time.process_time() - t0) / TICKS * 1e6
 
 
-def control_in_the_loop() -> dict:
-    """bench_physics' world: full step with control every 10th step vs without, both over bare.
-
-    The callback also times its own parts (state read-back, controller update, handing the output
-    back) with perf_counter: inside the loop they run with caches cold from DART's step.
-    """
-    sys.path.insert(0, str(REPO / "benchmarks"))
-    import bench_physics
-
-    pw = bench_physics.build_world()
+def loop_controller(pw, entity: str = "g500") -> VehicleController:
+    """The g500_arm controller with the project's gains, every axis and joint holding the pose it
+    measures at its first tick (position mode), its joint order checked against the world's."""
     robot = load_vehicle()
     assert robot.name == "g500_arm"
     gains = load_gains([REPO / "robots" / "g500" / "body.yaml", REPO / "robots" / "arm" / "joints.yaml"],
@@ -109,34 +104,86 @@ def control_in_the_loop() -> dict:
     ctrl = VehicleController(robot, gains, diag=Diagnostics())
     ctrl.set_body_mode("position")
     ctrl.set_joint_mode("position")
-    names = pw.entity_state("g500").joint_names
-    order = [names.index(j) for j in ctrl.joint_names]
-    every = 10                                    # 100 Hz control in 1 kHz physics
-    parts = {"state": [], "update": [], "apply": []}
+    assert pw.entity_state(entity).joint_names == ctrl.joint_names   # update_packed needs it
+    return ctrl
+
+
+def control_callback(pw, entity: str = "g500", every: int = 10, legacy: bool = False, parts=None):
+    """Per-physics-step callback running the controller every `every` steps (100 Hz in 1 kHz).
+
+    Fast path (default): `read_state` -> `update_packed` -> `apply_control`. legacy: what the run
+    loop did before them: `entity_state` -> `update` -> `set_body_wrench` + `set_joint_efforts`.
+    With `parts` (dict of lists) each tick's three parts are timed (wall, perf_counter).
+    """
+    ctrl = loop_controller(pw, entity)
+    dt = every * pw.dt
     clock = time.perf_counter
 
-    def callback(world):
+    if not legacy:
+        def read(world):
+            return world.read_state(entity)
+
+        def run(st):
+            return ctrl.update_packed(dt, st)
+
+        def apply(world, out):
+            world.apply_control(entity, out.body_wrench, out.joint_efforts)
+    else:
+        def read(world):
+            return world.entity_state(entity)
+
+        def run(st):
+            return ctrl.update(dt, st.position, st.quaternion_xyzw, st.v_body, st.w_body, st.q, st.qd)
+
+        def apply(world, out):
+            world.set_body_wrench(entity, out.body_wrench)
+            world.set_joint_efforts(entity, out.joint_effort_dict)
+    if parts is None:
+        def callback(world):
+            if world.steps % every == 0:
+                apply(world, run(read(world)))
+        return callback
+
+    def timed(world):
         if world.steps % every:
             return
         t0 = clock()
-        st = world.entity_state("g500")
+        st = read(world)
         t1 = clock()
-        out = ctrl.update(every * world.dt, st.position, st.quaternion_xyzw, st.v_body, st.w_body,
-                          st.q[order], st.qd[order])
+        out = run(st)
         t2 = clock()
-        world.set_body_wrench("g500", out.body_wrench)
-        world.set_joint_efforts("g500", out.joint_effort_dict)
+        apply(world, out)
         t3 = clock()
-        parts["state"].append(t1 - t0)
-        parts["update"].append(t2 - t1)
-        parts["apply"].append(t3 - t2)
+        parts.setdefault("state", []).append(t1 - t0)
+        parts.setdefault("update", []).append(t2 - t1)
+        parts.setdefault("apply", []).append(t3 - t2)
+    return timed
 
-    plain = bench_physics.measure(pw)
-    controlled = bench_physics.measure(pw, callback)
-    return {"full_over_bare": plain["full"] / plain["bare"],
-            "control_over_bare": controlled["full"] / controlled["bare"],
-            "bare_us": controlled["bare"] * 1e6,
-            **{f"{k}_us": statistics.median(v) * 1e6 for k, v in parts.items()}}
+
+def control_in_the_loop() -> dict:
+    """bench_physics' world: full step without control, with control every 10th step (fast path
+    and the legacy calls), and DART's bare step, interleaved (bench_physics.measure_all).
+
+    Then one timed run per path: the callback's parts with perf_counter, inside the loop, where
+    they run with caches cold from DART's step.
+    """
+    sys.path.insert(0, str(REPO / "benchmarks"))
+    import bench_physics
+
+    pw = bench_physics.build_world()
+    m = bench_physics.measure_all(pw, {"full": None, "control": control_callback(pw),
+                                       "legacy": control_callback(pw, legacy=True)})
+    out = {k: m[k] / m["bare"] for k in ("full", "control", "legacy")}
+    out.update({k + "_cpu": m[k + "_cpu"] / m["bare_cpu"] for k in ("full", "control", "legacy")})
+    out["bare_us"] = m["bare"] * 1e6
+    snap = pw.snapshot()
+    for path in ("fast", "legacy"):
+        parts: dict = {}
+        pw.restore(snap)
+        pw.step(bench_physics.STEPS, control_callback(pw, legacy=path == "legacy", parts=parts))
+        out.update({f"{path}_{k}_us": statistics.median(v) * 1e6 for k, v in parts.items()})
+    pw.restore(snap)
+    return out
 
 
 def main() -> None:
@@ -166,14 +213,17 @@ def main() -> None:
     tail = ""
     if "--tick" not in sys.argv:
         m = control_in_the_loop()
-        print(f"in the loop: full_over_bare {m['full_over_bare']:.2f}, control_over_bare "
-              f"{m['control_over_bare']:.2f} (bare step {m['bare_us']:.1f} us); per control tick in "
-              f"the loop (wall, median): entity_state {m['state_us']:.1f} us, update {m['update_us']:.1f} us, "
-              f"set_body_wrench + set_joint_efforts {m['apply_us']:.1f} us")
-        tail = (f" full_over_bare={m['full_over_bare']:.2f} control_over_bare={m['control_over_bare']:.2f}"
-                f" control_minus_full={m['control_over_bare'] - m['full_over_bare']:.2f}"
-                f" loop_state_us={m['state_us']:.1f} loop_update_us={m['update_us']:.1f}"
-                f" loop_apply_us={m['apply_us']:.1f}")
+        for path, key in (("fast", "control"), ("legacy", "legacy")):
+            print(f"in the loop, {path:6s}: full_over_bare {m['full']:.2f} control_over_bare {m[key]:.2f} "
+                  f"(cpu {m['full_cpu']:.2f} {m[key + '_cpu']:.2f}; bare step {m['bare_us']:.1f} us); per "
+                  f"control tick (wall, median): state {m[path + '_state_us']:.1f} us, update "
+                  f"{m[path + '_update_us']:.1f} us, apply {m[path + '_apply_us']:.1f} us")
+        tail = (f" full_over_bare={m['full']:.2f} control_over_bare={m['control']:.2f}"
+                f" control_minus_full={m['control'] - m['full']:.2f}"
+                f" cpu_control_minus_full={m['control_cpu'] - m['full_cpu']:.2f}"
+                f" legacy_control_over_bare={m['legacy']:.2f}"
+                f" loop_state_us={m['fast_state_us']:.1f} loop_update_us={m['fast_update_us']:.1f}"
+                f" loop_apply_us={m['fast_apply_us']:.1f}")
     print(f"bench_control: tick_us={us:.1f} baseline_us={ub:.1f} speedup={ub / us:.2f} "
           f"per_physics_step_us={per_phys:.2f}" + tail)
 

@@ -5,12 +5,15 @@ contacts on). After 0.5 s of settling the state is snapshotted; each timed run r
 (a) full: `PhysicsWorld.step` = hydro of every link + held thrust wrench + joint efforts + state
     read-back + divergence check + `world.step(False)`;
 (b) bare: `world.step(False)` of the same DART world (the forces already set stay applied).
-Runs alternate a/b; medians of REPS runs of STEPS steps. `measure(pw, callback)` is the hook for
-other layers (the control helper times `control_over_bare` with its own per-step callback).
+(c) control: (a) with the 100 Hz controller of the g500 and its arm in the loop (issue 5), the
+    callback of benchmarks/bench_control.py: every 10th step read the state, run the PIDs and
+    the allocation, hand the wrench and efforts back (the run loop's fast path).
+Runs interleave a/c/b; medians of REPS runs of STEPS steps. `measure_all(pw, callbacks)` is the
+hook for other layers.
 
-Prints as its last line: bench_physics: full_over_bare=... rtf=... bare_us=... full_us=...
-cpu_full_over_bare=... cpu_rtf=... (wall-clock medians first; process CPU time medians too,
-steadier while other jobs share the two cores).
+Prints as its last line: bench_physics: full_over_bare=... control_over_bare=...
+control_minus_full=... rtf=... control_rtf=... bare_us=... full_us=... control_us=... and the
+same ratios from process CPU time (cpu_*; steadier while other jobs share the two cores).
 """
 from __future__ import annotations
 
@@ -55,30 +58,37 @@ def _time(fn, n: int) -> tuple[float, float]:
     return (time.perf_counter() - t) / n, (time.process_time() - c) / n
 
 
-def measure(pw, callback=None, steps: int = STEPS, reps: int = REPS) -> dict:
-    """Median seconds per step of the full step (with `callback` per step when given) and of the
-    bare DART step, alternating runs from the same snapshot."""
+def measure_all(pw, callbacks: dict, steps: int = STEPS, reps: int = REPS) -> dict:
+    """Median seconds per step of the full step for each `callbacks` entry (name -> per-step
+    callback or None) and of the bare DART step ("bare"), all from the same snapshot, interleaved
+    within each repeat so that load changes hit every variant alike. Keys NAME and NAME_cpu."""
     snap = pw.snapshot()
     world = pw.world
-
-    def full(n):
-        pw.step(n, callback)
 
     def bare(n):
         for _ in range(n):
             world.step(False)
-    full_t, bare_t = [], []
+    times: dict[str, list] = {name: [] for name in (*callbacks, "bare")}
     for _ in range(reps):
-        pw.restore(snap)
-        full_t.append(_time(full, steps))
+        for name, cb in callbacks.items():
+            pw.restore(snap)
+            times[name].append(_time(lambda n: pw.step(n, cb), steps))
         pw.restore(snap)
         for s, g in pw._gen_views:       # the same held forces as the full step applies
             s.setForces(g)
-        bare_t.append(_time(bare, steps))
+        times["bare"].append(_time(bare, steps))
     pw.restore(snap)
-    med = lambda xs, i: statistics.median(x[i] for x in xs)  # noqa: E731
-    return {"full": med(full_t, 0), "bare": med(bare_t, 0),
-            "full_cpu": med(full_t, 1), "bare_cpu": med(bare_t, 1)}
+    out = {}
+    for name, ts in times.items():
+        out[name] = statistics.median(t[0] for t in ts)
+        out[name + "_cpu"] = statistics.median(t[1] for t in ts)
+    return out
+
+
+def measure(pw, callback=None, steps: int = STEPS, reps: int = REPS) -> dict:
+    """Median seconds per step of the full step (with `callback` per step when given) and of the
+    bare DART step, alternating runs from the same snapshot: keys full, bare, full_cpu, bare_cpu."""
+    return measure_all(pw, {"full": callback}, steps, reps)
 
 
 def contact_choice() -> None:
@@ -123,18 +133,32 @@ def main() -> None:
         contact_choice()
     if "--breakdown" in sys.argv:
         breakdown()
+    sys.path.insert(0, str(REPO / "benchmarks"))
+    import bench_control
     out = {}
     for det in ("fcl", "bullet", "ode"):
         pw = build_world(det)
-        m = measure(pw)
+        if det == "fcl":            # the detector PhysicsWorld uses by default: control too
+            m = measure_all(pw, {"full": None, "control": bench_control.control_callback(pw)})
+        else:
+            m = measure(pw)
         out[det] = m
         print(f"{det:7s} wall: full {m['full'] * 1e6:6.1f} us bare {m['bare'] * 1e6:6.1f} us "
               f"ratio {m['full'] / m['bare']:.2f} | cpu: full {m['full_cpu'] * 1e6:6.1f} us bare "
               f"{m['bare_cpu'] * 1e6:6.1f} us ratio {m['full_cpu'] / m['bare_cpu']:.2f}")
-    m = out["fcl"]          # the detector PhysicsWorld uses by default
-    print(f"bench_physics: full_over_bare={m['full'] / m['bare']:.2f} rtf={1e-3 / m['full']:.1f} "
-          f"bare_us={m['bare'] * 1e6:.1f} full_us={m['full'] * 1e6:.1f} "
-          f"cpu_full_over_bare={m['full_cpu'] / m['bare_cpu']:.2f} cpu_rtf={1e-3 / m['full_cpu']:.1f}")
+    m = out["fcl"]
+    print(f"fcl with 100 Hz control: wall {m['control'] * 1e6:6.1f} us ratio "
+          f"{m['control'] / m['bare']:.2f} | cpu {m['control_cpu'] * 1e6:6.1f} us ratio "
+          f"{m['control_cpu'] / m['bare_cpu']:.2f}")
+    fields = []
+    for pre, suf in (("", ""), ("cpu_", "_cpu")):
+        full, ctl, bare = m["full" + suf], m["control" + suf], m["bare" + suf]
+        fields += [f"{pre}full_over_bare={full / bare:.2f}", f"{pre}control_over_bare={ctl / bare:.2f}",
+                   f"{pre}control_minus_full={(ctl - full) / bare:.2f}", f"{pre}rtf={1e-3 / full:.1f}",
+                   f"{pre}control_rtf={1e-3 / ctl:.1f}"]
+        if not pre:
+            fields += [f"bare_us={bare * 1e6:.1f}", f"full_us={full * 1e6:.1f}", f"control_us={ctl * 1e6:.1f}"]
+    print("bench_physics: " + " ".join(fields))
 
 
 if __name__ == "__main__":
