@@ -1,7 +1,7 @@
 """Cost of control: one tick of the g500 with its arm, and control at 100 Hz inside the 1 kHz physics.
 
-1. tick: ours = `VehicleController.update` (scalar rotations, per-channel scalar PIDs, one
-   allocation matmul); baseline = the same control law written the obvious numpy/scipy way (scipy
+1. tick: ours = `VehicleController.update` (one numba call: rotations, every channel's PID and
+   the allocation); baseline = the same control law written the obvious numpy/scipy way (scipy
    Rotation for the pose error, vectorised numpy PID over all channels). Goal: <= 30 us a tick.
 2. in the loop (issue 5): bench_physics' black-box world and `measure_all`, full step with a
    per-step callback (`control_callback`, also used by bench_physics) that every 10th step reads
@@ -42,7 +42,8 @@ def load_vehicle():
 
 
 class NaiveController:
-    """Baseline: same law, scipy Rotation + vectorised numpy PID (parallel position mode)."""
+    """Baseline: same law, scipy Rotation + vectorised numpy PID (parallel position mode, scale
+    allocation). Also the numpy reference tests/test_pid.py checks the compiled tick against."""
 
     def __init__(self, ctrl: VehicleController):
         al = ctrl.allocator
@@ -59,7 +60,7 @@ class NaiveController:
         self.umax = np.array([c.max_effort for c in chans])
         self.integral = np.zeros(len(chans))
         self.sp_pose = np.array([1.0, 2.0, -3.0, 0.0, 0.1, 0.5])
-        self.sp_q = np.array([0.2] * len(ctrl.joint_names))
+        self.sp_q = np.array([ctrl.pid_state(j).setpoint for j in ctrl.joint_names])   # as clamped
         self.nb = len(ctrl.body_axes)
 
     def update(self, dt, position, quat, v_body, w_body, q, qd):
@@ -186,7 +187,9 @@ def control_in_the_loop() -> dict:
     return out
 
 
-def main() -> None:
+def tick_setup():
+    """(ctrl, naive, args): the g500 (with its arm) in position mode towards a fixed pose, the
+    baseline with the same gains and setpoints, and one update's arguments."""
     robot = load_vehicle()
     gain_files = [REPO / "robots" / "g500" / "body.yaml"]
     if (REPO / "robots" / "arm" / "joints.yaml").exists() and robot.movable_joints:
@@ -201,6 +204,12 @@ def main() -> None:
     nj = len(ctrl.joint_names)
     args = (0.01, np.array([0.9, 2.1, -2.9]), np.array(Rotation.from_euler("ZYX", [0.45, 0.05, 0.1]).as_quat()),
             np.array([0.1, 0.0, -0.05]), np.array([0.0, 0.01, 0.02]), np.full(nj, 0.1), np.zeros(nj))
+    return ctrl, naive, args
+
+
+def main() -> None:
+    ctrl, naive, args = tick_setup()
+    robot, nj = ctrl.robot, len(ctrl.joint_names)
     ours, base = [], []
     for _ in range(REPEATS):
         ours.append(time_ticks(ctrl.update, args))

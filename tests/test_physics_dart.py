@@ -560,3 +560,50 @@ def test_object_linear_damping_matches_bullet_decay(tmp_path):
     pw.step(1000)
     c = -math.log(1 - d)
     assert pw.entity_state("c").v_world[2] == pytest.approx(-G / c * (1 - math.exp(-c * 1.0)), rel=1e-3)
+
+
+def test_read_state_is_entity_state_in_one_array():
+    pw = world_of({"arm": arm_robot()}, Vehicle("arm", "a.urdf", position=(1, 2, -5), orientation=(0.3, -0.2, 0.5),
+                                               joint_values=(0.4, 0.3)),
+                  sim=SimParams(offsetp=(1, 0, 2), offsetr=(0.1, 0, 0.2)))
+    pw.set_joint_efforts("arm", {"j1": 0.7, "j2": -0.3})
+    pw.set_body_wrench("arm", (3.0, -1.0, 2.0, 0.1, 0.2, -0.3))
+    pw.step(200)
+    st, s = pw.entity_state("arm"), pw.read_state("arm")
+    nj = len(st.joint_names)
+    assert s.shape == (22 + 3 * nj,) and pw.read_state("arm") is s     # one held array
+    parts = {"position": s[0:3], "quaternion_xyzw": s[3:7], "v_body": s[7:10], "w_body": s[10:13],
+             "q": s[13:13 + nj], "qd": s[13 + nj:13 + 2 * nj], "effort": s[13 + 2 * nj:13 + 3 * nj],
+             "rpy": s[13 + 3 * nj:16 + 3 * nj], "v_world": s[16 + 3 * nj:19 + 3 * nj],
+             "w_world": s[19 + 3 * nj:22 + 3 * nj]}
+    for name, val in parts.items():
+        assert np.array_equal(getattr(st, name), val), name
+
+
+def _arm_pair():
+    return [world_of({"arm": arm_robot()}, Vehicle("arm", "a.urdf", position=(0, 0, -5), joint_values=(0.2, 0.1)))
+            for _ in range(2)]
+
+
+def test_apply_control_is_the_setters_in_one_call():
+    """apply_control (array efforts, clamped) steps bit-identically to set_body_wrench +
+    set_joint_efforts, whose inputs-only recompute equals the full recompute."""
+    a, b = _arm_pair()
+    c, _ = _arm_pair()
+    rng = np.random.default_rng(2)
+    for k in range(20):
+        wrench = rng.normal(size=6) * (5.0, 5.0, 5.0, 1.0, 1.0, 1.0)
+        eff = rng.normal(size=2) * 4.0                  # beyond j2's 2 N m limit at times
+        a.set_body_wrench("arm", wrench)
+        a.set_joint_efforts("arm", dict(zip(("j1", "j2"), eff)))
+        b.apply_control("arm", wrench, eff)
+        c.set_body_wrench("arm", wrench)
+        c.set_joint_efforts("arm", dict(zip(("j1", "j2"), eff)))
+        c._compute()                                   # the full recompute instead
+        assert np.array_equal(a.entity_state("arm").effort, b.entity_state("arm").effort)
+        for w in (a, b, c):
+            w.step(10)
+        assert np.array_equal(a._gen, b._gen) and np.array_equal(a._gen, c._gen), k
+    assert np.array_equal(a.read_state("arm"), b.read_state("arm"))
+    assert np.array_equal(a.read_state("arm"), c.read_state("arm"))
+    assert abs(b.entity_state("arm").effort[1]) <= 2.0

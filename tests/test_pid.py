@@ -462,3 +462,55 @@ def test_reference_gains_on_the_project_g500_arm():
     ctrl = VehicleController(robot, g, diag=diag)             # and the controller runs on them
     ctrl.set_joint_setpoint("position", {"Slew": 0.2})
     assert tick(ctrl).joint_efforts[ctrl.joint_names.index("Slew")] > 0
+
+
+# ------------------------------------------------------------------------ compiled tick vs numpy
+TOL_REFERENCE = 1e-9      # relative, compiled tick vs the numpy/scipy reference (round-off only)
+
+
+def _bench_control():
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("bench_control", REPO / "benchmarks" / "bench_control.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_compiled_tick_matches_the_numpy_reference():
+    """The compiled tick against bench_control's vectorised numpy/scipy version of the same law
+    (parallel position mode, eq. 5), on the project's g500_arm, along a trajectory that
+    saturates the thrusters at first (large errors) and then integrates."""
+    ctrl, naive, (dt, pos, quat, v, w, q, qd) = _bench_control().tick_setup()
+    rng = np.random.default_rng(3)
+    saturated = False
+    for k in range(300):
+        pos = pos + 0.01 * rng.normal(size=3) if k else np.array([4.0, -2.0, 1.0])
+        quat = (Rotation.from_quat(quat) * Rotation.from_rotvec(0.02 * rng.normal(size=3))).as_quat()
+        v, w = 0.2 * rng.normal(size=3), 0.05 * rng.normal(size=3)
+        q, qd = q + 0.01 * rng.normal(size=q.size), 0.1 * rng.normal(size=q.size)
+        out = ctrl.update(dt, pos, quat, v, w, q, qd)
+        wrench, jeff, load = naive.update(dt, pos, quat, v, w, q, qd)
+        scale = 1.0 + np.abs(wrench).max()
+        assert np.allclose(out.body_wrench, wrench, rtol=0, atol=TOL_REFERENCE * scale), k
+        assert np.allclose(out.joint_efforts, jeff, rtol=TOL_REFERENCE, atol=TOL_REFERENCE), k
+        assert np.allclose(out.thruster_load, load, rtol=0, atol=TOL_REFERENCE * 100), k
+        saturated = saturated or np.abs(out.thruster_load).max() >= 100.0 - 1e-9
+    assert saturated                       # eq. 5 was exercised
+
+
+def test_update_packed_equals_update(tmp_path):
+    robot = stand_in_uvms()
+    a, b = (VehicleController(robot, gains_for(robot, SIMPLE, tmp_path=tmp_path)) for _ in range(2))
+    for c in (a, b):
+        c.set_body_setpoint("position", {"x": 1.0, "z": -2.0, "yaw": 0.3})
+        c.set_joint_setpoint("position", {"Slew": 0.4})
+    rng = np.random.default_rng(5)
+    nj = len(robot.movable_joints)
+    for _ in range(50):
+        quat = Rotation.random(random_state=rng).as_quat()
+        state = np.r_[rng.normal(size=3), quat, rng.normal(size=6), rng.normal(size=2 * nj), 7.0]
+        oa = a.update(DT, state[:3], state[3:7], state[7:10], state[10:13], state[13:13 + nj],
+                      state[13 + nj:13 + 2 * nj])
+        ob = b.update_packed(DT, state)     # trailing entries (here 7.0) are ignored
+        for f in ("body_wrench", "joint_efforts", "thruster_load", "position_error", "joint_setpoint"):
+            assert np.array_equal(getattr(oa, f), getattr(ob, f), equal_nan=True), f
