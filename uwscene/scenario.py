@@ -745,16 +745,16 @@ class Simulation:
             self.world.set_current(self.current.advance(dt))
         world = self.world
         for name, ctl in self.controllers.items():
-            st = world.entity_state(name)
-            q, qd = st.q, st.qd
             jm = self._joint_map.get(name)
-            if jm is not None:
-                q, qd = q[jm], qd[jm]
-            out = ctl.update(dt, st.position, st.quaternion_xyzw, st.v_body, st.w_body, q, qd)
-            self.outputs[name] = out
-            world.set_body_wrench(name, out.body_wrench)
-            if len(out.joint_names):
+            if jm is None:   # the fast path: one compiled read, tick and write
+                out = ctl.update_packed(dt, world.read_state(name))
+                world.apply_control(name, out.body_wrench, out.joint_efforts)
+            else:
+                st = world.entity_state(name)
+                out = ctl.update(dt, st.position, st.quaternion_xyzw, st.v_body, st.w_body, st.q[jm], st.qd[jm])
+                world.set_body_wrench(name, out.body_wrench)
                 world.set_joint_efforts(name, out.joint_effort_dict)
+            self.outputs[name] = out
             for link, f in out.link_forces.items():
                 world.set_link_force(name, link, f)
         if self._renderer is not None:
