@@ -111,12 +111,27 @@ def contact_choice() -> None:
 
 
 def breakdown(n: int = 20_000) -> None:
-    """Per-step cost of the parts the full step adds to DART's (process CPU time, median of 5)."""
+    """Per-call cost of the parts the full step adds to DART's, and of the 100 Hz control tick's
+    parts (process CPU time, median of 5; warm caches, unlike inside the loop)."""
+    sys.path.insert(0, str(REPO / "benchmarks"))
+    import bench_control
+    from uwscene import physics_dart
     pw = build_world("fcl")
+    ctrl = bench_control.loop_controller(pw)
+    st = pw.read_state("g500")
+    out = ctrl.update_packed(0.01, st)
     parts = {
         "read q, dq (2 calls per skeleton)": pw._read,
         "compiled FK + hydro + projection + check": pw._compute,
         "setForces (1 call per skeleton)": lambda: [s.setForces(g) for s, g in pw._gen_views],
+        "control: read_state": lambda: pw.read_state("g500"),
+        "control: update_packed (PIDs + allocation)": lambda: ctrl.update_packed(0.01, st),
+        "control: apply_control (inputs + J^T)": lambda: pw.apply_control("g500", out.body_wrench,
+                                                                           out.joint_efforts),
+        "legacy: entity_state": lambda: pw.entity_state("g500"),
+        "legacy: set_body_wrench + set_joint_efforts": lambda: (
+            pw.set_body_wrench("g500", out.body_wrench), pw.set_joint_efforts("g500", out.joint_effort_dict)),
+        "legacy: inputs-only recompute they trigger": lambda: physics_dart._inputs_step(pw._fbuf, pw._ibuf),
     }
     for name, fn in parts.items():
         ts = []
