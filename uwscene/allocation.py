@@ -11,19 +11,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from .hydro import njit
 from .robot import RobotSpec, thruster_matrix
 
 AXES: tuple[str, ...] = ("x", "y", "z", "roll", "pitch", "yaw")
 ZERO_THRESHOLD = 0.07      # freefloating's threshold: |T_ij| below it is treated as 0
 MODES = ("scale", "saturate")
-
-try:
-    import numba as _numba
-    njit = _numba.njit(cache=True)
-except ImportError:  # pragma: no cover - numba is a dependency; this keeps the module importable
-    def njit(f):
-        return f
-
 
 @njit
 def _finish_into(T_raw, umax, u, wrench, load):

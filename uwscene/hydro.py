@@ -89,13 +89,18 @@ def link_wrenches(R: np.ndarray, p: np.ndarray, v: np.ndarray, w: np.ndarray,
     return p_cob, force, torque
 
 
-try:  # numba compiles these for the 1 kHz loop (physics_dart calls them from compiled code)
+# the project's numba decorator (cached compilation); physics_dart, allocation and pid use it too
+try:
     import numba as _numba
-    _k = _numba.njit(cache=True)(_k)
-    surface_factor = _numba.njit(cache=True)(surface_factor)
-    link_wrenches = _numba.njit(cache=True)(link_wrenches)
-except ImportError:  # pragma: no cover - plain Python, same results, slow
-    _numba = None
+    njit = _numba.njit(cache=True)
+except ImportError:  # pragma: no cover - numba is a dependency; plain Python, same results, slow
+    def njit(f):
+        return f
+
+# compiled for the 1 kHz loop (physics_dart calls them from compiled code)
+_k = njit(_k)
+surface_factor = njit(surface_factor)
+link_wrenches = njit(link_wrenches)
 
 
 @dataclass(frozen=True)

@@ -46,12 +46,7 @@ OSG_FORMATS = (".ive", ".osg", ".osgb", ".osgt")
 
 _FREE, _REV, _PRISM, _WELD = 0, 1, 2, 3
 
-try:
-    import numba as _numba
-    _njit = _numba.njit(cache=True)
-except ImportError:  # pragma: no cover - numba is a dependency; this keeps the module importable
-    def _njit(f):
-        return f
+_njit = _hydro.njit
 
 
 # ----------------------------------------------------------------------------- compiled step

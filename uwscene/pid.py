@@ -38,7 +38,8 @@ from typing import Iterable
 
 import numpy as np
 
-from .allocation import AXES, Allocator, allocate_into, direct_into, njit
+from .allocation import AXES, Allocator, allocate_into, direct_into
+from .hydro import njit
 from .errors import Diagnostics, SceneError
 from .robot import RobotSpec
 
