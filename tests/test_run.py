@@ -401,3 +401,19 @@ def test_example_main_control_runs(tmp_path):
                        capture_output=True, text=True, cwd=ROOT)
     assert "waypoint 0 reached" in r.stdout, r.stdout + r.stderr
     assert (tmp_path / "o" / "log.csv").is_file() and (tmp_path / "o" / "run.json").is_file()
+
+
+def test_gauss_markov_current_in_a_run_is_seeded(tmp_path, SCENE):
+    sc = scenario(tmp_path, scene=SCENE, body="""<at time="0"><current x="0.2" y="0" z="0" tau="2" sigma="0.05"/></at>""",
+                  duration=0.4)
+    logs = []
+    for name, seed in (("a", 5), ("b", 5), ("c", 6)):
+        with Simulation.from_file(sc, tmp_path / name, seed=seed, plots=False) as sim:
+            sim.run()
+        logs.append((tmp_path / name / "log.csv").read_bytes())
+        with open(tmp_path / name / "log.mcap", "rb") as f:
+            cur = [d.vector.x for _, _, _, d in make_reader(f, decoder_factories=[DecoderFactory()])
+                   .iter_decoded_messages(topics=["/gazebo/current"])]
+        assert len(set(cur[1:])) == len(cur) - 1            # it moves every row...
+        assert all(abs(c - 0.2) < 6 * 0.05 for c in cur)     # ...around its mean
+    assert logs[0] == logs[1] and logs[0] != logs[2]
