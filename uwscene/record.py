@@ -4,6 +4,27 @@ design.md "Outputs of uwscene run" is the contract. The run loop fills one `Samp
 (all poses and world velocities in the scene frame, body velocities in the base-link frame) and
 hands it to `Recorder.write`, which writes the same numbers to the CSV row and the MCAP messages.
 Nothing here imports DART or OpenGL; matplotlib and PyAV are imported only when used.
+
+MCAP topics (one message per log row unless said) and the CSV columns they carry:
+
+  /E/state                  nav_msgs/Odometry        pose = E.x E.y E.z, E.qx..E.qw (frame 'world' =
+                                                     the scene frame); twist in the body frame (child
+                                                     'E/<root link>'): R^T (E.vx..E.vz), R^T (E.wx..E.wz)
+  /E/joint_states           sensor_msgs/JointState   E.joint.J.pos / .vel / .effort
+  /E/thruster_use           std_msgs/Float64MultiArray  E.thruster.T.load (%)       (controlled E)
+  /E/body_position_setpoint geometry_msgs/PoseStamped   E.sp.x..E.sp.yaw (rpy as a quaternion)
+  /E/body_velocity_setpoint geometry_msgs/TwistStamped  body frame; NaN outside velocity mode
+  /E/body_command           geometry_msgs/WrenchStamped the thrusters' wrench T u, base-link frame
+  /E/joint_command          sensor_msgs/JointState   position = E.joint.J.sp, effort = PID command
+  /E/robot_description      std_msgs/String          the expanded URDF (once)
+  /gazebo/current           geometry_msgs/Vector3Stamped  the water current, world frame
+  /tf                       tf2_msgs/TFMessage       world -> E/<root> (the CSV pose) and every
+                                                     movable joint parent -> child
+  /tf_static                tf2_msgs/TFMessage       fixed joints, cameras (once, with row 0)
+  /clock                    rosgraph_msgs/Clock      t
+  image/info topics of the scene's VirtualCameraToROSImage (default /E/CAM/image_raw, camera_info):
+                            sensor_msgs/Image + CameraInfo at the camera rate, with --frames
+Not in the MCAP: E.err.* and E.L.contacts (no freefloating topic carries them).
 """
 from __future__ import annotations
 
