@@ -9,9 +9,11 @@ forces are [torque about the body origin; force], world frame).
 
 Speed: each step reads every dynamic skeleton's positions and velocities (one call each), then one
 compiled function (numba) does the forward kinematics of all bodies, the hydro of every link
-(hydro.link_wrenches), thrust, steering forces and joint efforts, projects all of it onto
-generalized forces (J^T w) and checks for divergence; one `setForces` per skeleton and
-`world.step(False)` finish the step. No per-body dartpy call in the loop.
+(hydro.link_wrenches) projected onto generalized forces (J^T w, kept as `gen0`), adds thrust,
+steering forces and joint efforts on top and checks for divergence; one `setForces` per skeleton
+and `world.step(False)` finish the step. No per-body dartpy call in the loop. A controller between
+two steps reads `read_state` (one compiled call from those buffers) and hands its output to
+`apply_control` (one compiled call that recomputes only the inputs' part on top of `gen0`).
 
 Contacts: FCL (DART's default), chosen by measurement (`benchmarks/bench_physics.py --contacts`,
 benchmarks/RESULTS.md): the scene's black box resting on the scene's seabed mesh for 10 s at 1 kHz
@@ -979,6 +981,7 @@ class PhysicsWorld:
         return out
 
     def entity_state(self, entity: str) -> EntityState:
+        """EntityState of `entity` (its arrays are views of one private copy of `read_state`)."""
         ent = self._ent(entity)
         s = self.read_state(entity).copy()
         nj = len(ent.joint_names)
