@@ -15,6 +15,7 @@ from uwscene.scene import (CameraParameters, Fog, OceanState, Scene, SimParams, 
 from uwscene.water import clip_z, shade, to_uint8
 
 from golden.scenes import CLEAR, TURBID, golden_world
+from handcalc import rx as _rx, ry as _ry, rz as _rz
 
 GOLDEN = Path(__file__).parent / "golden"
 REFERENCE = Path(__file__).parents[2] / "shared" / "reference"
@@ -325,20 +326,6 @@ def test_reference_eye_in_hand_pose():
     assert np.allclose(pose[:3, :3], rx, atol=TOL_POSE)
     assert np.allclose(pos, [2.5, 6.5 + c + 0.2 * s, -10.0 + s - 0.2 * c], atol=TOL_POSE)
 
-
-def _rx(a):
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
-
-
-def _ry(a):
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
-
-
-def _rz(a):
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
 
 
 def test_camera_pose_with_scene_offsets_by_hand():

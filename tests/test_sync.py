@@ -18,6 +18,7 @@ from uwscene.resolve import Resolver
 from uwscene.robot import load_robot
 from uwscene.scene import parse_scene
 from uwscene.sync import sync
+from handcalc import rx as _rx, ry as _ry, rz as _rz
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data" / "robots"
@@ -29,20 +30,6 @@ EXPECTED_FILES = ["auv.urdf", "auv_uwsim.urdf", "fin_osg.sdf", "fin_rock.sdf", "
                   "second.urdf", "second_uwsim.urdf", "spawn.json", "spawner.launch",
                   "underwater.world"]
 
-
-def _rx(a):
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
-
-
-def _ry(a):
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
-
-
-def _rz(a):
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
 
 
 def _abs_scene_text() -> str:
