@@ -39,8 +39,8 @@ from typing import Iterable
 import numpy as np
 
 from .allocation import AXES, Allocator, allocate_into, direct_into
-from .hydro import njit
 from .errors import Diagnostics, SceneError
+from .hydro import njit
 from .robot import RobotSpec
 
 BODY_MODES = ("position", "velocity", "effort", "thruster")
@@ -488,10 +488,6 @@ class _Channel:
         """Switch to `mode` with its setpoint `value` (position, velocity or effort)."""
         setattr(self, {_POS: "sp", _VEL: "vsp", _EFF: "fsp"}[mode], value)
         self.set_mode(mode)
-
-    def update(self, e: float, v: float, dt: float) -> float:
-        """Effort (N, N m) for position error `e` and measured velocity `v` along this channel."""
-        return _channel_update(self.row, e, v, dt)
 
     def set_loop(self, loop: str, p: float, i: float, d: float) -> None:
         setattr(self, "pos" if loop == "position" else "vel", [p, i, d])
