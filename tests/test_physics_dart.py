@@ -607,3 +607,7 @@ def test_apply_control_is_the_setters_in_one_call():
     assert np.array_equal(a.read_state("arm"), b.read_state("arm"))
     assert np.array_equal(a.read_state("arm"), c.read_state("arm"))
     assert abs(b.entity_state("arm").effort[1]) <= 2.0
+    with pytest.raises(ValueError, match=r"efforts \(2,\) expected"):
+        b.apply_control("arm", np.zeros(6), np.zeros(3))
+    with pytest.raises(KeyError, match="expected one of"):
+        b.apply_control("nope", np.zeros(6), np.zeros(2))

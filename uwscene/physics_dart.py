@@ -952,7 +952,11 @@ class PhysicsWorld:
         """Fast form of set_body_wrench + set_joint_efforts, one compiled call: wrench (6,)
         [force; torque] base-link frame at its origin; efforts (nj,) float64 in the entity's
         `joint_names` order (EntityState), clamped to the effort limits; both held."""
-        _control_inputs(self._fbuf, self._ibuf, self._ent_info(entity), wrench, efforts)
+        info = self._ent_info(entity)
+        if wrench.shape != (6,) or efforts.shape != (info[2],):   # the compiled call reads blindly
+            raise ValueError(f"apply_control('{entity}'): wrench (6,) and efforts ({info[2]},) expected, "
+                             f"got {wrench.shape} and {efforts.shape}")
+        _control_inputs(self._fbuf, self._ibuf, info, wrench, efforts)
 
     def _ent_info(self, entity: str) -> np.ndarray:
         """[entity index, root body, nj, joint dofs (nj)] (int64), the compiled calls' handle."""
