@@ -1,4 +1,4 @@
-"""The `uwscene` command line: check, sync, run, render (design.md "Command line").
+"""The `uwscene` command line: check, sync, run, render, sweep (design.md "Command line").
 
 Exit codes: 0 ok; 2 bad input (usage, scene, scenario, URDF, gains); 3 simulation failure;
 130 interrupted. Errors are ONE stderr line; warnings `FILE:LINE: warning: ...` as they come.
@@ -21,6 +21,7 @@ _DISPATCH = {
     "sync": ("uwscene.sync", "sync_command"),
     "run": ("uwscene.scenario", "run_command"),
     "render": ("uwscene.render_osmesa", "render_command"),
+    "sweep": ("uwscene.sweep", "sweep_command"),
 }
 
 
@@ -56,6 +57,18 @@ def _positive(kind):
             raise argparse.ArgumentTypeError(f"'{text}' is not a positive {kind.__name__}")
         return v
     conv.__name__ = kind.__name__
+    return conv
+
+
+def _sweep_arg(name: str):
+    """argparse type from one of uwscene.sweep's parsers (its ValueError -> a usage error)."""
+    def conv(text: str):
+        from . import sweep
+        try:
+            return getattr(sweep, name)(text)
+        except ValueError as e:
+            raise argparse.ArgumentTypeError(str(e)) from None
+    conv.__name__ = name
     return conv
 
 
@@ -100,6 +113,23 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--depth", type=Path, default=None, metavar="DEPTH.npy")
     d.add_argument("--width", type=_positive(int), default=None, metavar="W")
     d.add_argument("--height", type=_positive(int), default=None, metavar="H")
+    w = sub.add_parser("sweep", parents=[common], help="run a scenario over a grid of seeds, currents "
+                       "and gains (Ray tasks or one after the other)")
+    w.add_argument("file", type=Path, metavar="SCENARIO")
+    w.add_argument("-o", "--output", type=Path, required=True, metavar="OUTDIR")
+    w.add_argument("--seeds", type=_sweep_arg("parse_seeds"), default=None, metavar="LIST",
+                   help="seeds: 0,1,2 or A:B (A <= seed < B)")
+    w.add_argument("--current", type=_sweep_arg("parse_current"), nargs="+", default=None,
+                   metavar="X,Y,Z", help="water currents to sweep, world frame, m/s")
+    w.add_argument("--set", type=_sweep_arg("parse_setting"), action="append", default=None,
+                   metavar="VEHICLE.AXIS.LOOP.GAIN=V1,V2",
+                   help="initial gains to sweep, e.g. g500.z.position.p=80,120 (repeatable)")
+    w.add_argument("--duration", type=_positive(float), default=None, metavar="S",
+                   help="seconds of every run (default: the scenario's duration)")
+    w.add_argument("--workers", type=_positive(int), default=None, metavar="N",
+                   help="runs at a time on Ray (default: the cluster's CPUs)")
+    w.add_argument("--backend", choices=("ray", "local"), default="ray",
+                   help="ray tasks (default; local cluster, or RAY_ADDRESS) or local: one after the other")
     return p
 
 
