@@ -296,10 +296,12 @@ def execute_run_packed(job: SweepJob, spec: RunSpec) -> tuple[RunResult, dict[st
 # --------------------------------------------------------------------------------------------
 # Backends
 # --------------------------------------------------------------------------------------------
-def _run_local(job: SweepJob, specs: list[RunSpec], tmp: Path, done: Callable[[RunResult], bool]) -> None:
+def _run_local(job: SweepJob, specs: list[RunSpec], tmp: Path, done: Callable[[RunResult], bool]) -> int:
+    """Runs one after the other in this process; returns the number of workers (1)."""
     for spec in specs:
         if not done(execute_run(job, spec, tmp / spec.name)):
-            return
+            break
+    return 1
 
 
 def _start_ray(workers: int | None):
@@ -319,7 +321,8 @@ def _start_ray(workers: int | None):
 
 
 def _run_ray(job: SweepJob, specs: list[RunSpec], tmp: Path, done: Callable[[RunResult], bool],
-             workers: int | None) -> None:
+             workers: int | None) -> int:
+    """Runs as Ray tasks, at most `workers` in flight; returns `workers` (default: cluster CPUs)."""
     ray, started = _start_ray(workers)
     try:
         if workers is None:
@@ -355,6 +358,7 @@ def _run_ray(job: SweepJob, specs: list[RunSpec], tmp: Path, done: Callable[[Run
         finally:
             for ref in pending:
                 ray.cancel(ref, force=True)
+        return workers
     finally:
         if started:
             ray.shutdown()
@@ -497,9 +501,9 @@ def sweep(scenario_path: str | Path, grid: dict, outdir: str | Path, *, workers:
         with _TermAsInterrupt():
             try:
                 if backend == "local":
-                    _run_local(job, specs, tmp, done)
+                    workers = _run_local(job, specs, tmp, done)
                 else:
-                    _run_ray(job, specs, tmp, done, workers)
+                    workers = _run_ray(job, specs, tmp, done, workers)
             except KeyboardInterrupt:
                 interrupted = True
         interrupted = interrupted or any(r.status == "interrupted" for r in results.values())

@@ -1,0 +1,243 @@
+"""`uwscene sweep` on the project's black-box scenario (1 s runs): grid expansion and argument
+errors, a 2x2 local sweep, Ray vs local vs `uwscene run` byte-identical logs, a diverging run
+recorded but not fatal, Ctrl-C keeping the finished runs."""
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from uwscene.cli import main
+from uwscene.errors import SceneError
+from uwscene.record import read_log
+from uwscene.sweep import (expand_grid, normalize_grid, parse_current, parse_gain_key, parse_seeds,
+                           parse_setting, summary_metrics, sweep)
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIO = ROOT / "scenes" / "blackbox_recovery.scenario.xml"
+DURATION_S = 1.0                 # simulated seconds per run: 31 log rows at 30 Hz
+ROWS = 31
+GAIN_KEY = "g500.Shoulder.position.p"   # the arm is commanded from iteration 0, so its gain acts at once
+GAINS = [60.0, 10.0]                     # 60: robots/arm/joints.yaml's own value
+SIGNAL_WAIT_S = 120.0
+UWSCENE = [sys.executable, "-c", "import sys; from uwscene.cli import main; sys.exit(main(sys.argv[1:]))"]
+
+pytestmark = pytest.mark.skipif(not SCENARIO.is_file(), reason="project scenario missing")
+
+
+class _Tty:
+    def __init__(self, tty: bool):
+        self.tty, self.text = tty, ""
+
+    def isatty(self) -> bool:
+        return self.tty
+
+    def write(self, s: str) -> None:
+        self.text += s
+
+    def flush(self) -> None:
+        pass
+
+
+# ------------------------------------------------------------------------------ grid and arguments
+def test_grid_is_the_cartesian_product_last_key_fastest():
+    grid = normalize_grid({"seed": [0, 1], "current": ["0,0.1,0", (0.2, 0, 0)], GAIN_KEY: [20, 40, 60]})
+    runs = expand_grid(grid)
+    assert len(runs) == 2 * 2 * 3
+    assert runs[0] == {"seed": 0, "current": (0.0, 0.1, 0.0), GAIN_KEY: 20.0}
+    assert runs[1] == {"seed": 0, "current": (0.0, 0.1, 0.0), GAIN_KEY: 40.0}
+    assert runs[3] == {"seed": 0, "current": (0.2, 0.0, 0.0), GAIN_KEY: 20.0}
+    assert runs[-1] == {"seed": 1, "current": (0.2, 0.0, 0.0), GAIN_KEY: 60.0}
+    assert len({tuple(r.values()) for r in runs}) == len(runs)
+    assert expand_grid({}) == [{}]
+
+
+def test_argument_parsers():
+    assert parse_seeds("0:4") == [0, 1, 2, 3]
+    assert parse_seeds(" 3,1,2 ") == [3, 1, 2]
+    assert parse_current("0,-0.1,1e-2") == (0.0, -0.1, 0.01)
+    assert parse_setting("g500.z.position.p=80,120") == ("g500.z.position.p", [80.0, 120.0])
+    k = parse_gain_key("arm.wrist.joint.1.velocity.d")     # a joint name with dots
+    assert (k.vehicle, k.target, k.loop, k.gain) == ("arm", "wrist.joint.1", "velocity", "d")
+    for bad in ("0:0", "4:2", "a:b", "-1,2", "", "1,,2"):
+        with pytest.raises(ValueError):
+            parse_seeds(bad)
+    for bad in ("0,0", "0,0,0,0", "nan,0,0", "x,y,z"):
+        with pytest.raises(ValueError):
+            parse_current(bad)
+    for bad in ("g500.z.position.p", "g500.z.position.k=1", "g500.z.speed.p=1", "z.p=1",
+                "g500.z.position.p=-1", "g500.z.position.p=inf", "g500.z.position.p=1,a"):
+        with pytest.raises(ValueError):
+            parse_setting(bad)
+
+
+@pytest.mark.parametrize("grid", [{"seed": []}, {"seed": [0, 0]}, {"seed": [1.5]}, {"seed": 3},
+                                  {"colour": [1]}, {"current": [(0, 0)]}, {GAIN_KEY: [-2]}])
+def test_bad_grid_raises_before_writing(tmp_path, grid):
+    with pytest.raises(SceneError) as e:
+        sweep(SCENARIO, grid, tmp_path / "o", backend="local", duration=DURATION_S)
+    assert "\n" not in str(e.value)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("argv, expect", [
+    (["--seeds", "0:x"], "--seeds"),
+    (["--current", "1,2"], "--current"),
+    (["--set", "g500.z.position.q=1"], "gain 'q'"),
+    (["--set", "g500.nope.position.p=1"], "no axis or joint 'nope'"),
+    (["--set", "ghost.z.position.p=1"], "vehicle 'ghost' is not controlled"),
+    (["--set", "g500.z.position.p=1", "--set", "g500.z.position.p=2"], "given twice"),
+    (["--backend", "dask"], "--backend"),
+    (["--workers", "0"], "--workers"),
+])
+def test_cli_bad_arguments_one_line_exit_2_nothing_written(tmp_path, capsys, argv, expect):
+    out = tmp_path / "o"
+    code = main(["sweep", str(SCENARIO), "-o", str(out), "--duration", "1", *argv])
+    err = capsys.readouterr().err.strip()
+    assert code == 2
+    assert len(err.splitlines()) == 1 and "error" in err and expect in err, err
+    assert list(tmp_path.iterdir()) == []
+
+
+# ------------------------------------------------------------------------------------ local sweeps
+@pytest.fixture(scope="module")
+def local_2x2(tmp_path_factory):
+    out = tmp_path_factory.mktemp("local") / "sw"
+    tty = _Tty(True)
+    results = sweep(SCENARIO, {"seed": [0, 1], GAIN_KEY: GAINS}, out, backend="local",
+                    duration=DURATION_S, progress_stream=tty)
+    return out, results, tty
+
+
+def test_local_2x2_sweep_writes_runs_and_summaries(local_2x2):
+    out, results, tty = local_2x2
+    names = [f"run_00{i}" for i in range(4)]
+    assert [r.name for r in results] == names and all(r.status == "ok" for r in results)
+    assert sorted(p.name for p in out.iterdir()) == names + ["sweep.csv", "sweep.json"]
+    assert not list(out.parent.glob(".sw.tmp-*"))
+    for r in results:
+        assert r.outdir == out / r.name
+        assert {"log.csv", "log.mcap", "run.json", "plots"} <= {p.name for p in r.outdir.iterdir()}
+        run = json.loads((r.outdir / "run.json").read_text())
+        assert run["seed"] == r.params["seed"] and run["sim_time"] == DURATION_S
+        assert r.real_time_factor == run["real_time_factor"] and r.wall_time > 0
+        assert len(read_log(r.outdir / "log.csv")["t"]) == ROWS
+    data = json.loads((out / "sweep.json").read_text())
+    assert data["runs_total"] == data["runs_ok"] == 4 and data["backend"] == "local" and data["workers"] == 1
+    assert data["grid"] == {"seed": [0, 1], GAIN_KEY: GAINS}
+    assert [r["params"] for r in data["runs"]] == [{"seed": s, GAIN_KEY: g} for s in (0, 1) for g in GAINS]
+    with open(out / "sweep.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert [row["run"] for row in rows] == names
+    assert [float(row[GAIN_KEY]) for row in rows] == GAINS * 2
+    assert float(rows[1]["g500.final.z"]) == results[1].metrics["g500.final.z"]   # repr: no rounding
+    # one progress line per finished run on a terminal
+    lines = tty.text.splitlines()
+    assert len(lines) == 4 and lines[0].startswith("[1/4] run_000 seed=0 g500.Shoulder.position.p=60: ok")
+
+
+def test_metrics_are_those_of_the_log(local_2x2):
+    _, results, _ = local_2x2
+    for r in results:
+        log = read_log(r.outdir / "log.csv")
+        m = r.metrics
+        for e in ("g500", "blackbox"):
+            assert [m[f"{e}.final.{a}"] for a in "xyz"] == [log[f"{e}.{a}"][-1] for a in "xyz"]
+        loads = np.abs(np.stack([log[f"g500.thruster.thr{k}.load"] for k in range(5)]))
+        assert m["g500.max_abs_thruster_load"] == loads.max()
+        # no body position command in the first second: the error columns are NaN throughout
+        assert all(m[f"g500.max_abs_err.{a}"] is None for a in ("x", "y", "z", "roll", "pitch", "yaw"))
+        assert summary_metrics(r.outdir / "log.csv") == m
+
+
+def test_seed_alone_changes_nothing_and_the_gain_changes_the_arm(local_2x2):
+    """The scenario has a constant current and no noise: seeds 0 and 1 give the same log; the
+    Shoulder's position gain changes how fast the joint reaches its setpoint."""
+    _, results, _ = local_2x2
+    logs = [(r.outdir / "log.csv").read_bytes() for r in results]
+    assert logs[0] == logs[2] and logs[1] == logs[3]
+    assert logs[0] != logs[1]
+    low, high = (read_log(results[k].outdir / "log.csv") for k in (0, 1))
+    err = [abs(lg["g500.joint.Shoulder.sp"][-1] - lg["g500.joint.Shoulder.pos"][-1]) for lg in (low, high)]
+    assert err[0] < err[1]
+
+
+def test_set_equals_a_gains_command_at_iteration_0(tmp_path, local_2x2):
+    """`--set V.AXIS.LOOP.GAIN=v` is the gain from the start: the log equals that of the scenario
+    with `<at iteration="0"><gains .../></at>` put first."""
+    _, results, _ = local_2x2
+    text = SCENARIO.read_text()
+    text = text.replace('scene="blackbox_recovery.xml"', f'scene="{SCENARIO.parent / "blackbox_recovery.xml"}"')
+    text = text.replace("../robots/", f"{ROOT / 'robots'}/")
+    head, sep, tail = text.partition("  <!-- 1.")
+    sc = tmp_path / "gain.scenario.xml"
+    sc.write_text(head + '  <at iteration="0"><gains vehicle="g500" joint="Shoulder" loop="position" p="10"/></at>\n'
+                  + sep + tail)
+    assert main(["run", str(sc), "-o", str(tmp_path / "r"), "--duration", str(DURATION_S)]) == 0
+    assert (tmp_path / "r" / "log.csv").read_bytes() == (results[1].outdir / "log.csv").read_bytes()
+
+
+def test_failing_run_is_recorded_and_does_not_stop_the_sweep(tmp_path, capsys):
+    out = tmp_path / "f"
+    code = main(["sweep", str(SCENARIO), "-o", str(out), "--duration", "1", "--backend", "local",
+                 "--current", "0,0.1,0", "100000,0,0", "0,0,0"])
+    err = capsys.readouterr().err
+    assert code == 3
+    assert "1 of 3 runs failed, first run_001: simulation error" in err
+    data = json.loads((out / "sweep.json").read_text())
+    assert [r["status"] for r in data["runs"]] == ["ok", "failed", "ok"]
+    bad = data["runs"][1]
+    assert bad["exit_code"] == 3 and bad["error"].startswith("simulation error: state diverged")
+    assert bad["dir"] == "run_001" and bad["sim_time"] < DURATION_S
+    run = json.loads((out / "run_001" / "run.json").read_text())     # the records up to the failure
+    assert run["error"] == bad["error"]
+    assert data["runs_ok"] == 2 and len(read_log(out / "run_002" / "log.csv")["t"]) == ROWS
+
+
+def test_sigint_keeps_finished_runs_and_exits_130(tmp_path):
+    out = tmp_path / "i"
+    p = subprocess.Popen([*UWSCENE, "sweep", str(SCENARIO), "-o", str(out), "--duration", "1",
+                          "--backend", "local", "--seeds", "0:50"],
+                         cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + SIGNAL_WAIT_S
+    while not list(tmp_path.glob(".i.tmp-*/run_001/run.json")) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=SIGNAL_WAIT_S)
+    assert p.returncode == 130, err
+    data = json.loads((out / "sweep.json").read_text())
+    status = [r["status"] for r in data["runs"]]
+    assert data["interrupted"] is True and len(status) == 50
+    done = status.index("cancelled") if "cancelled" in status else len(status)
+    assert done >= 2 and all(s in ("ok", "interrupted") for s in status[:done])
+    assert set(status[done:]) <= {"cancelled"}
+    for r in data["runs"]:
+        assert (out / r["run"]).is_dir() == (r["status"] != "cancelled")
+    assert not list(tmp_path.glob(".i.tmp-*"))
+
+
+# ------------------------------------------------------------------------------------------- Ray
+def test_ray_two_workers_byte_identical_to_local_and_uwscene_run(tmp_path, local_2x2):
+    pytest.importorskip("ray")
+    _, local, _ = local_2x2
+    out = tmp_path / "ray"
+    results = sweep(SCENARIO, {GAIN_KEY: GAINS}, out, backend="ray", workers=2, duration=DURATION_S)
+    assert [r.status for r in results] == ["ok", "ok"]
+    assert json.loads((out / "sweep.json").read_text())["workers"] == 2
+    for r, lo in zip(results, local[:2]):
+        assert (r.outdir / "log.csv").read_bytes() == (lo.outdir / "log.csv").read_bytes()
+        assert r.metrics == lo.metrics
+        assert sorted(p.name for p in (r.outdir / "plots").iterdir()) == \
+            sorted(p.name for p in (lo.outdir / "plots").iterdir())
+    # `uwscene run` with the scenario's own gains: GAINS[0] is joints.yaml's value
+    assert main(["run", str(SCENARIO), "-o", str(tmp_path / "run"), "--duration", str(DURATION_S)]) == 0
+    assert (tmp_path / "run" / "log.csv").read_bytes() == (results[0].outdir / "log.csv").read_bytes()
