@@ -4,6 +4,7 @@ recorded but not fatal, Ctrl-C keeping the finished runs."""
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 import os
@@ -19,8 +20,8 @@ import pytest
 from uwscene.cli import main
 from uwscene.errors import SceneError
 from uwscene.record import read_log
-from uwscene.sweep import (expand_grid, normalize_grid, parse_current, parse_gain_key, parse_seeds,
-                           parse_setting, summary_metrics, sweep)
+from uwscene.sweep import (expand_grid, normalize_grid, parse_gain_key, parse_seeds, parse_setting,
+                           summary_metrics, sweep)
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "scenes" / "blackbox_recovery.scenario.xml"
@@ -34,18 +35,9 @@ UWSCENE = [sys.executable, "-c", "import sys; from uwscene.cli import main; sys.
 pytestmark = pytest.mark.skipif(not SCENARIO.is_file(), reason="project scenario missing")
 
 
-class _Tty:
-    def __init__(self, tty: bool):
-        self.tty, self.text = tty, ""
-
+class _Tty(io.StringIO):
     def isatty(self) -> bool:
-        return self.tty
-
-    def write(self, s: str) -> None:
-        self.text += s
-
-    def flush(self) -> None:
-        pass
+        return True
 
 
 # ------------------------------------------------------------------------------ grid and arguments
@@ -64,16 +56,12 @@ def test_grid_is_the_cartesian_product_last_key_fastest():
 def test_argument_parsers():
     assert parse_seeds("0:4") == [0, 1, 2, 3]
     assert parse_seeds(" 3,1,2 ") == [3, 1, 2]
-    assert parse_current("0,-0.1,1e-2") == (0.0, -0.1, 0.01)
     assert parse_setting("g500.z.position.p=80,120") == ("g500.z.position.p", [80.0, 120.0])
     k = parse_gain_key("arm.wrist.joint.1.velocity.d")     # a joint name with dots
     assert (k.vehicle, k.target, k.loop, k.gain) == ("arm", "wrist.joint.1", "velocity", "d")
     for bad in ("0:0", "4:2", "a:b", "-1,2", "", "1,,2"):
         with pytest.raises(ValueError):
             parse_seeds(bad)
-    for bad in ("0,0", "0,0,0,0", "nan,0,0", "x,y,z"):
-        with pytest.raises(ValueError):
-            parse_current(bad)
     for bad in ("g500.z.position.p", "g500.z.position.k=1", "g500.z.speed.p=1", "z.p=1",
                 "g500.z.position.p=-1", "g500.z.position.p=inf", "g500.z.position.p=1,a"):
         with pytest.raises(ValueError):
@@ -81,7 +69,8 @@ def test_argument_parsers():
 
 
 @pytest.mark.parametrize("grid", [{"seed": []}, {"seed": [0, 0]}, {"seed": [1.5]}, {"seed": 3},
-                                  {"colour": [1]}, {"current": [(0, 0)]}, {GAIN_KEY: [-2]}])
+                                  {"colour": [1]}, {"current": [(0, 0)]}, {"current": ["0,nan,0"]},
+                                  {"current": ["x,y,z"]}, {GAIN_KEY: [-2]}])
 def test_bad_grid_raises_before_writing(tmp_path, grid):
     with pytest.raises(SceneError) as e:
         sweep(SCENARIO, grid, tmp_path / "o", backend="local", duration=DURATION_S)
@@ -92,6 +81,7 @@ def test_bad_grid_raises_before_writing(tmp_path, grid):
 @pytest.mark.parametrize("argv, expect", [
     (["--seeds", "0:x"], "--seeds"),
     (["--current", "1,2"], "--current"),
+    (["--current", "0,0,0", "inf,0,0"], "--current"),
     (["--set", "g500.z.position.q=1"], "gain 'q'"),
     (["--set", "g500.nope.position.p=1"], "no axis or joint 'nope'"),
     (["--set", "ghost.z.position.p=1"], "vehicle 'ghost' is not controlled"),
@@ -112,7 +102,7 @@ def test_cli_bad_arguments_one_line_exit_2_nothing_written(tmp_path, capsys, arg
 @pytest.fixture(scope="module")
 def local_2x2(tmp_path_factory):
     out = tmp_path_factory.mktemp("local") / "sw"
-    tty = _Tty(True)
+    tty = _Tty()
     results = sweep(SCENARIO, {"seed": [0, 1], GAIN_KEY: GAINS}, out, backend="local",
                     duration=DURATION_S, progress_stream=tty)
     return out, results, tty
@@ -141,7 +131,7 @@ def test_local_2x2_sweep_writes_runs_and_summaries(local_2x2):
     assert [float(row[GAIN_KEY]) for row in rows] == GAINS * 2
     assert float(rows[1]["g500.final.z"]) == results[1].metrics["g500.final.z"]   # repr: no rounding
     # one progress line per finished run on a terminal
-    lines = tty.text.splitlines()
+    lines = tty.getvalue().splitlines()
     assert len(lines) == 4 and lines[0].startswith("[1/4] run_000 seed=0 g500.Shoulder.position.p=60: ok")
 
 

@@ -119,7 +119,7 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("-o", "--output", type=Path, required=True, metavar="OUTDIR")
     w.add_argument("--seeds", type=_sweep_arg("parse_seeds"), default=None, metavar="LIST",
                    help="seeds: 0,1,2 or A:B (A <= seed < B)")
-    w.add_argument("--current", type=_sweep_arg("parse_current"), nargs="+", default=None,
+    w.add_argument("--current", type=_vec3, nargs="+", default=None,
                    metavar="X,Y,Z", help="water currents to sweep, world frame, m/s")
     w.add_argument("--set", type=_sweep_arg("parse_setting"), action="append", default=None,
                    metavar="VEHICLE.AXIS.LOOP.GAIN=V1,V2",

@@ -88,17 +88,6 @@ def parse_seeds(text: str) -> list[int]:
     return seeds
 
 
-def parse_current(text: str) -> tuple[float, float, float]:
-    """'X,Y,Z' -> (3,) m/s, world frame; ValueError unless three finite numbers."""
-    try:
-        v = tuple(float(x) for x in text.split(","))
-    except ValueError:
-        v = ()
-    if len(v) != 3 or not all(math.isfinite(x) for x in v):
-        raise ValueError(f"'{text}' is not X,Y,Z (three finite numbers, m/s, world frame)")
-    return v  # type: ignore[return-value]
-
-
 def parse_setting(text: str) -> tuple[str, list[float]]:
     """'VEHICLE.AXIS.LOOP.GAIN=v1,v2' -> (key, [v1, v2]); values finite and >= 0."""
     key, sep, values = text.partition("=")
@@ -138,8 +127,10 @@ def normalize_grid(grid: dict) -> dict:
                         raise ValueError(f"seed {s!r} is not an integer >= 0")
                     typed.append(int(s))
             elif key == CURRENT_KEY:
-                typed = [parse_current(c) if isinstance(c, str) else parse_current(",".join(map(str, c)))
-                         for c in values]
+                typed = [tuple(float(x) for x in (c.split(",") if isinstance(c, str) else c)) for c in values]
+                for c in typed:
+                    if len(c) != 3 or not all(math.isfinite(x) for x in c):
+                        raise ValueError(f"current {c} is not (x, y, z): three finite numbers, m/s, world frame")
             else:
                 parse_gain_key(key)
                 typed = [float(v) for v in values]
