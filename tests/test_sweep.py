@@ -191,6 +191,22 @@ def test_failing_run_is_recorded_and_does_not_stop_the_sweep(tmp_path, capsys):
     run = json.loads((out / "run_001" / "run.json").read_text())     # the records up to the failure
     assert run["error"] == bad["error"]
     assert data["runs_ok"] == 2 and len(read_log(out / "run_002" / "log.csv")["t"]) == ROWS
+    # a run with --current is the same as `uwscene run --current`
+    assert main(["run", str(SCENARIO), "-o", str(tmp_path / "r"), "--duration", "1", "--current", "0,0,0"]) == 0
+    assert (tmp_path / "r" / "log.csv").read_bytes() == (out / "run_002" / "log.csv").read_bytes()
+
+
+def test_without_ray_the_sweep_runs_locally_with_a_warning(tmp_path):
+    out = tmp_path / "n"
+    code = "import sys; sys.modules['ray'] = None; from uwscene.cli import main; sys.exit(main(sys.argv[1:]))"
+    r = subprocess.run([sys.executable, "-c", code, "sweep", str(SCENARIO), "-o", str(out), "--duration", "0.2"],
+                       cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert r.stderr.splitlines() == ["uwscene sweep: warning: ray is not installed (pip install 'uwscene[sweep]'): "
+                                     "running the runs one after the other (--backend local)"]
+    assert r.stdout == ""                      # not a terminal: no progress lines
+    data = json.loads((out / "sweep.json").read_text())
+    assert data["backend"] == "local" and [x["status"] for x in data["runs"]] == ["ok"]
 
 
 def test_sigint_keeps_finished_runs_and_exits_130(tmp_path):
@@ -220,14 +236,15 @@ def test_ray_two_workers_byte_identical_to_local_and_uwscene_run(tmp_path, local
     pytest.importorskip("ray")
     _, local, _ = local_2x2
     out = tmp_path / "ray"
-    results = sweep(SCENARIO, {GAIN_KEY: GAINS}, out, backend="ray", workers=2, duration=DURATION_S)
+    results = sweep(SCENARIO, {"seed": [1], GAIN_KEY: GAINS}, out, backend="ray", workers=2, duration=DURATION_S)
     assert [r.status for r in results] == ["ok", "ok"]
     assert json.loads((out / "sweep.json").read_text())["workers"] == 2
-    for r, lo in zip(results, local[:2]):
+    for r, lo in zip(results, local[2:]):          # local runs 2 and 3 have seed 1
         assert (r.outdir / "log.csv").read_bytes() == (lo.outdir / "log.csv").read_bytes()
         assert r.metrics == lo.metrics
         assert sorted(p.name for p in (r.outdir / "plots").iterdir()) == \
             sorted(p.name for p in (lo.outdir / "plots").iterdir())
     # `uwscene run` with the scenario's own gains: GAINS[0] is joints.yaml's value
-    assert main(["run", str(SCENARIO), "-o", str(tmp_path / "run"), "--duration", str(DURATION_S)]) == 0
+    assert main(["run", str(SCENARIO), "-o", str(tmp_path / "run"), "--duration", str(DURATION_S),
+                 "--seed", "1"]) == 0
     assert (tmp_path / "run" / "log.csv").read_bytes() == (results[0].outdir / "log.csv").read_bytes()

@@ -337,12 +337,11 @@ def _run_ray(job: SweepJob, specs: list[RunSpec], tmp: Path, done: Callable[[Run
                 except ray.exceptions.RayError as e:   # the worker died (not a run's own error)
                     res, files = RunResult(spec.index, spec.name, dict(spec.params), status="failed",
                                            error=" ".join(f"ray: {type(e).__name__}: {e}".split())[:500]), {}
-                if files:
-                    for rel, data in files.items():
-                        p = tmp / spec.name / rel
-                        p.parent.mkdir(parents=True, exist_ok=True)
-                        p.write_bytes(data)
-                    res.outdir = tmp / spec.name
+                for rel, data in files.items():
+                    p = tmp / spec.name / rel
+                    p.parent.mkdir(parents=True, exist_ok=True)
+                    p.write_bytes(data)
+                res.outdir = tmp / spec.name if files else None
                 if not done(res):
                     break
                 submit()

@@ -1,0 +1,75 @@
+"""A sweep of RUNS runs of the demo scenario (scenes/blackbox_recovery.scenario.xml, SIM_SECONDS
+simulated seconds each, records and plots written as `uwscene sweep` writes them) one after the
+other in this process (`--backend local`, the baseline) against Ray tasks on WORKERS workers.
+
+Each run loads the scene and robots, steps and writes its records, so a run's cost is the whole
+`uwscene run` cost; ideal speedup = WORKERS on an otherwise idle machine with >= WORKERS cores.
+The local Ray cluster is started once (ray_init_s, not in ray_s); the first Ray sweep is timed
+separately (ray_cold_s: fresh worker processes import dartpy and load numba's cache) and
+ray_s / sequential_s are medians over REPEATS sweeps, interleaved. Prints, as its last line:
+  bench_sweep: sequential_s=... ray_s=... speedup=... ray_cold_s=... ray_init_s=... runs=... workers=...
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from uwscene.sweep import _start_ray, sweep  # noqa: E402
+
+SCENARIO = ROOT / "scenes" / "blackbox_recovery.scenario.xml"
+RUNS = 4
+SIM_SECONDS = 5.0
+WORKERS = 2
+REPEATS = 3
+# four runs that differ: two currents x two seeds (the seed changes nothing with a constant
+# current, which is fine: every run does the full work)
+GRID = {"seed": [0, 1], "current": [(0.0, 0.1, 0.0), (0.1, 0.0, 0.0)]}
+
+
+def timed_sweep(backend: str, workers: int, duration: float) -> float:
+    with tempfile.TemporaryDirectory() as d:
+        t = time.perf_counter()
+        results = sweep(SCENARIO, GRID, Path(d) / "sw", backend=backend, workers=workers, duration=duration)
+        wall = time.perf_counter() - t
+    assert len(results) == RUNS and all(r.status == "ok" for r in results), [r.error for r in results]
+    return wall
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=REPEATS)
+    ap.add_argument("--duration", type=float, default=SIM_SECONDS)
+    ap.add_argument("--workers", type=int, default=WORKERS)
+    a = ap.parse_args()
+    os.environ.pop("RAY_ADDRESS", None)          # always a fresh local cluster of `workers` CPUs
+    t = time.perf_counter()
+    ray, _ = _start_ray(a.workers)
+    init_s = time.perf_counter() - t
+    try:
+        cold = timed_sweep("ray", a.workers, a.duration)
+        timed_sweep("local", 1, a.duration)      # warm this process's imports like the workers'
+        seq, par = [], []
+        for _ in range(a.repeats):
+            seq.append(timed_sweep("local", 1, a.duration))
+            par.append(timed_sweep("ray", a.workers, a.duration))
+    finally:
+        ray.shutdown()
+    s, p = statistics.median(seq), statistics.median(par)
+    print(f"sequential : {s:.2f} s for {RUNS} runs of {a.duration:g} s (all: {', '.join(f'{x:.2f}' for x in seq)})")
+    print(f"ray x{a.workers}     : {p:.2f} s (all: {', '.join(f'{x:.2f}' for x in par)}); "
+          f"cold {cold:.2f} s; ray.init {init_s:.2f} s")
+    print(f"load average: {', '.join(f'{x:.2f}' for x in os.getloadavg())} on {os.cpu_count()} CPUs")
+    print(f"bench_sweep: sequential_s={s:.2f} ray_s={p:.2f} speedup={s / p:.2f} ray_cold_s={cold:.2f} "
+          f"ray_init_s={init_s:.2f} runs={RUNS} workers={a.workers}")
+
+
+if __name__ == "__main__":
+    main()
