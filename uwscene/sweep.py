@@ -296,7 +296,9 @@ def _run_local(job: SweepJob, specs: list[RunSpec], tmp: Path, done: Callable[[R
 
 
 def _start_ray(workers: int | None):
-    """ray.init for a local cluster of `workers` CPUs, or join RAY_ADDRESS. Returns (ray, started)."""
+    """ray.init for a local cluster of `workers` CPUs, or join RAY_ADDRESS; nothing when Ray is
+    already initialized. Returns (ray, started). SceneError (one line) when Ray cannot start or
+    the cluster cannot be joined."""
     import logging
 
     import ray
@@ -304,54 +306,55 @@ def _start_ray(workers: int | None):
         return ray, False
     kw = dict(include_dashboard=False, log_to_driver=False, logging_level=logging.ERROR,
               configure_logging=True)
-    if os.environ.get("RAY_ADDRESS"):
-        ray.init(address=os.environ["RAY_ADDRESS"], **kw)
-    else:
-        ray.init(num_cpus=workers or os.cpu_count() or 1, **kw)
+    address = os.environ.get("RAY_ADDRESS")
+    try:
+        if address:
+            ray.init(address=address, **kw)
+        else:
+            ray.init(num_cpus=workers or os.cpu_count() or 1, **kw)
+    except (ConnectionError, RuntimeError, ValueError, OSError) as e:
+        where = f"join the Ray cluster RAY_ADDRESS={address}" if address else "start a local Ray cluster"
+        raise _bad(f"cannot {where}: {str(e).splitlines()[0] if str(e) else type(e).__name__} "
+                   "(or use --backend local)") from None
     return ray, True
 
 
-def _run_ray(job: SweepJob, specs: list[RunSpec], tmp: Path, done: Callable[[RunResult], bool],
+def _run_ray(ray, job: SweepJob, specs: list[RunSpec], tmp: Path, done: Callable[[RunResult], bool],
              workers: int | None) -> int:
     """Runs as Ray tasks, at most `workers` in flight; returns `workers` (default: cluster CPUs)."""
-    ray, started = _start_ray(workers)
+    if workers is None:
+        workers = max(1, int(ray.cluster_resources().get("CPU", 1)))
+    task = ray.remote(num_cpus=1, max_retries=0)(execute_run_packed)
+    queue, pending = list(specs), {}
+
+    def submit() -> None:
+        if queue:
+            spec = queue.pop(0)
+            pending[task.remote(job, spec)] = spec
+
+    for _ in range(workers):
+        submit()
     try:
-        if workers is None:
-            workers = max(1, int(ray.cluster_resources().get("CPU", 1)))
-        task = ray.remote(num_cpus=1, max_retries=0)(execute_run_packed)
-        queue, pending = list(specs), {}
-
-        def submit() -> None:
-            if queue:
-                spec = queue.pop(0)
-                pending[task.remote(job, spec)] = spec
-
-        for _ in range(workers):
+        while pending:
+            (ref,), _ = ray.wait(list(pending), num_returns=1)
+            spec = pending.pop(ref)
+            try:
+                res, files = ray.get(ref)
+            except ray.exceptions.RayError as e:   # the worker died (not a run's own error)
+                res, files = RunResult(spec.index, spec.name, dict(spec.params), status="failed",
+                                       error=" ".join(f"ray: {type(e).__name__}: {e}".split())[:500]), {}
+            for rel, data in files.items():
+                p = tmp / spec.name / rel
+                p.parent.mkdir(parents=True, exist_ok=True)
+                p.write_bytes(data)
+            res.outdir = tmp / spec.name if files else None
+            if not done(res):
+                break
             submit()
-        try:
-            while pending:
-                (ref,), _ = ray.wait(list(pending), num_returns=1)
-                spec = pending.pop(ref)
-                try:
-                    res, files = ray.get(ref)
-                except ray.exceptions.RayError as e:   # the worker died (not a run's own error)
-                    res, files = RunResult(spec.index, spec.name, dict(spec.params), status="failed",
-                                           error=" ".join(f"ray: {type(e).__name__}: {e}".split())[:500]), {}
-                for rel, data in files.items():
-                    p = tmp / spec.name / rel
-                    p.parent.mkdir(parents=True, exist_ok=True)
-                    p.write_bytes(data)
-                res.outdir = tmp / spec.name if files else None
-                if not done(res):
-                    break
-                submit()
-        finally:
-            for ref in pending:
-                ray.cancel(ref, force=True)
-        return workers
     finally:
-        if started:
-            ray.shutdown()
+        for ref in pending:
+            ray.cancel(ref, force=True)
+    return workers
 
 
 # --------------------------------------------------------------------------------------------
@@ -463,9 +466,10 @@ def sweep(scenario_path: str | Path, grid: dict, outdir: str | Path, *, workers:
                 check_scenario(replace(scenario, timeline=(TimedCommands(0.0, None, (cmd,)),)), robots, diag)
             except SceneError as e:
                 raise _bad(f"'{key}={v:g}': {e.message}") from None
+    ray, ray_started = None, False
     if backend == "ray":
         try:
-            import ray  # noqa: F401
+            import ray
         except ImportError:
             print("uwscene sweep: warning: ray is not installed (pip install 'uwscene[sweep]'): "
                   "running the runs one after the other (--backend local)", file=sys.stderr)
@@ -493,9 +497,13 @@ def sweep(scenario_path: str | Path, grid: dict, outdir: str | Path, *, workers:
                 if backend == "local":
                     workers = _run_local(job, specs, tmp, done)
                 else:
-                    workers = _run_ray(job, specs, tmp, done, workers)
+                    ray, ray_started = _start_ray(workers)   # a SceneError here leaves nothing behind
+                    workers = _run_ray(ray, job, specs, tmp, done, workers)
             except KeyboardInterrupt:
                 interrupted = True
+            finally:
+                if ray_started:
+                    ray.shutdown()
         interrupted = interrupted or any(r.status == "interrupted" for r in results.values())
         ordered = [results[s.index] for s in specs]
         for r in ordered:   # a cancelled or failed run's partial dir is not kept unless it holds records
