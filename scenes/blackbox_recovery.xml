@@ -13,7 +13,8 @@
 
   Entities: g500 (Girona-500-like vehicle + 3-DOF hook arm) starts 3 m above and 2 m behind the
   site; the black box rests on the level patch of the seabed (its centre is half its height,
-  0.12 m, above the floor at z = -13.45); the terrain is the generated seabed mesh.
+  0.12 m, above the floor at z = -13.45); the terrain is the generated seabed mesh, with its
+  coarser collision mesh (seabed/seabed_collision.obj) for the physics.
 -->
 <UWSimScene>
   <oceanState>
@@ -119,6 +120,10 @@
     <physics>
       <mass>0</mass>
       <collisionShapeType>trimesh</collisionShapeType>
+      <!-- the collision mesh (make_seabed.py): the visual mesh's own triangles on the level
+           square around the site, a coarse grid of its vertices elsewhere (1,104 triangles
+           instead of 19,602: each shape near the seabed costs less in DART's contact search) -->
+      <collisionShape>seabed/seabed_collision.obj</collisionShape>
     </physics>
   </object>
 

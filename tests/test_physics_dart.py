@@ -437,7 +437,16 @@ def test_project_blackbox_scene_builds_and_box_rests():
     pw.step(500)
     p0 = pw.entity_state("blackbox").position.copy()
     pw.step(2000)
-    assert pw.contact_counts()["blackbox"]["blackbox_link"] > 0
+    counts = pw.contact_counts()
+    assert counts["blackbox"]["blackbox_link"] > 0
+    # the identity lookup counts what DART's contact list says, shape by shape name
+    by_name: dict = {}
+    for c in pw.world.getLastCollisionResult().getContacts():
+        for obj in (c.collisionObject1, c.collisionObject2):
+            ent, link = obj.getShapeFrame().getName().split("/")[:2]
+            by_name[(ent, link)] = by_name.get((ent, link), 0) + 1
+    assert {(e, lk): n for e, d in counts.items() for lk, n in d.items() if n} == \
+        {k: n for k, n in by_name.items() if k[0] in counts}
     assert np.linalg.norm(pw.entity_state("blackbox").position - p0) < TOL_REST_DRIFT_M
 
 

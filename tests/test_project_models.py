@@ -34,6 +34,9 @@ TOL_INERTIA_REL = 0.01
 MAX_TRIANGLES = 20_000
 MAX_MESH_BYTES = 2_000_000
 MAX_COLLISIONS_BASE = 4   # contact speed: a few primitives on the hull
+MAX_COLLISION_TRIANGLE_SHARE = 0.1   # the seabed's collision mesh: at most this share of the visual's
+MAX_COLLISION_DEVIATION_M = 0.5      # ... and this far (vertically) from it away from the site
+BOX_FOOTPRINT_M = 0.25               # half the black box's diagonal footprint, rounded up
 
 
 def _load_module(path: Path, name: str):
@@ -241,8 +244,35 @@ def test_seabed_mesh_size_relief_and_flat_site():
     np.testing.assert_allclose(z[site], gen.FLOOR_Z, atol=TOL_SEABED_M)
 
 
+def test_seabed_collision_mesh_is_the_visual_one_on_the_site_and_close_elsewhere():
+    import trimesh
+    gen = _load_module(SCENES / "seabed" / "make_seabed.py", "uwscene_make_seabed_coll")
+    visual = trimesh.load(SCENES / "seabed" / "seabed.obj", process=False)
+    coarse = trimesh.load(SCENES / "seabed" / gen.COLLISION_NAME, process=False)
+    assert len(coarse.faces) <= len(visual.faces) * MAX_COLLISION_TRIANGLE_SHARE
+    assert np.all(coarse.face_normals[:, 2] > 0)
+    # every collision vertex is a visual vertex (same 4-decimal coordinates)
+    vis = {tuple(v) for v in np.round(visual.vertices, 4)}
+    assert all(tuple(v) in vis for v in np.round(coarse.vertices, 4))
+    # the square patch lies inside the level disc, and there the triangles are the visual ones
+    half, (sx, sy) = gen.PATCH_HALF, gen.SITE_XY
+    assert math.hypot(half, half) < gen.FLAT_RADIUS
+
+    def patch_faces(mesh):
+        tri = np.round(mesh.triangles, 4)
+        inside = np.all((np.abs(tri[:, :, 0] - sx) <= half) & (np.abs(tri[:, :, 1] - sy) <= half), axis=1)
+        return {tuple(map(tuple, t)) for t in tri[inside]}
+    on_site = patch_faces(coarse)
+    assert len(on_site) > 100 and on_site == patch_faces(visual)
+    # the box and the hook touch the seabed inside the patch (its footprint, the hook's reach)
+    box = check_scene(SCENES / "blackbox_recovery.xml", diag=Diagnostics())[0].vehicle("blackbox")
+    assert abs(box.position[0] - sx) + BOX_FOOTPRINT_M < half and abs(box.position[1] - sy) + BOX_FOOTPRINT_M < half
+    # elsewhere the coarse surface follows the relief
+    assert gen.max_deviation(visual, coarse) < MAX_COLLISION_DEVIATION_M
+
+
 @pytest.mark.parametrize("script, outputs", [
-    ("seabed/make_seabed.py", ["seabed/seabed.obj"]),
+    ("seabed/make_seabed.py", ["seabed/seabed.obj", "seabed/seabed_collision.obj"]),
     ("objects/make_objects.py", ["objects/rock.obj", "objects/pipe.obj"]),
 ])
 def test_committed_meshes_are_the_generators_output(tmp_path, monkeypatch, script, outputs):

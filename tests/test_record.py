@@ -248,7 +248,7 @@ def test_run_json_keys(tmp_path):
 
 
 def test_quaternions_from_matrices_match_scipy():
-    from uwscene.record import quats_from_matrices, relative_transform
+    from uwscene.record import quats_from_matrices, relative_poses
     rots = Rotation.random(200, random_state=1)
     special = Rotation.from_rotvec([[math.pi, 0, 0], [0, math.pi, 0], [0, 0, math.pi], [0, 0, 0],
                                     [math.pi / math.sqrt(2), math.pi / math.sqrt(2), 0]])
@@ -258,4 +258,8 @@ def test_quaternions_from_matrices_match_scipy():
         assert np.allclose(np.abs(np.sum(q * ref, axis=1)), 1.0, atol=TOL_TF)
         assert np.all(q[:, 3] >= 0)
     a, b = _pose([1, 2, 3], [0.3, -0.2, 1.0]), _pose([-1, 0.5, 2], [1.0, 0.1, -2.0])
-    assert np.allclose(relative_transform(a, b), np.linalg.solve(a, b), atol=TOL_TF)
+    rel = np.linalg.solve(a, b)
+    got = relative_poses(np.stack([a, np.eye(4)]), np.stack([b, b]))
+    for row, ref in zip(got, (rel, b)):
+        assert np.allclose(row[:3], ref[:3, 3], atol=TOL_TF)
+        assert np.allclose(Rotation.from_quat(row[3:]).as_matrix(), ref[:3, :3], atol=TOL_TF) and row[6] >= 0

@@ -462,6 +462,8 @@ class PhysicsWorld:
         self.surface_z = float(scene.ocean.ocean_surface_height)
         self._meshes = _MeshCache()
         self._shape_owner: dict[str, tuple[str, str]] = {}
+        self._frames: list = []                                # collision ShapeNodes (kept alive)
+        self._frame_owner: dict[int, tuple[str, str]] = {}     # id(ShapeNode) -> (entity, link)
 
         w = dart.simulation.World()
         w.setTimeStep(self.dt)
@@ -554,7 +556,7 @@ class PhysicsWorld:
             sn.setRelativeTransform(_iso(_rot_urdf(g.origin.rpy), g.origin.xyz))
             sn.createCollisionAspect()
             sn.createDynamicsAspect().setFrictionCoeff(FRICTION)
-            self._shape_owner[name] = owner
+            self._own_shape(sn, name, owner)
             made = True
         return made
 
@@ -731,6 +733,13 @@ class PhysicsWorld:
                 if moving <= 1:
                     self._filter.addBodyNodePairToBlackList(bodies[a], bodies[b])
 
+    def _own_shape(self, sn, name: str, owner: tuple[str, str]) -> None:
+        """Name a collision ShapeNode and record its (entity, link); the wrapper is kept alive
+        so that contact_counts finds it by identity."""
+        self._shape_owner[name] = owner
+        self._frames.append(sn)
+        self._frame_owner[id(sn)] = owner
+
     def _register(self, ent: _Entity) -> _Entity:
         self._ents.append(ent)
         return ent
@@ -779,7 +788,7 @@ class PhysicsWorld:
         sn.setName(f"{obj.name}/{obj.name}/0")
         sn.createCollisionAspect()
         sn.createDynamicsAspect().setFrictionCoeff(FRICTION)
-        self._shape_owner[f"{obj.name}/{obj.name}/0"] = (obj.name, obj.name)
+        self._own_shape(sn, f"{obj.name}/{obj.name}/0", (obj.name, obj.name))
         if not dynamic:
             skel.setMobile(False)
             self.world.addSkeleton(skel)
@@ -997,22 +1006,27 @@ class PhysicsWorld:
             effort_limit=ent.effort_limit.copy())
 
     def link_poses(self) -> dict[str, dict[str, np.ndarray]]:
-        """entity -> link -> (4,4) link frame in the world frame (DART's), every body."""
+        """entity -> link -> (4,4) link frame in the world frame (DART's), every body (views of
+        one fresh (nb,4,4) array: later steps do not change them)."""
+        T = np.empty((self._nb, 4, 4))
+        T[:, :3, :3] = self._R
+        T[:, :3, 3] = self._p
+        T[:, 3] = (0.0, 0.0, 0.0, 1.0)
         out: dict[str, dict[str, np.ndarray]] = {}
         for i, (ent, link) in enumerate(self._body_owner):
-            T = np.eye(4)
-            T[:3, :3] = self._R[i]
-            T[:3, 3] = self._p[i]
-            out.setdefault(ent, {})[link] = T
+            out.setdefault(ent, {})[link] = T[i]
         return out
 
     def contact_counts(self) -> dict[str, dict[str, int]]:
         """entity -> collision link -> contact points with any other body during the last step."""
         out = {e.name: {lk: 0 for lk in e.collision_links} for e in self._ents}
-        res = self.world.getLastCollisionResult()
-        for c in res.getContacts():
+        owner = self._frame_owner
+        for c in self.world.getLastCollisionResult().getContacts():
             for obj in (c.collisionObject1, c.collisionObject2):
-                own = self._shape_owner.get(obj.getShapeFrame().getName())
+                frame = obj.getShapeFrame()
+                # pybind11 hands back the wrapper of a live C++ object, so identity finds it
+                # (getName() costs 5 us a call); the name is the fallback
+                own = owner.get(id(frame)) or self._shape_owner.get(frame.getName())
                 if own is not None and own[0] in out:
                     out[own[0]][own[1]] = out[own[0]].get(own[1], 0) + 1
         return out

@@ -204,42 +204,81 @@ def quat_from_rpy(rpy) -> np.ndarray:
     return np.array(rpy_to_quat(*(float(a) for a in rpy)))
 
 
+def _shepperd(m, out) -> None:
+    """out (4,) = quaternion (x, y, z, w), w >= 0, unit, of the rotation m (3,3): Shepperd's
+    method (the largest of the four diagonal candidates, for stability)."""
+    tr = m[0, 0] + m[1, 1] + m[2, 2]
+    if tr >= m[0, 0] and tr >= m[1, 1] and tr >= m[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + tr)
+        x, y, z, w = (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s
+    elif m[0, 0] >= m[1, 1] and m[0, 0] >= m[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
+        x, y, z, w = 0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s
+    elif m[1, 1] >= m[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
+        x, y, z, w = (m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s
+    else:
+        s = 2.0 * math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
+        x, y, z, w = (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    if w < 0.0:
+        n = -n
+    out[0], out[1], out[2], out[3] = x / n, y / n, z / n, w / n
+
+
+def _quats(m, out) -> None:
+    for i in range(m.shape[0]):
+        _shepperd(m[i], out[i])
+
+
+def _relative_poses(parents, children, out) -> None:
+    """out (n,7) = translation and quaternion (x, y, z, w) of parents[i]^-1 children[i], for
+    rigid (n,4,4) transforms (the transpose inverts the rotation)."""
+    r = np.empty((3, 3))
+    for i in range(parents.shape[0]):
+        P, C = parents[i], children[i]
+        for a in range(3):
+            out[i, a] = (P[0, a] * (C[0, 3] - P[0, 3]) + P[1, a] * (C[1, 3] - P[1, 3])
+                         + P[2, a] * (C[2, 3] - P[2, 3]))
+            for b in range(3):
+                r[a, b] = P[0, a] * C[0, b] + P[1, a] * C[1, b] + P[2, a] * C[2, b]
+        _shepperd(r, out[i, 3:7])
+
+
+def _compiled():
+    """The pose kernels compiled with numba (imported on first use: a run without records, or
+    `uwscene check`, never loads numba through this module)."""
+    global _shepperd, _quats, _relative_poses, _compiled_done
+    if not _compiled_done:
+        from uwscene.hydro import njit
+        _shepperd = njit(_shepperd)
+        _quats = njit(_quats)
+        _relative_poses = njit(_relative_poses)
+        _compiled_done = True
+
+
+_compiled_done = False
+
+
 def quats_from_matrices(m: np.ndarray) -> np.ndarray:
-    """(n,3,3) rotations -> (n,4) quaternions (x, y, z, w), w >= 0.
+    """(n,3,3) rotations -> (n,4) quaternions (x, y, z, w), w >= 0, unit.
 
-    Closed form (Shepperd's method: the largest of the four diagonal candidates, for stability),
-    a few microseconds per matrix: scipy's Rotation.from_matrix validates and orthogonalises and
-    costs about 40 us a call, too much for every link at every log tick.
+    Shepperd's closed form, compiled: scipy's Rotation.from_matrix validates and orthogonalises
+    and costs about 40 us a call, too much for every link at every log tick.
     """
-    m = np.asarray(m, dtype=float)
-    tr = m[:, 0, 0] + m[:, 1, 1] + m[:, 2, 2]
-    cand = np.stack((m[:, 0, 0], m[:, 1, 1], m[:, 2, 2], tr), axis=1)
-    k = np.argmax(cand, axis=1)
+    _compiled()
+    m = np.ascontiguousarray(m, dtype=float)
     q = np.empty((len(m), 4))
-    for i in range(len(m)):
-        r = m[i]
-        if k[i] == 3:
-            s = 2.0 * math.sqrt(1.0 + tr[i])
-            q[i] = ((r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s, 0.25 * s)
-        elif k[i] == 0:
-            s = 2.0 * math.sqrt(1.0 + r[0, 0] - r[1, 1] - r[2, 2])
-            q[i] = (0.25 * s, (r[0, 1] + r[1, 0]) / s, (r[0, 2] + r[2, 0]) / s, (r[2, 1] - r[1, 2]) / s)
-        elif k[i] == 1:
-            s = 2.0 * math.sqrt(1.0 + r[1, 1] - r[0, 0] - r[2, 2])
-            q[i] = ((r[0, 1] + r[1, 0]) / s, 0.25 * s, (r[1, 2] + r[2, 1]) / s, (r[0, 2] - r[2, 0]) / s)
-        else:
-            s = 2.0 * math.sqrt(1.0 + r[2, 2] - r[0, 0] - r[1, 1])
-            q[i] = ((r[0, 2] + r[2, 0]) / s, (r[1, 2] + r[2, 1]) / s, 0.25 * s, (r[1, 0] - r[0, 1]) / s)
-    q[q[:, 3] < 0] *= -1.0
-    return q / np.linalg.norm(q, axis=1, keepdims=True)
+    _quats(m, q)
+    return q
 
 
-def relative_transform(parent: np.ndarray, child: np.ndarray) -> np.ndarray:
-    """parent^-1 @ child for rigid (4,4) transforms (the transpose inverts the rotation)."""
-    out = np.eye(4)
-    rt = parent[:3, :3].T
-    out[:3, :3] = rt @ child[:3, :3]
-    out[:3, 3] = rt @ (child[:3, 3] - parent[:3, 3])
+def relative_poses(parents: np.ndarray, children: np.ndarray) -> np.ndarray:
+    """(n,7): translation and quaternion (x, y, z, w), w >= 0, of parents[i]^-1 children[i] for
+    rigid (n,4,4) transforms (what /tf carries)."""
+    _compiled()
+    out = np.empty((len(parents), 7))
+    _relative_poses(np.ascontiguousarray(parents, dtype=float), np.ascontiguousarray(children, dtype=float), out)
     return out
 
 
@@ -251,13 +290,15 @@ class _Cdr:
     mcap_ros2.decoder in tests/test_record.py, so the layout is checked against the reference.
     Alignment counts from the end of the 4-byte encapsulation header, as CDR requires.
     `holes` records where the stamps and float64 runs went: a topic's later messages differ only
-    there (constant frame ids, names and lengths), so `_Fill` rewrites just those bytes.
+    there (constant frame ids, names and lengths), so `_Fill` rewrites just those bytes in a
+    reused copy of the first payload.
     """
-    __slots__ = ("b", "holes")
+    __slots__ = ("b", "holes", "stamps")
 
     def __init__(self) -> None:
         self.b = bytearray(b"\x00\x01\x00\x00")
         self.holes: list[tuple[int, int]] = []
+        self.stamps: set[int] = set()       # indices into holes that are stamps
 
     def _align(self, n: int) -> None:
         pad = -(len(self.b) - 4) % n
@@ -295,6 +336,7 @@ class _Cdr:
 
     def stamp(self, stamp: tuple[int, int]) -> None:
         self._align(4)
+        self.stamps.add(len(self.holes))
         self.holes.append((len(self.b), 8))
         self.b += _TIME.pack(*stamp)
 
@@ -309,24 +351,38 @@ class _Cdr:
 
 class _Fill:
     """Stands in for _Cdr once a topic's first message has fixed its layout: the same builder
-    calls collect only the variable bytes (stamps, float64 runs), in the same order."""
-    __slots__ = ("parts",)
+    calls write only the variable bytes (stamps, float64 runs), in the same order, straight into
+    the topic's payload buffer (float64 runs through numpy views of it)."""
+    __slots__ = ("buf", "slots", "i", "topic")
 
-    def __init__(self) -> None:
-        self.parts: list[bytes] = []
+    def __init__(self, topic: str, buf: bytearray, slots: list) -> None:
+        self.topic, self.buf, self.slots, self.i = topic, buf, slots, 0
+
+    def _next(self):
+        if self.i >= len(self.slots):
+            raise RuntimeError(f"MCAP {self.topic}: message layout changed (more fields than "
+                               f"the {len(self.slots)} of its first message)")
+        slot = self.slots[self.i]
+        self.i += 1
+        return slot
 
     def stamp(self, stamp: tuple[int, int]) -> None:
-        self.parts.append(_TIME.pack(*stamp))
+        _TIME.pack_into(self.buf, self._next(), *stamp)
 
     def header(self, stamp: tuple[int, int], frame_id: str) -> None:
-        self.parts.append(_TIME.pack(*stamp))
+        _TIME.pack_into(self.buf, self._next(), *stamp)
 
     def f64(self, values) -> None:
-        self.parts.append(np.asarray(values, dtype="<f8").tobytes())
+        view = self._next()
+        a = np.asarray(values, dtype=float)
+        if a.shape != view.shape:    # numpy would broadcast a wrong size silently
+            raise RuntimeError(f"MCAP {self.topic}: a field changed size ({a.size} values, "
+                               f"expected {view.size})")
+        view[:] = a
 
     def f64_seq(self, values) -> None:
         if len(values):
-            self.parts.append(np.asarray(values, dtype="<f8").tobytes())
+            self.f64(values)
 
     def u8(self, v) -> None:
         pass
@@ -341,17 +397,21 @@ _ZERO36 = np.zeros(36)
 _IDENTITY9 = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
 
 
-def _transforms(c: _Cdr, stamp, items: Sequence[tuple[str, str, np.ndarray]]) -> None:
-    """tf2_msgs/TFMessage body: items of (parent, child, (4,4))."""
+def _transforms(c: _Cdr, stamp, items: Sequence[tuple[str, str, np.ndarray | None, np.ndarray]]) -> None:
+    """tf2_msgs/TFMessage body: items of (parent frame, child frame, parent pose (4,4) or None
+    for the identity, child pose (4,4)); each transform is parent^-1 child (one compiled call)."""
     c.u32(len(items))
     if not items:
         return
-    mats = np.stack([m for _, _, m in items])
-    quats = quats_from_matrices(mats[:, :3, :3])
-    for (parent, child, m), q in zip(items, quats):
+    rows = relative_poses(np.array([_EYE4 if p is None else p for _, _, p, _ in items]),
+                          np.array([m for _, _, _, m in items]))
+    for (parent, child, _, _), row in zip(items, rows):
         c.header(stamp, parent)
         c.string(child)
-        c.f64(np.concatenate((m[:3, 3], q)))
+        c.f64(row)
+
+
+_EYE4 = np.eye(4)
 
 
 # --------------------------------------------------------------------------------------------
@@ -372,7 +432,7 @@ class Recorder:
         self._mcap_file = self._mcap = None
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}
-        self._templates: dict[str, tuple[bytes, tuple]] = {}
+        self._templates: dict[str, tuple[bytearray, list]] = {}   # topic -> (payload, _Fill slots)
         self._static_tf: list = []
         if mcap:
             from mcap.writer import Writer
@@ -388,23 +448,24 @@ class Recorder:
 
     def _new(self, topic: str):
         """The encoder for the next message on `topic`: a _Cdr the first time, then a _Fill."""
-        return _Fill() if topic in self._templates else _Cdr()
+        t = self._templates.get(topic)
+        return _Cdr() if t is None else _Fill(topic, *t)
 
     def _put(self, topic: str, datatype: str, c, ns: int) -> None:
         """Write the message encoded in `c` (a _Cdr or a _Fill) on `topic` at `ns` (sim time, ns)."""
         if isinstance(c, _Fill):
-            data, holes = self._templates[topic]
-            if len(c.parts) != len(holes):
-                raise RuntimeError(f"MCAP {topic}: message layout changed ({len(c.parts)} fields, expected {len(holes)})")
-            buf = bytearray(data)
-            for (start, n), part in zip(holes, c.parts):
-                if len(part) != n:
-                    raise RuntimeError(f"MCAP {topic}: a field changed size ({len(part)} bytes, expected {n})")
-                buf[start:start + n] = part
-            payload = buf
+            if c.i != len(c.slots):
+                raise RuntimeError(f"MCAP {topic}: message layout changed ({c.i} fields, expected {len(c.slots)})")
+            payload = c.buf      # mcap copies it into the chunk at once: the buffer is reused
         else:
             payload = bytes(c.b)
-            self._templates.setdefault(topic, (payload, tuple(c.holes)))
+            if topic not in self._templates:
+                buf = bytearray(payload)
+                # stamps (8 bytes) are packed in place; float64 runs are numpy views of the buffer
+                slots = [start if (n == 8 and k in c.stamps) else
+                         np.frombuffer(buf, dtype="<f8", count=n // 8, offset=start)
+                         for k, (start, n) in enumerate(c.holes)]
+                self._templates[topic] = (buf, slots)
         ch = self._channels.get(topic)
         if ch is None:
             sid = self._schemas.get(datatype)
@@ -474,14 +535,14 @@ class Recorder:
                     c.f64_seq(s.joint_command)
                     self._put(f"/{n}/joint_command", "sensor_msgs/JointState", c, ns)
             poses = s.link_poses
-            tf.append((WORLD_FRAME, root, poses[lay.root_link]))
+            tf.append((WORLD_FRAME, root, None, poses[lay.root_link]))
             for parent, child, fixed in lay.tf_edges:
                 if parent in poses and child in poses and (not fixed or self.rows == 0):
-                    rel = relative_transform(poses[parent], poses[child])
-                    (static if fixed else tf).append((f"{n}/{parent}", f"{n}/{child}", rel))
+                    (static if fixed else tf).append((f"{n}/{parent}", f"{n}/{child}", poses[parent],
+                                                      poses[child]))
         if self.rows == 0:
             c = self._new("/tf_static")
-            _transforms(c, st, static + self._static_tf)
+            _transforms(c, st, static + [(p, ch, None, m) for p, ch, m in self._static_tf])
             self._put("/tf_static", "tf2_msgs/TFMessage", c, ns)
         c = self._new("/tf")
         _transforms(c, st, tf)

@@ -796,7 +796,6 @@ class Simulation:
                               st.w_body, st.q, st.qd, st.effort, st.effort_limit,
                               [cc.get(lk, 0) for lk in lay.contact_links], lp)
             out = self.outputs.get(e)
-            nan6 = np.full(6, np.nan)
             if out is not None:
                 jm = self._joint_map.get(e)
                 jsp, jcmd = out.joint_setpoint, out.joint_efforts
@@ -807,7 +806,7 @@ class Simulation:
                 es.velocity_setpoint, es.body_command = out.velocity_setpoint, out.body_wrench
                 es.thruster_load, es.joint_setpoint, es.joint_command = out.thruster_load, jsp, jcmd
             elif lay.controlled:
-                es.setpoint = es.error = es.velocity_setpoint = nan6
+                es.setpoint = es.error = es.velocity_setpoint = np.full(6, np.nan)
                 es.body_command = np.zeros(6)
                 es.thruster_load = np.zeros(len(lay.thrusters))
             ents.append(es)

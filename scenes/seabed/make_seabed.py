@@ -7,6 +7,15 @@ smooth seeded relief (a few metres-long swells plus small ripples), flattened to
 level floor. Vertex colours: sand, darker in the troughs, speckled. Deterministic: same seed,
 same bytes.
 
+Also writes the terrain's COLLISION mesh, scenes/seabed/seabed_collision.obj (the scene's
+`<physics><collisionShape>`): the same vertices on a subset of the grid lines, every line
+within PATCH_HALF of the site (so on that square the triangles are the visual mesh's own, exactly
+level) and every COARSE_STRIDE-th line elsewhere: about 1,000 triangles instead of 19,602.
+Contacts with a mesh cost DART/FCL per triangle pair near the touching shapes and per
+bounding-volume level for every shape inside the mesh's box (benchmarks/RESULTS.md, bench_run);
+away from the site the collision surface only has to be close to the visual one (max_deviation
+prints how close).
+
 Run from anywhere:  .venv/bin/python scenes/seabed/make_seabed.py
 """
 from __future__ import annotations
@@ -27,7 +36,10 @@ BLEND_RADIUS = 4.5                # relief fully back beyond (m)
 SWELL_AMPLITUDE = 0.9             # m, long-wave relief
 SAND_RGB = np.array([0.62, 0.56, 0.42])   # base sand colour (linear 0..1)
 RIPPLE_AMPLITUDE = 0.05           # m, sand ripples
+PATCH_HALF = 1.4                  # m: the full-resolution square around SITE_XY (inside FLAT_RADIUS)
+COARSE_STRIDE = 7                 # collision mesh: every 7th grid line (2.1 m) away from the patch
 OUT = Path(__file__).with_name("seabed.obj")
+COLLISION_NAME = "seabed_collision.obj"
 
 
 def height_field(x: np.ndarray, y: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -66,23 +78,70 @@ def make_mesh(seed: int = SEED) -> trimesh.Trimesh:
     gx, gy = np.meshgrid(xs, ys, indexing="ij")
     gz = height_field(gx, gy, rng)
     vertices = np.column_stack([gx.ravel(), gy.ravel(), gz.ravel()])
-    idx = np.arange((CELLS + 1) ** 2).reshape(CELLS + 1, CELLS + 1)
+    return trimesh.Trimesh(vertices=vertices, faces=_grid_faces(CELLS + 1, CELLS + 1),
+                           vertex_colors=sand_colors(vertices[:, 2], rng), process=False)
+
+
+def _grid_faces(n: int, m: int) -> np.ndarray:
+    """Faces (2 (n-1)(m-1), 3) of an n x m vertex grid (vertex (i, j) at i * m + j): two triangles
+    a b c and a c d per cell, counter-clockwise seen from above (+z), normals up."""
+    idx = np.arange(n * m).reshape(n, m)
     a, b = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel()
     c, d = idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()
-    # counter-clockwise seen from above (+z), so face normals point up into the water
-    faces = np.concatenate([np.column_stack([a, b, c]), np.column_stack([a, c, d])])
-    return trimesh.Trimesh(vertices=vertices, faces=faces, vertex_colors=sand_colors(vertices[:, 2], rng),
-                           process=False)
+    return np.concatenate([np.column_stack([a, b, c]), np.column_stack([a, c, d])])
+
+
+def collision_lines(coords: np.ndarray, site: float) -> np.ndarray:
+    """Indices of the grid lines (coords (n,) ascending) the collision mesh keeps: both ends,
+    every line within PATCH_HALF of `site`, and every COARSE_STRIDE-th line elsewhere."""
+    keep = np.zeros(len(coords), bool)
+    keep[::COARSE_STRIDE] = True
+    keep[[0, -1]] = True
+    keep |= np.abs(coords - site) <= PATCH_HALF
+    return np.flatnonzero(keep)
+
+
+def make_collision_mesh(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
+    """The coarse collision mesh of `make_mesh()`'s seabed: its vertices on the grid lines
+    `collision_lines` keeps (same coordinates, so on the patch the same triangles)."""
+    n = CELLS + 1
+    xs = np.linspace(*X_RANGE, n)
+    ys = np.linspace(*Y_RANGE, n)
+    ix, iy = collision_lines(xs, SITE_XY[0]), collision_lines(ys, SITE_XY[1])
+    grid = mesh.vertices.reshape(n, n, 3)[np.ix_(ix, iy)]
+    return trimesh.Trimesh(vertices=grid.reshape(-1, 3), faces=_grid_faces(len(ix), len(iy)), process=False)
+
+
+def max_deviation(visual: trimesh.Trimesh, coarse: trimesh.Trimesh) -> float:
+    """Largest vertical distance (m) between the visual mesh's vertices and the coarse mesh
+    (a height field on a rectilinear grid, triangulated as `_grid_faces`)."""
+    gx, gy = np.unique(coarse.vertices[:, 0]), np.unique(coarse.vertices[:, 1])
+    z = coarse.vertices[:, 2].reshape(len(gx), len(gy))
+    x, y = visual.vertices[:, 0], visual.vertices[:, 1]
+    i = np.clip(np.searchsorted(gx, x, side="right") - 1, 0, len(gx) - 2)
+    j = np.clip(np.searchsorted(gy, y, side="right") - 1, 0, len(gy) - 2)
+    u = (x - gx[i]) / (gx[i + 1] - gx[i])
+    v = (y - gy[j]) / (gy[j + 1] - gy[j])
+    za, zb, zc, zd = z[i, j], z[i + 1, j], z[i + 1, j + 1], z[i, j + 1]
+    # triangle a b c below the diagonal a-c (u >= v), a c d above it
+    zi = np.where(u >= v, za + u * (zb - za) + v * (zc - zb), za + u * (zc - zd) + v * (zd - za))
+    return float(np.abs(zi - visual.vertices[:, 2]).max())
+
+
+def _export(mesh: trimesh.Trimesh, path: Path, what: str, **kw) -> None:
+    text = trimesh.exchange.obj.export_obj(mesh, include_normals=True, include_texture=False, digits=4,
+                                           header=f"uwscene {what}: scenes/seabed/make_seabed.py", **kw)
+    path.write_text(text)
+    print(f"{path}: {len(mesh.vertices)} vertices, {len(mesh.faces)} triangles, "
+          f"z in [{mesh.vertices[:, 2].min():.2f}, {mesh.vertices[:, 2].max():.2f}] m")
 
 
 def main() -> None:
     mesh = make_mesh()
-    text = trimesh.exchange.obj.export_obj(mesh, include_normals=True, include_color=True,
-                                           include_texture=False, digits=4,
-                                           header="uwscene seabed: scenes/seabed/make_seabed.py")
-    OUT.write_text(text)
-    print(f"{OUT}: {len(mesh.vertices)} vertices, {len(mesh.faces)} triangles, "
-          f"z in [{mesh.vertices[:, 2].min():.2f}, {mesh.vertices[:, 2].max():.2f}] m")
+    _export(mesh, OUT, "seabed", include_color=True)
+    coarse = make_collision_mesh(mesh)
+    _export(coarse, OUT.with_name(COLLISION_NAME), "seabed collision mesh", include_color=False)
+    print(f"collision mesh: within {max_deviation(mesh, coarse):.3f} m of the visual mesh")
 
 
 if __name__ == "__main__":
