@@ -311,7 +311,7 @@ def _start_ray(workers: int | None):
         if address:
             ray.init(address=address, **kw)
         else:
-            ray.init(num_cpus=workers or os.cpu_count() or 1, **kw)
+            ray.init(address="local", num_cpus=workers or os.cpu_count() or 1, **kw)   # never a stale cluster
     except (ConnectionError, RuntimeError, ValueError, OSError) as e:
         where = f"join the Ray cluster RAY_ADDRESS={address}" if address else "start a local Ray cluster"
         raise _bad(f"cannot {where}: {str(e).splitlines()[0] if str(e) else type(e).__name__} "
