@@ -130,7 +130,7 @@ def normalize_grid(grid: dict) -> dict:
                 typed = [tuple(float(x) for x in (c.split(",") if isinstance(c, str) else c)) for c in values]
                 for c in typed:
                     if len(c) != 3 or not all(math.isfinite(x) for x in c):
-                        raise ValueError(f"current {c} is not (x, y, z): three finite numbers, m/s, world frame")
+                        raise ValueError(f"current {c} is not (x, y, z): three finite numbers, m/s")
             else:
                 parse_gain_key(key)
                 typed = [float(v) for v in values]
@@ -138,7 +138,8 @@ def normalize_grid(grid: dict) -> dict:
                     if not (math.isfinite(v) and v >= 0):
                         raise ValueError(f"gain {v:g} invalid (expected finite values >= 0)")
         except (ValueError, TypeError) as e:
-            raise _bad(f"grid['{key}']: {e} (keys: {SEED_KEY}, {CURRENT_KEY}, VEHICLE.AXIS.LOOP.GAIN)") from None
+            raise _bad(f"grid['{key}']: {e} (keys: {SEED_KEY}, {CURRENT_KEY}, "
+                       "VEHICLE.AXIS.LOOP.GAIN)") from None
         seen = set()
         for v in typed:
             if v in seen:
@@ -275,11 +276,11 @@ def execute_run_packed(job: SweepJob, spec: RunSpec) -> tuple[RunResult, dict[st
     {relative path: bytes} (the Ray task: OUTDIR need not be reachable from the worker)."""
     tmp = Path(tempfile.mkdtemp(prefix="uwscene-sweep-"))
     try:
-        res = execute_run(job, spec, tmp / spec.name)
-        files = {str(p.relative_to(tmp / spec.name)): p.read_bytes()
-                 for p in sorted((tmp / spec.name).rglob("*")) if p.is_file()} \
-            if res.outdir is not None else {}
-        return res, files
+        run_dir = tmp / spec.name
+        res = execute_run(job, spec, run_dir)
+        if res.outdir is None:
+            return res, {}
+        return res, {str(p.relative_to(run_dir)): p.read_bytes() for p in sorted(run_dir.rglob("*")) if p.is_file()}
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
@@ -379,7 +380,8 @@ class _Progress:
             return
         what = r.status if r.error is None else f"{r.status} (exit {r.exit_code}): {r.error}"
         speed = f", {r.sim_time:.2f} s simulated in {r.wall_time:.1f} s" if r.sim_time and r.wall_time else ""
-        self.stream.write(f"[{self.count}/{self.total}] {r.name} {_describe(r.params)}: {what}{speed}\n")
+        params = f" {_describe(r.params)}" if r.params else ""
+        self.stream.write(f"[{self.count}/{self.total}] {r.name}{params}: {what}{speed}\n")
         self.stream.flush()
 
 
@@ -449,7 +451,7 @@ def sweep(scenario_path: str | Path, grid: dict, outdir: str | Path, *, workers:
         raise _bad(f"backend '{backend}' is not valid (valid: {', '.join(BACKENDS)})")
     if workers is not None and (isinstance(workers, bool) or int(workers) != workers or workers < 1):
         raise _bad(f"workers={workers!r} must be an integer >= 1")
-    if duration is not None and not (isinstance(duration, (int, float)) and duration > 0 and math.isfinite(duration)):
+    if duration is not None and not (isinstance(duration, (int, float)) and 0 < duration < math.inf):
         raise _bad(f"duration={duration!r} must be a positive number of seconds")
     grid = normalize_grid(grid)
     resolver = Resolver(path.parent, data_paths, package_paths)
@@ -513,7 +515,8 @@ def sweep(scenario_path: str | Path, grid: dict, outdir: str | Path, *, workers:
                 r.outdir = None
         header = {"scenario": str(path), "backend": backend, "workers": workers,
                   "duration": duration if duration is not None else scenario.duration,
-                  "grid": {k: [list(v) if isinstance(v, tuple) else v for v in vals] for k, vals in grid.items()},
+                  "grid": {k: [list(v) if isinstance(v, tuple) else v for v in vals]
+                           for k, vals in grid.items()},
                   "runs_total": len(specs), "runs_ok": sum(r.status == "ok" for r in ordered),
                   "wall_time": _time.perf_counter() - t0, "interrupted": interrupted}
         _write_summaries(tmp, ordered, header)
@@ -551,8 +554,8 @@ def sweep_command(args, resolver=None, diag: Diagnostics | None = None) -> int:
     cancelled = [r for r in results if r.status in ("cancelled", "interrupted")]
     if failed:
         first = failed[0]
-        print(f"uwscene sweep: {len(failed)} of {len(results)} runs failed, first {first.name}: {first.error}; "
-              f"see {Path(args.output) / 'sweep.json'}", file=sys.stderr)
+        print(f"uwscene sweep: {len(failed)} of {len(results)} runs failed, first {first.name}: "
+              f"{first.error}; see {Path(args.output) / 'sweep.json'}", file=sys.stderr)
     if cancelled:
         print(f"uwscene sweep: interrupted: {len(results) - len(cancelled)} of {len(results)} runs finished; "
               f"records in {args.output}", file=sys.stderr)
