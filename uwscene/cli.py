@@ -123,11 +123,12 @@ def build_parser() -> argparse.ArgumentParser:
                    metavar="X,Y,Z", help="water currents to sweep, world frame, m/s")
     w.add_argument("--set", type=_sweep_arg("parse_setting"), action="append", default=None,
                    metavar="VEHICLE.AXIS.LOOP.GAIN=V1,V2",
-                   help="initial gains to sweep, e.g. g500.z.position.p=80,120 (repeatable)")
+                   help="gains to sweep from t=0, replacing the gains YAML's value, e.g. "
+                        "g500.z.position.p=80,120 (repeatable; the scenario's <gains> still apply)")
     w.add_argument("--duration", type=_positive(float), default=None, metavar="S",
                    help="seconds of every run (default: the scenario's duration)")
     w.add_argument("--workers", type=_positive(int), default=None, metavar="N",
-                   help="runs at a time on Ray (default: the cluster's CPUs)")
+                   help="runs at a time on Ray (default: the cluster's CPUs; local runs one at a time)")
     w.add_argument("--backend", choices=("ray", "local"), default="ray",
                    help="ray tasks (default; local cluster, or RAY_ADDRESS) or local: one after the other")
     return p

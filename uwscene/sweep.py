@@ -432,7 +432,10 @@ def sweep(scenario_path: str | Path, grid: dict, outdir: str | Path, *, workers:
           progress_stream=None) -> list[RunResult]:
     """Run the scenario (or scene) once per combination of `grid` (see `normalize_grid`; e.g.
     {"seed": [0, 1], "current": [(0, 0.1, 0)], "g500.z.position.p": [80, 120]}) and replace
-    `outdir` with run_000/ ... plus sweep.json and sweep.csv.
+    `outdir` with run_000/ ... plus sweep.json and sweep.csv. `seed` and `current` act as
+    `uwscene run --seed/--current` (the current is constant, world frame, m/s); a gain key sets
+    that gain before the first tick (`Simulation.set_gains`, replacing the gains YAML's value);
+    the scenario's own `<gains>` commands still apply at their times.
 
     backend 'ray' (falls back to 'local' with a warning when ray is not importable) or 'local'
     (in this process, one after the other); workers: Ray tasks in flight (default: the CPUs of
