@@ -1,68 +1,105 @@
-"""The demo run (scenes/blackbox_recovery.scenario.xml, 1 kHz physics, 100 Hz control, 30 Hz logs,
-no frames) against its baseline: the DART world's own step time inside the same run (the
-world's step() timed around each call), so the ratio is what control, timeline and records add.
+"""The whole demo run (scenes/blackbox_recovery.scenario.xml: 40 s at 1 kHz physics, 100 Hz
+control, 30 Hz logs to CSV + MCAP, no frames) against its baselines, in one process:
+
+- the DART world's own step (`world.step` of dartpy, timed around each call inside the same run),
+  so `loop_over_dart` is what hydro, control, timeline and records add to it;
+- the same run without records (`record_ms_per_row` is the difference per log row);
+- the same run with the terrain's visual mesh (19,602 triangles) as its collision mesh instead of
+  scenes/seabed/seabed_collision.obj (`rtf_visual_mesh`).
 
 Goal (issue 6): the whole run, control and logging included, at >= 12x real time.
-Prints, as its last line:
-  bench_run: rtf=... rtf_no_records=... physics_rtf=... loop_over_physics=... record_ms_per_row=...
-Medians over REPEATS runs of SIM_SECONDS simulated seconds from the start of the scenario (the
-approach, the hook on the seabed with contacts, the swing).
+Medians over REPEATS runs; within each repeat the variants run one after the other, so a change
+of load on this shared machine hits all of them alike. CPU time (process_time) is the steadier
+measure when other jobs share the cores. Prints, as its last line:
+  bench_run: rtf=... rtf_cpu=... rtf_no_records=... rtf_visual_mesh=... dart_rtf=...
+  loop_over_dart=... record_ms_per_row=...
 """
 from __future__ import annotations
 
+import argparse
 import statistics
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from uwscene.scenario import Simulation  # noqa: E402
+from uwscene.scenario import Simulation, load_run_inputs  # noqa: E402
 
 SCENARIO = ROOT / "scenes" / "blackbox_recovery.scenario.xml"
-SIM_SECONDS = 20.0
 REPEATS = 5
 
 
-def run(records: bool) -> tuple[float, float, int, float]:
-    """(wall seconds of the loop, seconds inside PhysicsWorld.step, rows written, CPU seconds of
-    the loop: on this shared machine CPU time is the steadier measure)."""
+def _visual_collision(scene):
+    """The scene with every object's <collisionShape> dropped (the visual mesh collides)."""
+    objs = tuple(replace(o, physics=replace(o.physics, collision_shape=None, collision_shape_path=None))
+                 if o.physics is not None else o for o in scene.objects)
+    return replace(scene, objects=objs)
+
+
+def run(records: bool, visual_mesh: bool = False, duration: float | None = None) -> dict:
+    """One run: wall and CPU seconds of the loop, seconds inside DART's world.step, rows, sim s."""
+    scenario, scene, robots, res = load_run_inputs(SCENARIO, duration=duration)
+    if visual_mesh:
+        scene = _visual_collision(scene)
     with tempfile.TemporaryDirectory() as d:
-        sim = Simulation.from_file(SCENARIO, Path(d) / "out" if records else None, duration=SIM_SECONDS,
-                                   plots=False)
-        step = sim.world.step
+        sim = Simulation(scenario, scene, robots, outdir=Path(d) / "out" if records else None,
+                         plots=False, resolver=res)
+        world = sim.world.world
+        dart_step = world.step
         spent = [0.0]
 
-        def timed(n: int = 1) -> None:
-            t = time.perf_counter()
-            step(n)
-            spent[0] += time.perf_counter() - t
+        class Timed:   # dartpy objects take no new attributes: wrap the world
+            def __getattr__(self, name):
+                return getattr(world, name)
 
-        sim.world.step = timed
+            def step(self, reset_forces):
+                t = time.perf_counter()
+                dart_step(reset_forces)
+                spent[0] += time.perf_counter() - t
+
+        sim.world.world = Timed()
         t0, c0 = time.perf_counter(), time.process_time()
         sim.run()
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-        rows = sim.recorder.rows if sim.recorder is not None else 0
-        sim.close()
-    return wall, spent[0], rows, cpu
+        out = {"wall": wall, "cpu": cpu, "dart": spent[0], "sim": sim.time,
+               "rows": sim.recorder.rows if sim.recorder is not None else 0,
+               "run_json_rtf": None}
+        sim.world.world = world
+        info = sim.close()
+        if info is not None:
+            out["run_json_rtf"] = info["real_time_factor"]
+    return out
 
 
 def main() -> None:
-    full = [run(True) for _ in range(REPEATS)]
-    norec = [run(False) for _ in range(REPEATS)]
-    w_full = statistics.median(r[0] for r in full)
-    w_phys = statistics.median(r[1] for r in full)
-    w_norec = statistics.median(r[0] for r in norec)
-    c_full = statistics.median(r[3] for r in full)
-    rows = full[0][2]
-    print(f"full run   : {w_full:.3f} s for {SIM_SECONDS:g} s simulated ({rows} rows), "
-          f"{w_phys:.3f} s of it in the DART world's step")
-    print(f"no records : {w_norec:.3f} s")
-    print(f"bench_run: rtf={SIM_SECONDS / w_full:.2f} rtf_cpu={SIM_SECONDS / c_full:.2f} "
-          f"rtf_no_records={SIM_SECONDS / w_norec:.2f} "
-          f"physics_rtf={SIM_SECONDS / w_phys:.2f} loop_over_physics={w_full / w_phys:.2f} "
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=REPEATS)
+    ap.add_argument("--duration", type=float, default=None, help="simulated seconds (default: the scenario's)")
+    args = ap.parse_args()
+    runs: dict[str, list[dict]] = {"full": [], "norec": [], "visual": []}
+    for _ in range(args.repeats):
+        runs["full"].append(run(True, duration=args.duration))
+        runs["norec"].append(run(False, duration=args.duration))
+        runs["visual"].append(run(True, visual_mesh=True, duration=args.duration))
+
+    def med(kind: str, key: str) -> float:
+        return statistics.median(r[key] for r in runs[kind])
+    sim_s = runs["full"][0]["sim"]
+    rows = runs["full"][0]["rows"]
+    w_full, w_norec, w_vis = med("full", "wall"), med("norec", "wall"), med("visual", "wall")
+    w_dart = med("full", "dart")
+    print(f"full run    : {w_full:.3f} s wall ({med('full', 'cpu'):.3f} s CPU) for {sim_s:g} s simulated, "
+          f"{rows} rows; {w_dart:.3f} s of it in DART's world.step")
+    print(f"no records  : {w_norec:.3f} s wall")
+    print(f"visual mesh : {w_vis:.3f} s wall ({med('visual', 'dart'):.3f} s in DART's world.step)")
+    print(f"run.json real_time_factor (full runs): {[round(r['run_json_rtf'], 2) for r in runs['full']]}")
+    print(f"bench_run: rtf={sim_s / w_full:.2f} rtf_cpu={sim_s / med('full', 'cpu'):.2f} "
+          f"rtf_no_records={sim_s / w_norec:.2f} rtf_visual_mesh={sim_s / w_vis:.2f} "
+          f"dart_rtf={sim_s / w_dart:.2f} loop_over_dart={w_full / w_dart:.2f} "
           f"record_ms_per_row={(w_full - w_norec) / max(rows, 1) * 1e3:.3f}")
 
 

@@ -889,22 +889,26 @@ class PhysicsWorld:
         """Advance n physics steps. `callback(self)` (optional) runs before each step (benchmarks,
         controllers). Raises SimulationError (entity, link, time) on divergence."""
         world_step = self.world.step
+        # the buffers change only in _alloc (a new steering-thruster link, restore): not inside
+        # this loop, except through the callback, after which they are looked up again
+        fbuf, ibuf, gen_views, qv = self._fbuf, self._ibuf, self._gen_views, self._qv
         for _ in range(n):
             if callback is not None:
                 callback(self)
+                fbuf, ibuf, gen_views, qv = self._fbuf, self._ibuf, self._gen_views, self._qv
             if self._dirty:
                 self._compute()
             elif self._stale_inputs:   # only the inputs changed: hydro's part (gen0) still holds
-                _inputs_step(self._fbuf, self._ibuf)
+                _inputs_step(fbuf, ibuf)
                 self._stale_inputs = False
-            for skel, gen in self._gen_views:
+            for skel, gen in gen_views:
                 skel.setForces(gen)
             world_step(False)          # keeps the forces just set; every step sets all of them
             self.steps += 1
-            for skel, q, dq in self._qv:
+            for skel, q, dq in qv:
                 q[:] = skel.getPositions()
                 dq[:] = skel.getVelocities()
-            if _world_step(self._fbuf, self._ibuf) >= 0:
+            if _world_step(fbuf, ibuf) >= 0:
                 self._compute()        # raises SimulationError with the details
 
     @property

@@ -373,12 +373,12 @@ class _Fill:
         _TIME.pack_into(self.buf, self._next(), *stamp)
 
     def f64(self, values) -> None:
+        """A 1-D run of floats (sequence or array) into its view."""
         view = self._next()
-        a = np.asarray(values, dtype=float)
-        if a.shape != view.shape:    # numpy would broadcast a wrong size silently
-            raise RuntimeError(f"MCAP {self.topic}: a field changed size ({a.size} values, "
-                               f"expected {view.size})")
-        view[:] = a
+        if len(values) != len(view):    # numpy would broadcast a wrong size silently
+            raise RuntimeError(f"MCAP {self.topic}: a field changed size ({len(values)} values, "
+                               f"expected {len(view)})")
+        view[:] = values
 
     def f64_seq(self, values) -> None:
         if len(values):
@@ -432,7 +432,7 @@ class Recorder:
         self._mcap_file = self._mcap = None
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}
-        self._templates: dict[str, tuple[bytearray, list]] = {}   # topic -> (payload, _Fill slots)
+        self._templates: dict[str, _Fill] = {}   # topic -> its reused payload and slots
         self._static_tf: list = []
         if mcap:
             from mcap.writer import Writer
@@ -447,9 +447,12 @@ class Recorder:
                     self._put(f"/{lay.name}/robot_description", "std_msgs/String", c, 0)
 
     def _new(self, topic: str):
-        """The encoder for the next message on `topic`: a _Cdr the first time, then a _Fill."""
-        t = self._templates.get(topic)
-        return _Cdr() if t is None else _Fill(topic, *t)
+        """The encoder for the next message on `topic`: a _Cdr the first time, then its _Fill."""
+        f = self._templates.get(topic)
+        if f is None:
+            return _Cdr()
+        f.i = 0
+        return f
 
     def _put(self, topic: str, datatype: str, c, ns: int) -> None:
         """Write the message encoded in `c` (a _Cdr or a _Fill) on `topic` at `ns` (sim time, ns)."""
@@ -465,7 +468,7 @@ class Recorder:
                 slots = [start if (n == 8 and k in c.stamps) else
                          np.frombuffer(buf, dtype="<f8", count=n // 8, offset=start)
                          for k, (start, n) in enumerate(c.holes)]
-                self._templates[topic] = (buf, slots)
+                self._templates[topic] = _Fill(topic, buf, slots)
         ch = self._channels.get(topic)
         if ch is None:
             sid = self._schemas.get(datatype)
