@@ -18,8 +18,8 @@ import pytest
 from uwscene.cli import main
 from uwscene.errors import SceneError
 from uwscene.record import read_log
-from uwscene.sweep import (expand_grid, normalize_grid, parse_gain_key, parse_seeds, parse_setting,
-                           summary_metrics, sweep)
+from uwscene.sweep import (STATUSES, expand_grid, normalize_grid, parse_gain_key, parse_seeds,
+                           parse_setting, summary_metrics, sweep)
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "scenes" / "blackbox_recovery.scenario.xml"
@@ -220,7 +220,7 @@ def test_sigint_keeps_finished_runs_and_exits_130(tmp_path):
     assert p.returncode == 130, err
     data = json.loads((out / "sweep.json").read_text())
     status = [r["status"] for r in data["runs"]]
-    assert data["interrupted"] is True and len(status) == 50
+    assert data["interrupted"] is True and len(status) == 50 and set(status) <= set(STATUSES)
     done = status.index("cancelled") if "cancelled" in status else len(status)
     assert done >= 2 and all(s in ("ok", "interrupted") for s in status[:done])
     assert set(status[done:]) <= {"cancelled"}
