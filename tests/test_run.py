@@ -238,6 +238,12 @@ def test_frames_png_mp4_and_mcap_images(tmp_path, SCENE):
     png0 = cv2.cvtColor(cv2.imread(str(pngs[0])), cv2.COLOR_BGR2RGB)
     raw0 = np.frombuffer(bytes(imgs[0].data), np.uint8).reshape(48, 64, 3)
     assert np.array_equal(png0, raw0)                  # the PNG is the published image, lossless
+    run = json.loads((tmp_path / "f" / "run.json").read_text())
+    assert tuple(run)[:len(RUN_JSON_KEYS)] == RUN_JSON_KEYS
+    # the frames' share of the wall time, and the run's speed without it
+    assert 0 < run["frames_wall_time"] < run["wall_time"]
+    assert run["real_time_factor_without_frames"] == pytest.approx(
+        run["sim_time"] / (run["wall_time"] - run["frames_wall_time"]))
 
 
 def test_divergence_exits_3_and_keeps_the_log(tmp_path, SCENE):

@@ -440,6 +440,7 @@ class Recorder:
             self._mcap_file = open(self.outdir / "log.mcap", "wb")
             self._mcap = Writer(self._mcap_file)
             self._mcap.start(profile=Profile.ROS2, library="uwscene")
+            relative_poses(_EYE4[None], _EYE4[None])   # load the compiled kernels now, not at row 0
             for lay in self.layouts:
                 if lay.robot_description:
                     c = _Cdr()

@@ -593,6 +593,7 @@ class Simulation:
         self.error: str | None = None
         self._closed = False
         self._wall = 0.0
+        self._render_wall = 0.0     # of _wall, spent rendering and writing frames
         w2s = np.linalg.inv(self.world.world_from_scene)
         self._scene_from_world = None if np.allclose(w2s, np.eye(4), atol=0.0) else w2s
         self.entities = tuple(self.world.entities)
@@ -758,7 +759,9 @@ class Simulation:
             for link, f in out.link_forces.items():
                 world.set_link_force(name, link, f)
         if self._renderer is not None:
+            t0 = _time.perf_counter()
             self._render_due(s)
+            self._render_wall += _time.perf_counter() - t0
 
     def _render_due(self, s: int) -> None:
         poses = None
@@ -876,7 +879,11 @@ class Simulation:
                 if self._plots and self.recorder.rows:
                     write_plots(self.outdir / "log.csv", self.outdir / "plots", self.layouts,
                                 self.scenario.key_iterations)
-                extra = {"error": self.error} if self.error else None
+                extra = {"error": self.error} if self.error else {}
+                if self._frame_writers:   # what the run costs without its frames, for comparison
+                    extra["frames_wall_time"] = self._render_wall
+                    rest = self._wall - self._render_wall
+                    extra["real_time_factor_without_frames"] = self.time / rest if rest > 0 else None
                 info = write_run_json(
                     self.outdir / "run.json", scene=str(self.scene.path),
                     scenario=str(self.scenario.path) if self.scenario.path != self.scenario.scene else None,
