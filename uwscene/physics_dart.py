@@ -36,6 +36,7 @@ import dartpy as dart
 import numpy as np
 
 from uwscene import hydro as _hydro
+from uwscene import record as _record
 from uwscene.errors import Diagnostics, SceneError, SimulationError
 from uwscene.robot import Geometry, Hydro, JointSpec, RobotSpec
 from uwscene.scene import (scene_to_world, transform, urdf_rotation as _rot_urdf,
@@ -49,6 +50,7 @@ OSG_FORMATS = (".ive", ".osg", ".osgb", ".osgt")
 _FREE, _REV, _PRISM, _WELD = 0, 1, 2, 3
 
 _njit = _hydro.njit
+_shepperd = _record.compiled_kernels()["shepperd"]   # DART-free pose kernels live in record.py
 
 
 # ----------------------------------------------------------------------------- compiled step
@@ -308,25 +310,10 @@ def _quat_rpy(R):
 
     The conventions of scene.quat_xyzw / scene.rpy_from_matrix (tested equal); compiled here
     because entity_state runs at the control and log rates and scipy costs about 40 us a call.
+    The quaternion is record's compiled Shepperd kernel (one implementation for both).
     """
-    tr = R[0, 0] + R[1, 1] + R[2, 2]
-    if tr > 0.0:
-        s = 2.0 * math.sqrt(tr + 1.0)
-        x, y, z, w = (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s, 0.25 * s
-    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
-        x, y, z, w = 0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s, (R[2, 1] - R[1, 2]) / s
-    elif R[1, 1] > R[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
-        x, y, z, w = (R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s, (R[0, 2] - R[2, 0]) / s
-    else:
-        s = 2.0 * math.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
-        x, y, z, w = (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s, (R[1, 0] - R[0, 1]) / s
-    n = math.sqrt(x * x + y * y + z * z + w * w)
-    if w < 0.0:
-        n = -n
     out = np.empty(7)
-    out[0], out[1], out[2], out[3] = x / n, y / n, z / n, w / n
+    _shepperd(R, out[0:4])
     out[4] = math.atan2(R[2, 1], R[2, 2])
     out[5] = math.atan2(-R[2, 0], math.sqrt(R[0, 0] * R[0, 0] + R[1, 0] * R[1, 0]))
     out[6] = math.atan2(R[1, 0], R[0, 0])

@@ -245,9 +245,9 @@ def _relative_poses(parents, children, out) -> None:
         _shepperd(r, out[i, 3:7])
 
 
-def _compiled():
-    """The pose kernels compiled with numba (imported on first use: a run without records, or
-    `uwscene check`, never loads numba through this module)."""
+def _compiled() -> None:
+    """Compile the pose kernels with numba on first use (importing this module does not load
+    numba)."""
     global _shepperd, _quats, _relative_poses, _compiled_done
     if not _compiled_done:
         from uwscene.hydro import njit
@@ -258,6 +258,13 @@ def _compiled():
 
 
 _compiled_done = False
+
+
+def compiled_kernels() -> dict:
+    """The compiled pose kernels by name (`shepperd(m (3,3), out (4,))`: physics_dart's state
+    read-out uses it from its own compiled code)."""
+    _compiled()
+    return {"shepperd": _shepperd, "quats": _quats, "relative_poses": _relative_poses}
 
 
 def quats_from_matrices(m: np.ndarray) -> np.ndarray:
