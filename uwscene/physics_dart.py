@@ -23,7 +23,11 @@ world (process CPU time, medians, shared machine): FCL 35-38 us, ODE 36-37 us (w
 points on the box instead of 4), Bullet 22 us, DART's detector about 6x slower than FCL. FCL and
 ODE tie on speed; FCL keeps fewer contact rows and is DART's best-tested path. Friction: DART's
 Coulomb cone with coefficient FRICTION on every collision shape (DART combines a pair by the
-minimum), restitution 0.
+minimum), restitution 0. An object's UWSim `<collisionShape>` mesh collides instead of its
+visual mesh: FCL's cost grows with the triangles near each shape inside the mesh's bounding box,
+so the demo's seabed collides through a coarse mesh that keeps the visual triangles on the site
+(benchmarks/RESULTS.md, bench_run). `contact_counts` matches contacts to links by the identity of
+the ShapeNode wrappers (kept alive here), not by name: `getName()` costs 5 us a call.
 """
 from __future__ import annotations
 
