@@ -3,7 +3,8 @@
 design.md "Outputs of uwscene run" is the contract. The run loop fills one `Sample` per log tick
 (all poses and world velocities in the scene frame, body velocities in the base-link frame) and
 hands it to `Recorder.write`, which writes the same numbers to the CSV row and the MCAP messages.
-Nothing here imports DART or OpenGL; matplotlib and PyAV are imported only when used.
+Nothing here imports DART or OpenGL; matplotlib, PyAV and numba (the pose kernels) are imported
+only when used.
 
 MCAP topics (one message per log row unless said) and the CSV columns they carry:
 
