@@ -31,3 +31,13 @@ def test_inverse_maps_match_scipy(rpy):
 def test_unknown_order_is_refused():
     with pytest.raises(ValueError, match="urdf or vehicle"):
         rpy_rotation((0, 0, 0), "zyx")
+
+
+def test_compiled_kernel_is_the_same_function():
+    """kernels.shepperd is frames.shepperd_into compiled: same quaternions, bit for bit."""
+    from uwscene.kernels import shepperd
+    for rpy in ANGLES[:10]:
+        R = rpy_rotation(rpy, "urdf")
+        out = np.empty(4)
+        shepperd(R, out)
+        assert tuple(out) == matrix_quaternion(R)

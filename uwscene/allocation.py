@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .hydro import njit
+from .kernels import njit
 from .robot import RobotSpec, thruster_matrix
 
 AXES: tuple[str, ...] = ("x", "y", "z", "roll", "pitch", "yaw")

@@ -42,25 +42,34 @@ def matrix_rpy(R: np.ndarray) -> tuple[float, float, float]:
     return math.atan2(-R[1, 2], R[1, 1]), p, 0.0
 
 
+def shepperd_into(m, out) -> None:
+    """out (4,) = unit quaternion (x, y, z, w), w >= 0, of the rotation m (3,3): Shepperd's method
+    (the largest of the four diagonal candidates, for stability). Plain math on scalars, so
+    `uwscene.kernels` compiles this same function for the loops."""
+    tr = m[0, 0] + m[1, 1] + m[2, 2]
+    if tr >= m[0, 0] and tr >= m[1, 1] and tr >= m[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + tr)
+        x, y, z, w = (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s
+    elif m[0, 0] >= m[1, 1] and m[0, 0] >= m[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
+        x, y, z, w = 0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s
+    elif m[1, 1] >= m[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
+        x, y, z, w = (m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s
+    else:
+        s = 2.0 * math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
+        x, y, z, w = (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    if w < 0.0:
+        n = -n
+    out[0], out[1], out[2], out[3] = x / n, y / n, z / n, w / n
+
+
 def matrix_quaternion(R: np.ndarray) -> tuple[float, float, float, float]:
     """Unit quaternion (x, y, z, w), w >= 0, of a (3,3) rotation (Shepperd's method)."""
-    R = np.asarray(R, dtype=float)
-    tr = R[0, 0] + R[1, 1] + R[2, 2]
-    k = int(np.argmax([tr, R[0, 0], R[1, 1], R[2, 2]]))
-    if k == 0:
-        w = math.sqrt(1.0 + tr) / 2.0
-        q = ((R[2, 1] - R[1, 2]) / (4 * w), (R[0, 2] - R[2, 0]) / (4 * w), (R[1, 0] - R[0, 1]) / (4 * w), w)
-    else:
-        i = k - 1
-        j, m = (i + 1) % 3, (i + 2) % 3
-        v = [0.0, 0.0, 0.0]
-        v[i] = math.sqrt(max(0.0, 1.0 + R[i, i] - R[j, j] - R[m, m])) / 2.0
-        v[j] = (R[j, i] + R[i, j]) / (4 * v[i])
-        v[m] = (R[m, i] + R[i, m]) / (4 * v[i])
-        q = (v[0], v[1], v[2], (R[m, j] - R[j, m]) / (4 * v[i]))
-    n = math.sqrt(sum(c * c for c in q))
-    sign = -1.0 if q[3] < 0 else 1.0
-    return tuple(sign * c / n for c in q)  # type: ignore[return-value]
+    out = np.empty(4)
+    shepperd_into(np.asarray(R, dtype=float), out)
+    return (float(out[0]), float(out[1]), float(out[2]), float(out[3]))
 
 
 def homogeneous(R: np.ndarray, t) -> np.ndarray:

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uwscene.kernels import njit
 from uwscene.robot import Hydro
 
 G_STD = 9.81
@@ -88,14 +89,6 @@ def link_wrenches(R: np.ndarray, p: np.ndarray, v: np.ndarray, w: np.ndarray,
         force[i, 2] += buoy[i] * _k(p_cob[i, 2] - surface_z, radius[i])
     return p_cob, force, torque
 
-
-# the project's numba decorator (cached compilation); physics_dart, allocation and pid use it too
-try:
-    import numba as _numba
-    njit = _numba.njit(cache=True)
-except ImportError:  # pragma: no cover - numba is a dependency; plain Python, same results, slow
-    def njit(f):
-        return f
 
 # compiled for the 1 kHz loop (physics_dart calls them from compiled code)
 _k = njit(_k)

@@ -40,7 +40,7 @@ import dartpy as dart
 import numpy as np
 
 from uwscene import hydro as _hydro
-from uwscene import record as _record
+from uwscene import kernels as _kernels
 from uwscene.errors import Diagnostics, SceneError, SimulationError
 from uwscene.robot import Geometry, Hydro, JointSpec, RobotSpec
 from uwscene.scene import (scene_to_world, transform, urdf_rotation as _rot_urdf,
@@ -53,8 +53,8 @@ OSG_FORMATS = (".ive", ".osg", ".osgb", ".osgt")
 
 _FREE, _REV, _PRISM, _WELD = 0, 1, 2, 3
 
-_njit = _hydro.njit
-_shepperd = _record.compiled_kernels()["shepperd"]   # DART-free pose kernels live in record.py
+_njit = _kernels.njit
+_shepperd = _kernels.shepperd
 
 
 # ----------------------------------------------------------------------------- compiled step

@@ -40,7 +40,7 @@ import numpy as np
 
 from .allocation import AXES, Allocator, allocate_into, direct_into
 from .errors import Diagnostics, SceneError
-from .hydro import njit
+from .kernels import njit
 from .robot import RobotSpec
 
 BODY_MODES = ("position", "velocity", "effort", "thruster")

@@ -39,6 +39,8 @@ from typing import Sequence
 
 import numpy as np
 
+from uwscene.frames import shepperd_into as _shepperd  # compiled on first use (_compiled)
+
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")   # body axes, design.md names
 
 # --------------------------------------------------------------------------------------------
@@ -205,28 +207,6 @@ def quat_from_rpy(rpy) -> np.ndarray:
     return np.array(rpy_to_quat(*(float(a) for a in rpy)))
 
 
-def _shepperd(m, out) -> None:
-    """out (4,) = quaternion (x, y, z, w), w >= 0, unit, of the rotation m (3,3): Shepperd's
-    method (the largest of the four diagonal candidates, for stability)."""
-    tr = m[0, 0] + m[1, 1] + m[2, 2]
-    if tr >= m[0, 0] and tr >= m[1, 1] and tr >= m[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + tr)
-        x, y, z, w = (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s
-    elif m[0, 0] >= m[1, 1] and m[0, 0] >= m[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
-        x, y, z, w = 0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s
-    elif m[1, 1] >= m[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
-        x, y, z, w = (m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s
-    else:
-        s = 2.0 * math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
-        x, y, z, w = (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s
-    n = math.sqrt(x * x + y * y + z * z + w * w)
-    if w < 0.0:
-        n = -n
-    out[0], out[1], out[2], out[3] = x / n, y / n, z / n, w / n
-
-
 def _quats(m, out) -> None:
     for i in range(m.shape[0]):
         _shepperd(m[i], out[i])
@@ -251,21 +231,14 @@ def _compiled() -> None:
     numba)."""
     global _shepperd, _quats, _relative_poses, _compiled_done
     if not _compiled_done:
-        from uwscene.hydro import njit
-        _shepperd = njit(_shepperd)
+        from uwscene.kernels import njit, shepperd
+        _shepperd = shepperd
         _quats = njit(_quats)
         _relative_poses = njit(_relative_poses)
         _compiled_done = True
 
 
 _compiled_done = False
-
-
-def compiled_kernels() -> dict:
-    """The compiled pose kernels by name (`shepperd(m (3,3), out (4,))`: physics_dart's state
-    read-out uses it from its own compiled code)."""
-    _compiled()
-    return {"shepperd": _shepperd, "quats": _quats, "relative_poses": _relative_poses}
 
 
 def quats_from_matrices(m: np.ndarray) -> np.ndarray:
