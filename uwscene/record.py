@@ -680,7 +680,13 @@ def write_plots(csv_path: str | Path, plots_dir: str | Path, layouts: Sequence[E
                    f"{n}: body position (plain) and setpoint (dotted)")
             fig, ax = plt.subplots(figsize=(8, 4))
             for a, c in zip(("roll", "pitch", "yaw"), ("magenta", "cyan", "gold")):
-                ax.plot(it, np.degrees(log[f"{n}.err.{a}"]), color=c, label=a)
+                err = log[f"{n}.err.{a}"]
+                if np.isnan(err).all() and a == "roll":
+                    # an uncontrollable roll has no error: show its angle from upright (the keel's work)
+                    ax.plot(it, np.degrees(log[f"{n}.roll"]), color=c, linestyle="--",
+                            label="roll (uncontrolled, measured)")
+                else:
+                    ax.plot(it, np.degrees(err), color=c, label=a)
             finish(fig, ax, f"{n}_orientation_error.png", "orientation error (deg)",
                    f"{n}: body orientation error")
             if lay.thrusters:
