@@ -544,22 +544,25 @@ class _Program:
 
 
 def _chunk_faces(pos: np.ndarray, faces: np.ndarray):
-    """Faces sorted into a grid of tiles over the mesh's two widest axes (for frustum culling).
+    """Faces sorted into a grid of tiles over the mesh's two widest axes (for frustum culling);
+    a mesh of fewer than 2 * CHUNK_FACES faces is one tile.
 
-    -> (indices (m*3,) uint32 C-order, chunks (k,2) or None, centres (k,3), radii (k,))."""
+    -> (indices (m*3,) uint32 C-order, chunks (k,2) [first index, index count] int64,
+    centres (k,3), radii (k,) bounding spheres in the mesh frame)."""
     n = len(faces)
     if n < 2 * CHUNK_FACES:
-        return np.ascontiguousarray(faces.ravel()), None, None, None
-    cen = pos[faces].mean(axis=1)
-    axes = np.argsort(np.ptp(cen, axis=0))[::-1][:2]
-    g = int(math.ceil(math.sqrt(n / CHUNK_FACES)))
-    cell = []
-    for a in axes:
-        lo, hi = cen[:, a].min(), cen[:, a].max()
-        cell.append(np.minimum(((cen[:, a] - lo) / max(hi - lo, 1e-9) * g).astype(int), g - 1))
-    tile = cell[0] * g + cell[1]
-    order = np.argsort(tile, kind="stable")
-    faces, tile = faces[order], tile[order]
+        tile = np.zeros(n, int)
+    else:
+        cen = pos[faces].mean(axis=1)
+        axes = np.argsort(np.ptp(cen, axis=0))[::-1][:2]
+        g = int(math.ceil(math.sqrt(n / CHUNK_FACES)))
+        cell = []
+        for a in axes:
+            lo, hi = cen[:, a].min(), cen[:, a].max()
+            cell.append(np.minimum(((cen[:, a] - lo) / max(hi - lo, 1e-9) * g).astype(int), g - 1))
+        tile = cell[0] * g + cell[1]
+        order = np.argsort(tile, kind="stable")
+        faces, tile = faces[order], tile[order]
     starts = np.flatnonzero(np.r_[True, tile[1:] != tile[:-1]])
     counts = np.diff(np.r_[starts, n])
     chunks, centres, radii = [], [], []
@@ -569,8 +572,8 @@ def _chunk_faces(pos: np.ndarray, faces: np.ndarray):
         centres.append((lo + hi) / 2)
         radii.append(np.linalg.norm(hi - lo) / 2)
         chunks.append((s0 * 3, c * 3))
-    return (np.ascontiguousarray(faces.ravel()), np.array(chunks, np.int64),
-            np.array(centres), np.array(radii))
+    return (np.ascontiguousarray(faces.ravel()), np.array(chunks, np.int64).reshape(-1, 2),
+            np.array(centres, float).reshape(-1, 3), np.array(radii, float))
 
 
 def _frustum_planes(view_proj: np.ndarray) -> np.ndarray:
@@ -588,11 +591,11 @@ class _GpuMesh:
     texture: int
     has_vertex_colors: bool
     base_rgba: tuple | None
-    # large meshes are split into spatial chunks, culled against the view frustum:
-    # chunks (k,2) [first index, index count], centres (k,3) and radii (k,) in the mesh frame
-    chunks: np.ndarray | None = None
-    centres: np.ndarray | None = None
-    radii: np.ndarray | None = None
+    # spatial tiles (one for a small mesh), culled against the view frustum: chunks (k,2)
+    # [first index, index count], bounding spheres' centres (k,3) and radii (k,) in the mesh frame
+    chunks: np.ndarray
+    centres: np.ndarray
+    radii: np.ndarray
 
 
 @dataclass
@@ -670,6 +673,7 @@ class Renderer:
         try:
             self._init_gl()
             self._draws = self._build_draws()
+            self._index_tiles()
         except BaseException:
             self.close()   # no context left behind by a failed set-up
             raise
@@ -833,6 +837,22 @@ class Renderer:
                                    object_name=obj.name, mesh=md, fixed=fixed))
         return draws
 
+    def _index_tiles(self) -> None:
+        """Every draw's tiles in flat arrays, for culling all of them in one numpy pass."""
+        spans, owner, centres, radii, k0 = [], [], [], [], 0
+        for k, d in enumerate(self._draws):
+            n = len(d.gpu.chunks)
+            spans.append((k0, k0 + n))
+            owner.append(np.full(n, k))
+            centres.append(d.gpu.centres)
+            radii.append(d.gpu.radii)
+            k0 += n
+        self._tile_span = spans
+        self._tile_owner = np.concatenate(owner) if owner else np.zeros(0, int)
+        self._tile_centres = np.concatenate(centres) if centres else np.zeros((0, 3))
+        self._tile_radii = np.concatenate(radii) if radii else np.zeros(0)
+        self._plan_cache = None
+
     # ---- public API
     @property
     def camera_names(self) -> tuple[str, ...]:
@@ -916,46 +936,78 @@ class Renderer:
         flip = np.diag([1.0, -1.0, 1.0, 1.0])  # top-left image origin straight from glReadPixels
         return poses, pose, view, flip @ cam.projection
 
+    def _plan(self, poses, view_proj: np.ndarray) -> list[tuple]:
+        """[(draw, model (4,4) f32, normal matrix (3,3) f32, index ranges (j,2) or None = all)] of
+        the draws whose bounding spheres meet the view frustum, in draw order.
+
+        Culling is vectorised over every tile of every draw (one numpy pass, no per-draw numpy),
+        and the plan is reused while the models and the view-projection stay the same."""
+        mats = [self._link_world(d, poses) for d in self._draws]
+        live = [k for k, m in enumerate(mats) if m is not None]
+        if not live:
+            return []
+        models = np.stack([mats[k] for k in live])
+        key = (view_proj.tobytes(), models.tobytes(), tuple(live))
+        if self._plan_cache is not None and self._plan_cache[0] == key:
+            return self._plan_cache[1]
+        slot = np.full(len(self._draws), -1)
+        slot[live] = np.arange(len(live))
+        owner = slot[self._tile_owner]                   # (K,) row in models, -1: not drawn
+        m = models[np.maximum(owner, 0)]
+        centres = np.einsum("kij,kj->ki", m[:, :3, :3], self._tile_centres) + m[:, :3, 3]
+        scale = np.linalg.norm(models[:, :3, :3], axis=1).max(axis=1)   # largest column norm
+        planes = _frustum_planes(view_proj)
+        reach = -(self._tile_radii * scale[np.maximum(owner, 0)])
+        visible = np.all(centres @ planes[:, :3].T + planes[:, 3] > reach[:, None], axis=1) & (owner >= 0)
+        models32 = np.ascontiguousarray(models, dtype=np.float32)
+        # C-contiguous: the raw uniform calls read the memory as it lies
+        normals32 = np.ascontiguousarray(np.linalg.inv(models32[:, :3, :3]).transpose(0, 2, 1), np.float32)
+        plan = []
+        for k, (t0, t1) in enumerate(self._tile_span):
+            vis = visible[t0:t1]
+            if not vis.any():
+                continue
+            i = slot[k]
+            d = self._draws[k]
+            if vis.all():
+                ranges = None
+            else:   # runs of visible tiles are contiguous in the index buffer: one call per run
+                ch = d.gpu.chunks[vis]
+                ends = ch[:, 0] + ch[:, 1]
+                brk = np.flatnonzero(ch[1:, 0] != ends[:-1]) + 1
+                firsts = ch[np.r_[0, brk], 0]
+                lasts = ends[np.r_[brk - 1, len(ch) - 1]]
+                ranges = [(int(a) * 4, int(b - a)) for a, b in zip(firsts, lasts)]
+            plan.append((d, models32[i], normals32[i], ranges))
+        self._plan_cache = (key, plan)
+        return plan
+
     def _draw_meshes(self, prog: _Program, poses, with_material: bool, view_proj: np.ndarray) -> None:
-        # matrices for every draw in two numpy calls; the per-draw loop only issues raw GL calls
-        # (PyOpenGL's checked wrappers cost ~10 us each, which is most of a 160x120 frame)
-        todo = [(d, m) for d in self._draws if (m := self._link_world(d, poses)) is not None]
-        if not todo:
-            return
-        models = np.ascontiguousarray(np.stack([m for _, m in todo]), dtype=np.float32)
-        normals = np.ascontiguousarray(np.linalg.inv(models[:, :3, :3]).transpose(0, 2, 1), np.float32)
+        # the per-draw loop only issues raw GL calls (PyOpenGL's checked wrappers cost ~10 us
+        # each, which is most of a 160x120 frame)
+        plan = self._plan(poses, view_proj)
         loc_m, loc_n = prog.loc("u_model"), prog.loc("u_normal_mat")
         loc_c, loc_v, loc_t = prog.loc("u_rgba"), prog.loc("u_use_vcolor"), prog.loc("u_has_tex")
         last_vao, last_tex = None, None
-        planes = _frustum_planes(view_proj)
-        for k, (d, m) in enumerate(todo):
+        for d, model, normal, ranges in plan:
             g = d.gpu
-            if g.chunks is not None:
-                c = g.centres @ m[:3, :3].T + m[:3, 3]
-                r = g.radii * np.linalg.norm(m[:3, :3], axis=0).max()
-                visible = np.all(c @ planes[:, :3].T + planes[:, 3] > -r[:, None], axis=1)
-                if not visible.any():
-                    continue
-            else:
-                visible = None
-            _raw_uniform_m4(loc_m, 1, 1, models[k])
+            _raw_uniform_m4(loc_m, 1, 1, model)
             if with_material:
-                _raw_uniform_m3(loc_n, 1, 1, normals[k])
+                _raw_uniform_m3(loc_n, 1, 1, normal)
                 _raw_uniform_4f(loc_c, *d.rgba)
                 _raw_uniform_1i(loc_v, 1 if d.use_vertex_colors else 0)
-                _raw_uniform_1i(loc_t, 1 if d.gpu.texture else 0)
-                if d.gpu.texture and d.gpu.texture != last_tex:
-                    GL.glBindTexture(GL.GL_TEXTURE_2D, d.gpu.texture)
-                    last_tex = d.gpu.texture
+                _raw_uniform_1i(loc_t, 1 if g.texture else 0)
+                if g.texture and g.texture != last_tex:
+                    GL.glBindTexture(GL.GL_TEXTURE_2D, g.texture)
+                    last_tex = g.texture
             if g.vao != last_vao:
                 _raw_bind_vao(g.vao)
                 last_vao = g.vao
-            if visible is None:
+            if ranges is None:
                 _raw_draw_elements(GL.GL_TRIANGLES, g.count, GL.GL_UNSIGNED_INT, None)
                 continue
-            for first, count in g.chunks[visible]:
-                _raw_draw_elements(GL.GL_TRIANGLES, int(count), GL.GL_UNSIGNED_INT,
-                                   ctypes.c_void_p(int(first) * 4))
+            for offset, count in ranges:
+                _raw_draw_elements(GL.GL_TRIANGLES, count, GL.GL_UNSIGNED_INT, ctypes.c_void_p(offset))
 
     def _water_uniforms(self, prog: _Program, cam: _Camera, eye: np.ndarray, seed: int) -> None:
         w = self.water
