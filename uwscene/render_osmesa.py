@@ -1065,6 +1065,9 @@ class Renderer:
         self._water_uniforms(p, cam, eye, seed)
         GL.glActiveTexture(GL.GL_TEXTURE0)
         self._draw_meshes(p, poses, True, proj @ view)
+        # llvmpipe rasterises a flushed scene on its worker threads: the meshes are shaded there
+        # while this thread runs the particles' vertex stage (same result, overlapped work)
+        GL.glFlush()
         # background on the far plane after the meshes: only pixels nothing covered are shaded
         bg = self._prog_bg
         GL.glUseProgram(bg.id)
