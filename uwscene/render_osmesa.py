@@ -31,11 +31,14 @@ GL = _backend.GL
 # unchecked entry points for the per-draw hot loop (PyOpenGL's wrappers cost ~10 us a call)
 from OpenGL.raw.GL.VERSION.GL_1_0 import glReadPixels as _raw_read_pixels  # noqa: E402
 from OpenGL.raw.GL.VERSION.GL_1_1 import glDrawElements as _raw_draw_elements  # noqa: E402
+from OpenGL.raw.GL.VERSION.GL_2_0 import glUniform1f as _raw_uniform_1f  # noqa: E402
 from OpenGL.raw.GL.VERSION.GL_2_0 import glUniform1i as _raw_uniform_1i  # noqa: E402
+from OpenGL.raw.GL.VERSION.GL_2_0 import glUniform3f as _raw_uniform_3f  # noqa: E402
 from OpenGL.raw.GL.VERSION.GL_2_0 import glUniform4f as _raw_uniform_4f  # noqa: E402
 from OpenGL.raw.GL.VERSION.GL_2_0 import glUniformMatrix3fv as _raw_uniform_m3  # noqa: E402
 from OpenGL.raw.GL.VERSION.GL_2_0 import glUniformMatrix4fv as _raw_uniform_m4  # noqa: E402
 from OpenGL.raw.GL.VERSION.GL_3_0 import glBindVertexArray as _raw_bind_vao  # noqa: E402
+from OpenGL.raw.GL.VERSION.GL_3_0 import glUniform1ui as _raw_uniform_1ui  # noqa: E402
 
 #: UWSim virtual camera near/far without `parameters` (notes section 3).
 VCAM_NEAR, VCAM_FAR = 0.18, 2000.0
@@ -515,32 +518,35 @@ class _Program:
         self.id = _compile(vert, frag)
         self._loc: dict[str, int] = {}
         self.static_for: str | None = None   # camera whose constant uniforms are loaded
+        self.particle_for: str | None = None  # camera whose constant particle uniforms are loaded
 
     def loc(self, name: str) -> int:
         if name not in self._loc:
             self._loc[name] = GL.glGetUniformLocation(self.id, name)
         return self._loc[name]
 
+    # raw (unchecked) calls: these run several times a frame; render() checks glGetError once
     def mat4(self, name, m):
-        GL.glUniformMatrix4fv(self.loc(name), 1, GL.GL_TRUE, np.asarray(m, np.float32))
+        _raw_uniform_m4(self.loc(name), 1, 1, np.ascontiguousarray(m, np.float32))
 
     def mat3(self, name, m):
-        GL.glUniformMatrix3fv(self.loc(name), 1, GL.GL_TRUE, np.asarray(m, np.float32))
+        _raw_uniform_m3(self.loc(name), 1, 1, np.ascontiguousarray(m, np.float32))
 
     def vec3(self, name, v):
-        GL.glUniform3f(self.loc(name), *map(float, v))
+        x, y, z = (float(c) for c in v)
+        _raw_uniform_3f(self.loc(name), x, y, z)
 
     def vec4(self, name, v):
-        GL.glUniform4f(self.loc(name), *map(float, v))
+        _raw_uniform_4f(self.loc(name), *(float(c) for c in v))
 
     def f(self, name, x):
-        GL.glUniform1f(self.loc(name), float(x))
+        _raw_uniform_1f(self.loc(name), float(x))
 
     def i(self, name, x):
-        GL.glUniform1i(self.loc(name), int(x))
+        _raw_uniform_1i(self.loc(name), int(x))
 
     def u(self, name, x):
-        GL.glUniform1ui(self.loc(name), int(x) & 0xFFFFFFFF)
+        _raw_uniform_1ui(self.loc(name), int(x) & 0xFFFFFFFF)
 
 
 def _chunk_faces(pos: np.ndarray, faces: np.ndarray):
@@ -637,8 +643,20 @@ class _Target:
         GL.glDeleteRenderbuffers(4, self.rbs)
 
 
+_FIXED = object()   # marks a static object's pose in the draw-plan key
+
+
+def _pose_source(d: "_Draw") -> tuple:
+    return ("object", d.object_name) if d.entity is None else ("link", d.entity, d.link)
+
+
 def _read_into(arr: np.ndarray, w: int, h: int, fmt, typ) -> np.ndarray:
+    """Read the bound framebuffer into arr; raises RuntimeError on any GL error of the frame
+    (the per-frame calls are unchecked raw entry points, so this is where errors surface)."""
     _raw_read_pixels(0, 0, w, h, fmt, typ, arr.ctypes.data_as(ctypes.c_void_p))
+    err = GL.glGetError()
+    if err:
+        raise RuntimeError(f"OpenGL error 0x{err:04x} while rendering")
     return arr
 
 
@@ -851,7 +869,20 @@ class Renderer:
         self._tile_owner = np.concatenate(owner) if owner else np.zeros(0, int)
         self._tile_centres = np.concatenate(centres) if centres else np.zeros((0, 3))
         self._tile_radii = np.concatenate(radii) if radii else np.zeros(0)
+        self._sources = list(dict.fromkeys(_pose_source(d) for d in self._draws))
         self._plan_cache = None
+
+    def _source_pose(self, src: tuple, poses: dict):
+        """The pose a group of draws hangs on: (4,4) float, _FIXED (a static object) or None
+        (a link the poses do not have: not drawn); mirrors _link_world."""
+        if src[0] == "object":
+            moved = poses.get(src[1])
+            return _FIXED if moved is None else np.asarray(next(iter(moved.values())), float)
+        lp = poses.get(src[1])
+        if lp is None:
+            lp = self.initial_link_poses().get(src[1], {})
+        m = lp.get(src[2])
+        return None if m is None else np.asarray(m, float)
 
     # ---- public API
     @property
@@ -942,14 +973,17 @@ class Renderer:
 
         Culling is vectorised over every tile of every draw (one numpy pass, no per-draw numpy),
         and the plan is reused while the models and the view-projection stay the same."""
+        # the key is built from the few link/object poses the draws hang on, not from the draws
+        bases = [self._source_pose(src, poses) for src in self._sources]
+        key = (view_proj.tobytes(), *(b if b is None or b is _FIXED else b.tobytes() for b in bases))
+        if self._plan_cache is not None and self._plan_cache[0] == key:
+            return self._plan_cache[1]
         mats = [self._link_world(d, poses) for d in self._draws]
         live = [k for k, m in enumerate(mats) if m is not None]
         if not live:
+            self._plan_cache = (key, [])
             return []
         models = np.stack([mats[k] for k in live])
-        key = (view_proj.tobytes(), models.tobytes(), tuple(live))
-        if self._plan_cache is not None and self._plan_cache[0] == key:
-            return self._plan_cache[1]
         slot = np.full(len(self._draws), -1)
         slot[live] = np.arange(len(live))
         owner = slot[self._tile_owner]                   # (K,) row in models, -1: not drawn
@@ -1031,9 +1065,12 @@ class Renderer:
 
     def _particle_uniforms(self, prog: _Program, cam: _Camera, view, proj, eye, time, current):
         prog.mat4("u_view", view)
-        prog.mat4("u_proj", proj)
         prog.vec3("u_eye", eye)
         prog.vec3("u_drift", np.asarray(current, float) * float(time))
+        if prog.particle_for == cam.name:   # the rest only changes with the camera
+            return
+        prog.particle_for = cam.name
+        prog.mat4("u_proj", proj)
         prog.f("u_box", SILT_BOX_M)
         prog.f("u_size", SILT_SIZE_M)
         prog.f("u_px_per_m", abs(proj[1, 1]) * cam.height / 2.0)
