@@ -543,3 +543,61 @@ def test_cli_render_bad_camera_one_line(tmp_path):
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and "unknown camera 'nope'" in lines[0] and "eye_in_hand" in lines[0]
     assert not out.exists() and not list(tmp_path.iterdir())
+
+
+# ----------------------------------------------------------------------------- performance paths
+def _moved_poses(r: Renderer, k: int) -> dict:
+    """The initial link poses with every entity turned and shifted (parts enter and leave the view)."""
+    from scipy.spatial.transform import Rotation
+    t = np.eye(4)
+    t[:3, :3] = Rotation.from_euler("zyx", [0.7 * k, 0.15 * k, -0.1 * k]).as_matrix()
+    t[:3, 3] = (0.8 * k - 2.0, -0.5 * k, 0.3 * k)
+    return {e: {lk: t @ m for lk, m in lp.items()} for e, lp in r.initial_link_poses().items()}
+
+
+def test_frustum_culling_leaves_the_image_unchanged(monkeypatch):
+    """Draws and terrain tiles outside the view are skipped: the images and depths are bit-identical
+    to drawing everything, and something was actually skipped."""
+    import uwscene.render_osmesa as ro
+    from uwscene.errors import Diagnostics
+    from uwscene.resolve import Resolver
+    from uwscene.scene import check_scene
+    scene, robots = check_scene(PROJECT_SCENE, Resolver(PROJECT_SCENE.parent), Diagnostics())
+    culled, full, n_drawn = {}, {}, []
+    with Renderer(scene, robots, width=160, height=120, seed=0) as r:
+        for k in range(3):
+            poses = None if k == 0 else _moved_poses(r, k)
+            for cam in r.camera_names:
+                culled[k, cam] = (r.render(cam, poses, time=0.5, current=(0.1, 0.0, 0.0)),
+                                  r.render_depth(cam, poses))
+                n_drawn.append(len(r._plan_cache[1]))
+        n_draws = len(r._draws)
+    monkeypatch.setattr(ro, "_frustum_planes", lambda vp: np.array([[0.0, 0.0, 0.0, 1.0]] * 6))
+    with Renderer(scene, robots, width=160, height=120, seed=0) as r:
+        for k in range(3):
+            poses = None if k == 0 else _moved_poses(r, k)
+            for cam in r.camera_names:
+                full[k, cam] = (r.render(cam, poses, time=0.5, current=(0.1, 0.0, 0.0)),
+                                r.render_depth(cam, poses))
+                assert len(r._plan_cache[1]) == n_draws          # nothing culled
+    assert min(n_drawn) < n_draws
+    for key, (img, depth) in culled.items():
+        assert np.array_equal(img, full[key][0]), key
+        assert np.array_equal(depth, full[key][1]), key
+
+
+def test_draw_plan_follows_the_poses():
+    """The reused draw plan is rebuilt when a link moves: A, B, A gives A's image twice and B's once."""
+    from uwscene.errors import Diagnostics
+    from uwscene.resolve import Resolver
+    from uwscene.scene import check_scene
+    scene, robots = check_scene(PROJECT_SCENE, Resolver(PROJECT_SCENE.parent), Diagnostics())
+    with Renderer(scene, robots, width=160, height=120, particles=False, seed=0) as r:
+        a = r.initial_link_poses()
+        shift = _at(0.2, 0.0, 0.0)
+        b = {e: {lk: shift @ m for lk, m in lp.items()} for e, lp in a.items()}
+        img_a = r.render("main", a).copy()
+        img_b = r.render("main", b).copy()
+        again = r.render("main", a)
+    assert not np.array_equal(img_a, img_b)
+    assert np.array_equal(img_a, again)
