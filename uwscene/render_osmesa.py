@@ -55,7 +55,7 @@ SILT_DENSITY_PER_M3 = 8.2 * SILT_INTENSITY
 SILT_BOX_M = 25.0
 PRIMITIVE_SECTIONS = 32
 #: Meshes of more than 2x this many triangles are drawn in frustum-culled tiles of about this size.
-CHUNK_FACES = 1024
+CHUNK_FACES = 256
 DEFAULT_RGBA = (0.7, 0.7, 0.7, 1.0)
 MESH_SUFFIXES = (".obj", ".stl", ".dae", ".ply", ".glb", ".gltf", ".off")
 
