@@ -54,7 +54,8 @@ SILT_DENSITY_PER_M3 = 8.2 * SILT_INTENSITY
 #: bounds where silt is drawn as sprites; beyond it fog hides them anyway.
 SILT_BOX_M = 25.0
 PRIMITIVE_SECTIONS = 32
-#: Meshes of more than 2x this many triangles are drawn in frustum-culled tiles of about this size.
+#: Every draw is frustum-culled by its bounding sphere; meshes of more than 2x this many
+#: triangles are also split into tiles of about this size, culled one by one.
 CHUNK_FACES = 256
 DEFAULT_RGBA = (0.7, 0.7, 0.7, 1.0)
 MESH_SUFFIXES = (".obj", ".stl", ".dae", ".ply", ".glb", ".gltf", ".off")
