@@ -563,23 +563,23 @@ def test_frustum_culling_leaves_the_image_unchanged(monkeypatch):
     from uwscene.resolve import Resolver
     from uwscene.scene import check_scene
     scene, robots = check_scene(PROJECT_SCENE, Resolver(PROJECT_SCENE.parent), Diagnostics())
-    culled, full, n_drawn = {}, {}, []
-    with Renderer(scene, robots, width=160, height=120, seed=0) as r:
-        for k in range(3):
-            poses = None if k == 0 else _moved_poses(r, k)
-            for cam in r.camera_names:
-                culled[k, cam] = (r.render(cam, poses, time=0.5, current=(0.1, 0.0, 0.0)),
-                                  r.render_depth(cam, poses))
-                n_drawn.append(len(r._plan_cache[1]))
-        n_draws = len(r._draws)
+
+    def render_all() -> tuple[dict, list[int], int]:
+        """(images and depths by (pose k, camera), draws kept per render, draws in all)."""
+        out, kept = {}, []
+        with Renderer(scene, robots, width=160, height=120, seed=0) as r:
+            for k in range(3):
+                poses = None if k == 0 else _moved_poses(r, k)
+                for cam in r.camera_names:
+                    out[k, cam] = (r.render(cam, poses, time=0.5, current=(0.1, 0.0, 0.0)),
+                                   r.render_depth(cam, poses))
+                    kept.append(len(r._plan_cache[1]))
+            return out, kept, len(r._draws)
+
+    culled, n_drawn, n_draws = render_all()
     monkeypatch.setattr(ro, "_frustum_planes", lambda vp: np.array([[0.0, 0.0, 0.0, 1.0]] * 6))
-    with Renderer(scene, robots, width=160, height=120, seed=0) as r:
-        for k in range(3):
-            poses = None if k == 0 else _moved_poses(r, k)
-            for cam in r.camera_names:
-                full[k, cam] = (r.render(cam, poses, time=0.5, current=(0.1, 0.0, 0.0)),
-                                r.render_depth(cam, poses))
-                assert len(r._plan_cache[1]) == n_draws          # nothing culled
+    full, n_full, _ = render_all()
+    assert set(n_full) == {n_draws}          # with culling off nothing is skipped
     assert min(n_drawn) < n_draws
     for key, (img, depth) in culled.items():
         assert np.array_equal(img, full[key][0]), key
