@@ -11,11 +11,9 @@ floating-point drift never shifts an event by one step. Iteration k means t = k 
 from __future__ import annotations
 
 import math
-import os
 import shutil
 import signal
 import sys
-import tempfile
 import time as _time
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -23,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from uwscene.errors import Diagnostics, SceneError, SimulationError
+from uwscene.outdir import install, make_staging
 
 from uwscene.record import AXES
 
@@ -923,17 +922,6 @@ def _parse_current_arg(value) -> tuple[float, float, float] | None:
     return tuple(float(v) for v in value)
 
 
-def _install(tmp: Path, outdir: Path) -> None:
-    """Replace OUTDIR as a whole by the finished temp dir (same file system: renames)."""
-    old = None
-    if outdir.exists() or outdir.is_symlink():
-        old = Path(tempfile.mkdtemp(prefix=f".{outdir.name}.old-", dir=outdir.parent))
-        os.rename(outdir, old / "x")
-    os.rename(tmp, outdir)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
-
-
 class _StopOnSignal:
     """SIGINT/SIGTERM set `sim.stop_requested`: the loop stops at the current tick, logs close."""
 
@@ -970,8 +958,7 @@ def run_command(args, resolver=None, diag: Diagnostics | None = None) -> int:
     if seed is not None and int(seed) < 0:
         raise SceneError(None, 0, f"--seed {seed} must be >= 0")
     scenario, scene, robots, res = load_run_inputs(path, resolver, diag, getattr(args, "duration", None))
-    outdir.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{outdir.name}.tmp-", dir=outdir.parent))
+    tmp = make_staging(outdir, "tmp")
     sim = None
     try:
         sim = Simulation(scenario, scene, robots, outdir=tmp, current=current, seed=seed,
@@ -985,14 +972,14 @@ def run_command(args, resolver=None, diag: Diagnostics | None = None) -> int:
             sim.close()
     except SimulationError:
         if sim is not None and sim.recorder is not None and (tmp / "run.json").exists():
-            _install(tmp, outdir)   # keep the log up to the failing step
+            install(tmp, outdir)   # keep the log up to the failing step
         else:
             shutil.rmtree(tmp, ignore_errors=True)
         raise
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    _install(tmp, outdir)
+    install(tmp, outdir)
     if sim.interrupted:
         print(f"uwscene run: interrupted at t={sim.time:.3f} s; records in {outdir}", file=sys.stderr)
         return 130

@@ -31,6 +31,7 @@ from pathlib import Path
 from typing import Callable, Iterable, Sequence
 
 from uwscene.errors import Diagnostics, SceneError, SimulationError
+from uwscene.outdir import install, make_staging
 
 BACKENDS = ("ray", "local")
 GAINS = ("p", "i", "d")
@@ -445,7 +446,7 @@ def sweep(scenario_path: str | Path, grid: dict, outdir: str | Path, *, workers:
     status 'cancelled' (or 'interrupted' for a local run stopped mid-way, records kept).
     """
     from uwscene.resolve import Resolver
-    from uwscene.scenario import (GainsCommand, TimedCommands, _install, check_scenario,
+    from uwscene.scenario import (GainsCommand, TimedCommands, check_scenario,
                                   load_run_inputs)
 
     diag = diag if diag is not None else Diagnostics(strict=strict)
@@ -486,8 +487,7 @@ def sweep(scenario_path: str | Path, grid: dict, outdir: str | Path, *, workers:
     job = SweepJob(path, duration, resolver, strict)
     results = {s.index: RunResult(s.index, s.name, dict(s.params)) for s in specs}
     progress = _Progress(len(specs), progress_stream)
-    outdir.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{outdir.name}.tmp-", dir=outdir.parent))
+    tmp = make_staging(outdir, "tmp")
     t0 = _time.perf_counter()
     interrupted = False
 
@@ -526,7 +526,7 @@ def sweep(scenario_path: str | Path, grid: dict, outdir: str | Path, *, workers:
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    _install(tmp, outdir)
+    install(tmp, outdir)
     for r in ordered:
         if r.outdir is not None:
             r.outdir = outdir / r.name

@@ -35,6 +35,7 @@ import numpy as np
 from lxml import etree
 
 from .errors import Diagnostics, SceneError
+from .outdir import install, make_staging
 from .robot import (RobotSpec, homogeneous, matrix_quaternion, matrix_rpy, parse_robot_xml,
                     resolve_asset, rpy_rotation, write_urdf)
 from .scene import check_joint_values, check_scene, write_scene
@@ -404,31 +405,18 @@ def _refuse_input_inside(outdir: Path, inputs: list[Path]) -> None:
 
 
 def _replace_dir(files: dict[str, bytes], outdir: Path) -> None:
-    """Write `files` into a temporary folder beside `outdir`, then swap it into place."""
+    """Write `files` into a staging folder beside `outdir`, then swap it into place."""
     if outdir.exists() and not outdir.is_dir():
         raise SceneError(outdir, 0, "output path exists and is not a folder (expected a folder "
                          "or a new name)")
-    outdir.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{outdir.name}.sync-", dir=outdir.parent))
-    old = None
+    tmp = make_staging(outdir, "sync")
     try:
-        mask = os.umask(0)
-        os.umask(mask)
-        os.chmod(tmp, 0o777 & ~mask)
         for name in sorted(files):
             (tmp / name).write_bytes(files[name])
-        if outdir.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{outdir.name}.old-", dir=outdir.parent))
-            os.rename(outdir, old / "d")
-        os.rename(tmp, outdir)
+        install(tmp, outdir)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
-        if old is not None and (old / "d").exists() and not outdir.exists():
-            os.rename(old / "d", outdir)
         raise
-    finally:
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
 
 
 def sync(input_path: str | Path, outdir: str | Path, resolver=None,
