@@ -4,11 +4,11 @@ VENV    := .venv
 VPY     := $(VENV)/bin/python
 STAMP   := $(VENV)/.installed
 
-.PHONY: setup demo test bench golden clean
+.PHONY: setup lock demo test bench golden clean
 
 setup: $(STAMP)
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml constraints.txt
 	@$(PY) -c 'import sys; assert sys.version_info >= (3, 10), "uwscene needs Python >= 3.10"'
 	@if ! ldconfig -p 2>/dev/null | grep -q libOSMesa; then \
 	  if [ "$$(id -u)" = 0 ]; then (apt-get update -qq || true) && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libosmesa6 >/dev/null; \
@@ -17,8 +17,16 @@ $(STAMP): pyproject.toml
 	  if [ "$$(id -u)" = 0 ]; then (apt-get update -qq || true) && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq python3-venv >/dev/null; \
 	  else echo "python3 -m venv fails: run 'sudo apt-get install -y python3-venv'"; exit 1; fi; fi
 	@[ -x $(VPY) ] || $(PY) -m venv $(VENV)
-	$(VPY) -m pip install -q -e '.[dev]'
+	$(VPY) -m pip install -q -c constraints.txt -e '.[dev]'
 	@touch $(STAMP)
+
+# refresh the pinned set-up on purpose: resolve pyproject's ranges in a fresh venv, freeze them
+lock:
+	rm -rf .venv-lock && $(PY) -m venv .venv-lock
+	.venv-lock/bin/python -m pip install -q '.[dev]'
+	{ sed -n '1,3p' constraints.txt; .venv-lock/bin/python -m pip freeze --exclude-editable | grep -iv '^uwscene'; } > constraints.txt.new
+	mv constraints.txt.new constraints.txt && rm -rf .venv-lock build uwscene.egg-info
+	@echo "constraints.txt refreshed: review 'git diff constraints.txt', then make setup && make test"
 
 # the paper's black-box recovery: out/ gets log.csv, log.mcap, run.json, plots/ and frames/
 demo: setup

@@ -516,20 +516,39 @@ def test_refuses_opengl_imported_for_another_platform():
     assert "REFUSED" in res.stdout and "OSMesa" in res.stdout
 
 
+# Refuses libOSMesa at the ctypes level, as on a machine without the apt package. PyOpenGL 3.1
+# then fails at import, PyOpenGL 4 imports with null entry points: the product must catch both.
+_NO_OSMESA = ("import ctypes\n"
+              "_init = ctypes.CDLL.__init__\n"
+              "def _refuse(self, name, *a, **k):\n"
+              "    if name is not None and 'OSMesa' in str(name):\n"
+              "        raise OSError(f'{name}: cannot open shared object file: No such file')\n"
+              "    _init(self, name, *a, **k)\n"
+              "ctypes.CDLL.__init__ = _refuse\n")
+
+
 def test_missing_libosmesa_names_the_apt_package():
-    # make every attempt to open libOSMesa fail, as on a machine without the apt package
-    code = ("import ctypes\n"
-            "class NoOSMesa(ctypes.CDLL):\n"
-            "    def __init__(self, name, *a, **k):\n"
-            "        if 'OSMesa' in str(name):\n"
-            "            raise OSError(f'{name}: cannot open shared object file')\n"
-            "        super().__init__(name, *a, **k)\n"
-            "ctypes.cdll._dlltype = NoOSMesa\n"
-            "try:\n    import uwscene.render_osmesa\nexcept ImportError as e:\n"
-            "    print('MISSING', isinstance(e, RuntimeError), e)\n")
+    code = _NO_OSMESA + ("try:\n    import uwscene.render_osmesa\nexcept ImportError as e:\n"
+                         "    print('MISSING', isinstance(e, RuntimeError), e)\n"
+                         "else:\n    print('IMPORTED')\n")
     res = _run_py(code, {"PYOPENGL_PLATFORM": "osmesa"})
     assert "MISSING True" in res.stdout, res.stdout + res.stderr
     assert "apt-get install libosmesa6" in res.stdout
+
+
+def test_missing_libosmesa_cli_is_one_line(tmp_path):
+    """`uwscene render` and `uwscene run --frames` without libOSMesa: one line, exit 2, no output."""
+    cases = {"render": ["render", str(PROJECT_SCENE), "--camera", "eye_in_hand", "-o", str(tmp_path / "r.png")],
+             "run": ["run", str(PROJECT_SCENE), "--duration", "0.2", "--frames", "-o", str(tmp_path / "run")]}
+    for cmd, argv in cases.items():
+        code = _NO_OSMESA + f"import sys\nfrom uwscene.cli import main\nsys.exit(main({argv!r}))\n"
+        res = _run_py(code, {"PYOPENGL_PLATFORM": "osmesa"})
+        lines = res.stderr.strip().splitlines()
+        assert res.returncode == 2, (cmd, res.returncode, res.stderr[-800:])
+        assert len(lines) >= 1 and "Traceback" not in res.stderr, (cmd, res.stderr[-800:])
+        assert lines[-1].startswith(f"uwscene {cmd}: error:") and "apt-get install libosmesa6" in lines[-1], lines
+        assert not [ln for ln in lines[:-1] if ": error:" in ln]
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
 
 
 def test_cli_render_bad_camera_one_line(tmp_path):

@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
-from .errors import Diagnostics, SceneError, SimulationError
+from .errors import Diagnostics, RendererUnavailable, SceneError, SimulationError
 
 # subcommand -> (module, function) called as function(args, resolver, diag) -> int
 _DISPATCH = {
@@ -165,6 +165,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         module, func = _DISPATCH[args.command]
         try:
             command = getattr(importlib.import_module(module), func)
+        except RendererUnavailable:
+            raise
         except (ImportError, AttributeError) as e:
             print(f"uwscene: error: '{args.command}' is not available in this build ({e})",
                   file=sys.stderr)
@@ -176,6 +178,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SimulationError as e:
         print(str(e), file=sys.stderr)
         return 3
+    except RendererUnavailable as e:  # e.g. libOSMesa missing: one line naming the apt package
+        print(f"uwscene {args.command}: error: {' '.join(str(e).split())}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("uwscene: interrupted", file=sys.stderr)
         return 130

@@ -54,6 +54,12 @@ class SimulationError(Exception):
         return f"simulation error: {self.message}" + (f" ({where})" if where else "")
 
 
+class RendererUnavailable(ImportError, RuntimeError):
+    """The off-screen GL renderer cannot start (e.g. libOSMesa missing); the message names the fix.
+
+    An ImportError too, so callers that import the renderer lazily can treat it as one."""
+
+
 @dataclass
 class Diagnostics:
     """Collects warnings; with `strict=True` the first warning raises SceneError instead.

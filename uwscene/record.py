@@ -33,6 +33,7 @@ import csv
 import json
 import math
 import struct
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
@@ -598,11 +599,25 @@ RUN_JSON_KEYS = ("scene", "scenario", "seed", "steps", "sim_time", "wall_time", 
                  "interrupted", "warnings", "versions")
 
 
-def versions() -> dict:
-    """Versions of the packages that shape the numbers in the logs."""
+# beyond pyproject's runtime requirements: transitive packages that shape the numbers
+_TRANSITIVE = ("llvmlite",)
+
+
+def versions(extra: tuple[str, ...] = ()) -> dict:
+    """Installed versions of uwscene, every runtime requirement it declares, llvmlite, and `extra`
+    (e.g. ("ray",) in a sweep): None for a package that is not installed."""
+    import re
     from importlib import metadata
+    names = ["uwscene"]
+    try:
+        reqs = metadata.requires("uwscene") or []
+    except metadata.PackageNotFoundError:  # running from a source tree without an install
+        reqs = []
+    for req in reqs:
+        if "extra ==" not in req:  # optional-dependency groups (dev, sweep) are not runtime
+            names.append(re.match(r"[A-Za-z0-9_.-]+", req).group(0))
     out = {}
-    for pkg in ("uwscene", "dartpy", "numpy", "scipy", "mcap", "mcap-ros2-support"):
+    for pkg in dict.fromkeys([*names, *_TRANSITIVE, *extra]):
         try:
             out[pkg] = metadata.version(pkg)
         except metadata.PackageNotFoundError:
@@ -616,7 +631,8 @@ def write_run_json(path: str | Path, *, scene: str, scenario: str | None, seed: 
     """Write run.json with design.md's keys (plus `extra`, e.g. an `error` on exit 3)."""
     data = {"scene": scene, "scenario": scenario, "seed": seed, "steps": steps, "sim_time": sim_time,
             "wall_time": wall_time, "real_time_factor": (sim_time / wall_time) if wall_time > 0 else None,
-            "interrupted": interrupted, "warnings": list(warnings), "versions": versions()}
+            "interrupted": interrupted, "warnings": list(warnings),
+            "versions": versions(("ray",) if "ray" in sys.modules else ())}  # a Ray worker: a sweep
     data.update(extra or {})
     Path(path).write_text(json.dumps(data, indent=2) + "\n")
     return data

@@ -10,13 +10,13 @@ import ctypes
 import os
 import sys
 
+from .errors import RendererUnavailable
+
 APT_HINT = "apt-get install libosmesa6"
 
 
-class OSMesaUnavailable(ImportError, RuntimeError):
-    """libOSMesa (or PyOpenGL's OSMesa platform) cannot be used: the message names the fix.
-
-    An ImportError too, so callers that import the renderer lazily (the CLI) report it cleanly."""
+class OSMesaUnavailable(RendererUnavailable):
+    """libOSMesa (or PyOpenGL's OSMesa platform) cannot be used: the message names the fix."""
 
 
 def _select_platform() -> None:
@@ -34,8 +34,21 @@ _select_platform()
 try:
     from OpenGL import GL  # noqa: E402
     from OpenGL import osmesa  # noqa: E402
-except Exception as exc:  # PyOpenGL raises ImportError/OSError/AttributeError when the lib is absent
+except Exception as exc:  # PyOpenGL 3.1 raises ImportError/OSError/AttributeError when the lib is absent
     raise OSMesaUnavailable(f"libOSMesa cannot be loaded ({exc}): run '{APT_HINT}'") from exc
+
+
+def _require_libosmesa() -> None:
+    """PyOpenGL 4 imports without libOSMesa (its loader gives None and every entry point becomes a
+    null function), so the loaded library itself is checked: the same test holds for 3.1.x."""
+    from OpenGL import platform as _platform
+    lib = getattr(_platform.PLATFORM, "GL", None)
+    if lib is None or not hasattr(lib, "OSMesaCreateContextAttribs"):
+        raise OSMesaUnavailable(f"libOSMesa cannot be loaded (no OSMesa library with "
+                                f"OSMesaCreateContextAttribs): run '{APT_HINT}'")
+
+
+_require_libosmesa()
 
 
 class OSMesaBackend:
@@ -49,12 +62,14 @@ class OSMesaBackend:
                  osmesa.OSMESA_PROFILE, osmesa.OSMESA_CORE_PROFILE,
                  osmesa.OSMESA_CONTEXT_MAJOR_VERSION, 3,
                  osmesa.OSMESA_CONTEXT_MINOR_VERSION, 3, 0]
+        _require_libosmesa()
         try:
             self._ctx = osmesa.OSMesaCreateContextAttribs(attrs, None)
-        except Exception as exc:
-            raise RuntimeError(f"OSMesa context creation failed ({exc}): run '{APT_HINT}'") from exc
+        except Exception as exc:  # NullFunctionError, ctypes.ArgumentError: the library is unusable
+            raise OSMesaUnavailable(f"OSMesa context creation failed ({exc}): run '{APT_HINT}'") from exc
         if not self._ctx:
-            raise RuntimeError(f"OSMesa could not create a GL 3.3 core context (is '{APT_HINT}' done?)")
+            raise OSMesaUnavailable(f"OSMesa could not create a GL 3.3 core context: run '{APT_HINT}' "
+                                    "(Mesa >= 11 gives core profiles)")
         self._buf = (ctypes.c_ubyte * 4)()
         self.make_current()
 
@@ -62,7 +77,7 @@ class OSMesaBackend:
         if self._ctx is None:
             raise RuntimeError("the OSMesa context is closed")
         if not osmesa.OSMesaMakeCurrent(self._ctx, self._buf, GL.GL_UNSIGNED_BYTE, 1, 1):
-            raise RuntimeError("OSMesaMakeCurrent failed")
+            raise OSMesaUnavailable(f"OSMesaMakeCurrent failed: run '{APT_HINT}'")
 
     def close(self) -> None:
         if getattr(self, "_ctx", None) is not None:
