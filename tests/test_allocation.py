@@ -35,31 +35,23 @@ def stand_in_g500(extra_thrusters=()) -> RobotSpec:
     return RobotSpec("g500", (base,), (), "base_link", "base_link", thr, source="<stand-in g500>")
 
 
-def project_g500() -> RobotSpec | None:
-    """The project's robots/g500 when it exists and loads, else None."""
-    path = REPO / "robots" / "g500" / "g500.xacro"
-    if not path.exists():
-        return None
+def project_g500() -> RobotSpec:
+    """The project's robots/g500: a missing or broken file fails the test that uses it."""
     from uwscene.errors import Diagnostics
     from uwscene.resolve import Resolver
     from uwscene.robot import load_robot
-    try:
-        return load_robot(path, Resolver(path.parent), Diagnostics())
-    except Exception:  # noqa: BLE001 -- the robot files are written in parallel; stand-in meanwhile
-        return None
+    path = REPO / "robots" / "g500" / "g500.xacro"
+    return load_robot(path, Resolver(path.parent), Diagnostics())
 
 
-def g500_robots():
-    out = [stand_in_g500()]
-    proj = project_g500()
-    if proj is not None:
-        out.append(proj)
-    return out
+# Built inside the test, not at collection, so a broken project robot fails its own case
+# instead of vanishing from the parametrisation (or erroring the whole module).
+G500_ROBOTS = {"stand-in": stand_in_g500, "project": project_g500}
 
 
-@pytest.mark.parametrize("robot", g500_robots(), ids=lambda r: r.source or r.name)
-def test_pseudo_inverse_is_identity_on_controllable_axes(robot):
-    al = Allocator(robot)
+@pytest.mark.parametrize("which", sorted(G500_ROBOTS))
+def test_pseudo_inverse_is_identity_on_controllable_axes(which):
+    al = Allocator(G500_ROBOTS[which]())
     assert al.axes == ("x", "y", "z", "pitch", "yaw")
     k = len(al.axes)
     np.testing.assert_allclose(al.T[al.rows] @ al.pinv, np.eye(k), atol=TOL)

@@ -17,7 +17,8 @@ JOINT_ERR_STUCK_RAD = 0.1           # the arm "cannot follow its setpoint"
 STUCK_FRACTION = 0.5                # of the rows 250-520 with an arm contact AND that error
 BOX_RISE_M = 0.5
 BOX_HOOK_MAX_M = 1.0
-EFFORT_AT_LIMIT_REL = 1e-9          # |effort| >= limit (1 - this)
+EFFORT_AT_LIMIT_FRAC = 0.99         # "at its effort limit": |effort| >= 99 % of the limit
+AT_LIMIT_ROWS_MIN = 0.8             # ...in at least this fraction of the rows from 840 (measured 94-95 %)
 ORIENT_MAX_DEG = 5.0
 ORIENT_NONZERO_DEG = 0.05           # after 840 the error is not null...
 OSC_HYSTERESIS_DEG = 0.01           # ...and oscillates: it turns back (by more than this)
@@ -88,13 +89,17 @@ def test_box_is_carried_by_the_hook(run):
 
 
 @pytest.mark.slow
-def test_shoulder_or_elbow_at_effort_limit_while_carrying(run):
+def test_shoulder_and_elbow_at_effort_limits_while_carrying(run):
+    """README: after 820 both the shoulder and the elbow sit at their effort limits."""
     log, _, _ = run
     after = rows(log, IT_CARRIED)
-    at_limit = [np.any(np.abs(log[f"g500.joint.{j}.effort"][after]) >=
-                       log[f"g500.joint.{j}.effort_limit"][after] * (1 - EFFORT_AT_LIMIT_REL))
-                for j in ("Shoulder", "Elbow")]
-    assert any(at_limit)
+    frac = {j: float(np.mean(np.abs(log[f"g500.joint.{j}.effort"][after]) >=
+                             EFFORT_AT_LIMIT_FRAC * log[f"g500.joint.{j}.effort_limit"][after]))
+            for j in ("Shoulder", "Elbow")}
+    assert min(frac.values()) >= AT_LIMIT_ROWS_MIN, (
+        f"fraction of the {after.sum()} rows from iteration {IT_CARRIED} with |effort| >= "
+        f"{EFFORT_AT_LIMIT_FRAC:.0%} of the limit: " + ", ".join(f"{j} {f:.1%}" for j, f in frac.items())
+        + f" (want >= {AT_LIMIT_ROWS_MIN:.0%} each)")
 
 
 def reversals(x: np.ndarray, hysteresis: float) -> int:

@@ -11,15 +11,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-pytest.importorskip("dartpy")
-
-from uwscene.errors import Diagnostics  # noqa: E402
-from uwscene.pid import VehicleController, load_gains  # noqa: E402
-from uwscene.resolve import Resolver  # noqa: E402
-from uwscene.robot import load_robot  # noqa: E402
-from uwscene.scene import Scene, Vehicle  # noqa: E402
-
-physics_dart = pytest.importorskip("uwscene.physics_dart")
+from uwscene import physics_dart
+from uwscene.errors import Diagnostics
+from uwscene.pid import VehicleController, load_gains
+from uwscene.resolve import Resolver
+from uwscene.robot import load_robot
+from uwscene.scene import Scene, Vehicle
 
 REPO = Path(__file__).resolve().parents[1]
 G500 = REPO / "robots" / "g500" / "g500.xacro"

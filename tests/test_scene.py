@@ -381,11 +381,8 @@ def test_write_is_atomic_and_leaves_nothing_on_failure(tmp_path):
 # --- joint values and scene checks (need uwscene.robot) ------------------------------------------
 
 def _robot(path=ROV):
-    robot = pytest.importorskip("uwscene.robot")
-    try:
-        return robot.load_robot(path, _res(), Diagnostics())
-    except NotImplementedError:
-        pytest.skip("uwscene.robot.load_robot not implemented yet")
+    from uwscene.robot import load_robot
+    return load_robot(path, _res(), Diagnostics())
 
 
 def test_check_joint_values_clamps_and_warns():
@@ -414,7 +411,6 @@ def test_check_joint_values_clamps_and_warns():
 
 
 def test_check_scene_full():
-    _robot()
     d = Diagnostics()
     s, robots = check_scene(FULL, _res(), d)
     assert set(robots) == {"rov", "buoy"} and d.warnings == []
@@ -422,7 +418,6 @@ def test_check_scene_full():
 
 
 def test_check_scene_reference_warnings(tmp_path):
-    _robot()
     text = FULL.read_text()
     text = text.replace("<relativeTo>turret</relativeTo>", "<relativeTo>tower</relativeTo>")
     text = text.replace("rov/base_link", "rov/nolink").replace(
@@ -439,7 +434,6 @@ def test_check_scene_reference_warnings(tmp_path):
 
 
 def test_check_scene_robot_error_names_robot_and_scene_line(tmp_path):
-    _robot()
     bad = _write(tmp_path, '<?xml version="1.0"?>\n<robot xmlns:xacro="http://www.ros.org/wiki/xacro" '
                  'name="b">\n<link name="${nope}"/>\n</robot>', "bad.xacro")
     f = _write(tmp_path, _scene_text(f"<vehicle><name>b</name>\n<file>{bad}</file></vehicle>"))
@@ -542,7 +536,6 @@ def test_reference_scene(path, data_path, tmp_path):
     # the newest DTD (UWSim's) validates every rewrite; freefloating ships an older one
     assert _dtd().validate(etree.fromstring(scene_to_xml(s).encode()))
     assert dtd.validate(etree.parse(str(path)))
-    _robot()
     d = Diagnostics()
     check_scene(path, res, d)
     bad = [w for w in d.warnings if not any(a in w for a in _ALLOWED_WARNINGS)]
@@ -561,7 +554,6 @@ def test_reference_cirs_values():
     assert s.vehicle("girona500").multibeam_sensors[0].angle_incr > 0
     bb = [o for o in s.objects if o.name == "blackbox"][0]
     assert bb.physics is not None and bb.physics.mass == 15 and bb.position[2] == 4.7
-    _robot()
     d = Diagnostics()
     check_scene(f, Resolver(f.parent, data_paths=[REF / "uwsim"]), d)
     # UWSim's g500ARM5 Elbow limit is 2.15294: the scene's 2.2 is clamped, as UWSim does

@@ -30,9 +30,6 @@ GAINS = [60.0, 10.0]                     # 60: robots/arm/joints.yaml's own valu
 SIGNAL_WAIT_S = 120.0
 UWSCENE = [sys.executable, "-c", "import sys; from uwscene.cli import main; sys.exit(main(sys.argv[1:]))"]
 
-pytestmark = pytest.mark.skipif(not SCENARIO.is_file(), reason="project scenario missing")
-
-
 class _Tty(io.StringIO):
     def isatty(self) -> bool:
         return True
@@ -231,7 +228,6 @@ def test_sigint_keeps_finished_runs_and_exits_130(tmp_path):
 
 # ------------------------------------------------------------------------------------------- Ray
 def test_ray_two_workers_byte_identical_to_local_and_uwscene_run(tmp_path, local_2x2):
-    pytest.importorskip("ray")
     _, local, _ = local_2x2
     out = tmp_path / "ray"
     results = sweep(SCENARIO, {"seed": [1], GAIN_KEY: GAINS}, out, backend="ray", workers=2, duration=DURATION_S)

@@ -702,8 +702,19 @@ class Simulation:
     # ------------------------------------------------------------------------- commands (API)
     def set_current(self, x: float, y: float, z: float, tau: float | None = None,
                     sigma: float | None = None) -> None:
-        """Water current (m/s, world frame); with tau and sigma a Gauss-Markov process around it."""
-        self.current.set(CurrentSpec((float(x), float(y), float(z)), tau, sigma))
+        """Water current (m/s, world frame); with tau (s) and sigma (m/s) a Gauss-Markov process
+        around it.
+
+        New parameters restart the process at the new mean. A call with the parameters already
+        running changes nothing, so calling this on every tick keeps the process going instead of
+        pinning it to its mean (each restart would leave only one step's worth of noise).
+        """
+        spec = CurrentSpec((float(x), float(y), float(z)), None if tau is None else float(tau),
+                           None if sigma is None else float(sigma))
+        old = self.current.spec
+        if (tuple(old.mean), old.tau, old.sigma) == (spec.mean, spec.tau, spec.sigma):
+            return
+        self.current.set(spec)
         self.world.set_current(self.current.value)
 
     def set_body_setpoint(self, vehicle: str, mode: str, **values: float) -> None:

@@ -1620,8 +1620,6 @@ def check_scene(path: str | Path, resolver=None, diag: Diagnostics | None = None
     for v in scene.vehicles:
         try:
             spec = robot_mod.load_robot(v.source, resolver, diag)
-        except NotImplementedError:   # robot.py not written yet: nothing more to check
-            continue
         except SceneError as e:
             if e.file == str(file):
                 raise
