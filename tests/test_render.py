@@ -1,6 +1,7 @@
 """uwscene.render_osmesa: a real OSMesa context, analytic checks, golden images, camera poses."""
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -23,8 +24,14 @@ TOL_SHADER_LEVELS = 2          # shader vs water.py, uint8 levels per channel
 TOL_DEPTH_M = 0.001
 TOL_POSE = 1e-9
 TOL_PROJECT_PX = 0.75          # centroid of a rendered sphere vs K-projection of its centre
-GOLDEN_MEAN_ABS = 2.0
-GOLDEN_P99 = 10.0
+# Goldens: this machine type reproduces every golden bit for bit (max diff 0 levels, in one
+# process twice and in separate processes with LP_NUM_THREADS 1, 2 and 4, under load). The budget
+# is tied to the smallest object a golden asserts: in project_eye_in_hand the black box's handle
+# covers 117 pixels and the hook 5795, all of them more than 8 levels off when not drawn.
+GOLDEN_OFF_LEVELS = 8          # a pixel is "off" when a channel differs by more than this...
+GOLDEN_MAX_OFF_PX = 5          # ...and at most this many pixels may be off
+GOLDEN_MEAN_ABS = 0.1          # mean abs diff over all channel values (a faint global shift)
+GOLDEN_GL = GOLDEN / "gl_versions.json"   # the GL_VERSION / GL_RENDERER each golden was made with
 GREY = (0.5, 0.5, 0.5, 1.0)
 EYE_Z = -10.0
 
@@ -415,43 +422,127 @@ GOLDEN_CASES = {
 }
 
 
+def _gl_identity() -> dict:
+    """GL_VERSION and GL_RENDERER of the current context (call while a Renderer's is current)."""
+    from uwscene.render_osmesa import GL
+    return {k: GL.glGetString(getattr(GL, k)).decode() for k in ("GL_VERSION", "GL_RENDERER")}
+
+
+def _as_bgr(img: np.ndarray) -> np.ndarray:
+    import cv2
+    return img if img.ndim == 2 else cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
+
+
+def golden_mismatch(gold: np.ndarray, img: np.ndarray) -> str | None:
+    """Why `img` does not match `gold` (same layout, uint8), or None when it is within tolerance."""
+    if gold.shape != img.shape:
+        return f"shape {img.shape} (golden {gold.shape})"
+    diff = np.abs(gold.astype(int) - img.astype(int))
+    off = int(((diff.max(axis=-1) if diff.ndim == 3 else diff) > GOLDEN_OFF_LEVELS).sum())
+    mean = float(diff.mean())
+    if off <= GOLDEN_MAX_OFF_PX and mean <= GOLDEN_MEAN_ABS:
+        return None
+    return (f"{off} pixels more than {GOLDEN_OFF_LEVELS} levels off (<= {GOLDEN_MAX_OFF_PX}), "
+            f"mean abs diff {mean:.3f} (<= {GOLDEN_MEAN_ABS})")
+
+
+def _golden_gl_record() -> dict:
+    return json.loads(GOLDEN_GL.read_text()) if GOLDEN_GL.is_file() else {}
+
+
+def _record_golden_gl(png: str, gl: dict) -> None:
+    """Note which GL made `png` in GOLDEN_GL (read-modify-write under a lock on the folder, as
+    regen may run in parallel)."""
+    import fcntl
+    import os
+    fd = os.open(GOLDEN, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        record = _golden_gl_record()
+        record[png] = gl
+        tmp = GOLDEN_GL.with_suffix(".tmp")
+        tmp.write_text(json.dumps(record, indent=2, sort_keys=True) + "\n")
+        tmp.replace(GOLDEN_GL)
+    finally:
+        os.close(fd)
+
+
 def _compare_golden(name: str, img: np.ndarray, regen: bool) -> None:
+    """Compare with (or, with --regen-golden, rewrite) tests/golden/NAME.png; call while the
+    Renderer that drew `img` is still open (its GL context names the Mesa in use)."""
     import cv2
     path = GOLDEN / f"{name}.png"
-    bgr = img if img.ndim == 2 else cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
+    bgr = _as_bgr(img)
+    running = _gl_identity()
     if regen:
         cv2.imwrite(str(path), bgr)
+        _record_golden_gl(path.name, running)
         return
     if not path.is_file():
         pytest.fail(f"golden image {path.name} missing: run 'make golden'")
     gold = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
-    diff = np.abs(gold.astype(int) - bgr.astype(int))
-    mean, p99 = diff.mean(), np.percentile(diff, 99)
-    if mean > GOLDEN_MEAN_ABS or p99 > GOLDEN_P99:
-        cv2.imwrite(str(path.with_name(f"{name}.diff.png")), np.clip(diff * 8, 0, 255).astype(np.uint8))
+    why = golden_mismatch(gold, bgr)
+    if why is not None:
+        if gold.shape == bgr.shape:
+            diff = np.abs(gold.astype(int) - bgr.astype(int))
+            cv2.imwrite(str(path.with_name(f"{name}.diff.png")), np.clip(diff * 8, 0, 255).astype(np.uint8))
         cv2.imwrite(str(path.with_name(f"{name}.actual.png")), bgr)
-        pytest.fail(f"{name}: mean abs diff {mean:.2f} (<= {GOLDEN_MEAN_ABS}), "
-                    f"99th percentile {p99:.1f} (<= {GOLDEN_P99}); diff image written next to the golden")
+        made = _golden_gl_record().get(path.name)
+        made = f"{made['GL_VERSION']} on {made['GL_RENDERER']}" if made else f"unknown (not in {GOLDEN_GL.name})"
+        pytest.fail(f"{name}: {why}; golden made with {made}, running {running['GL_VERSION']} on "
+                    f"{running['GL_RENDERER']}; diff image written next to the golden")
 
 
 PROJECT_SCENE = Path(__file__).parents[1] / "scenes" / "blackbox_recovery.xml"
 PROJECT_CASES = {"project_eye_in_hand": ("eye_in_hand", None), "project_main": ("main", (400, 300))}
 
 
-@pytest.mark.parametrize("case", list(PROJECT_CASES))
-def test_golden_project_scene(case, request):
-    """The project's black-box scene: the eye-in-hand view of the box on the seabed, the vehicle
-    from the main camera (rendered at 400x300)."""
+def _render_project(case: str, hide: dict | None = None, regen: bool | None = None) -> np.ndarray:
+    """Render a PROJECT_CASES view; `hide` {entity: link names} drops those links' visuals.
+    With `regen` given, also compare with (or rewrite) the golden while the context is current."""
+    from dataclasses import replace
     from uwscene.errors import Diagnostics
     from uwscene.resolve import Resolver
     from uwscene.scene import check_scene
     camera, size = PROJECT_CASES[case]
     scene, robots = check_scene(PROJECT_SCENE, Resolver(PROJECT_SCENE.parent), Diagnostics())
+    for entity, links in (hide or {}).items():
+        rb = robots[entity]
+        assert set(links) <= {lk.name for lk in rb.links}, links
+        robots[entity] = replace(rb, links=tuple(replace(lk, visuals=()) if lk.name in links else lk
+                                                 for lk in rb.links))
     w, h = size if size else (None, None)
     with Renderer(scene, robots, width=w, height=h, seed=0) as r:
         assert not r.diag.warnings, r.diag.warnings
         img = r.render(camera, time=0.5, current=(0.05, 0.02, 0.0))
-        _compare_golden(case, img, request.config.getoption("--regen-golden"))
+        if regen is not None:
+            _compare_golden(case, img, regen)
+    return img
+
+
+@pytest.mark.parametrize("case", list(PROJECT_CASES))
+def test_golden_project_scene(case, request):
+    """The project's black-box scene: the eye-in-hand view of the box on the seabed, the vehicle
+    from the main camera (rendered at 400x300)."""
+    _render_project(case, regen=request.config.getoption("--regen-golden"))
+
+
+# parts of project_eye_in_hand left undrawn: (entity, links, pixels they cover in the golden)
+UNDRAWN = {"hook": ("g500", ("hook",), 5795), "handle": ("blackbox", ("handle",), 117)}
+
+
+@pytest.mark.parametrize("part", list(UNDRAWN))
+def test_golden_rejects_a_part_not_drawn(part):
+    """The tolerance catches the smallest object the eye-in-hand golden shows going missing (the
+    old mean <= 2 / p99 <= 10 accepted a missing black box: mean 0.52, p99 0)."""
+    import cv2
+    entity, links, px = UNDRAWN[part]
+    img = _as_bgr(_render_project("project_eye_in_hand", hide={entity: links}))
+    gold = cv2.imread(str(GOLDEN / "project_eye_in_hand.png"), cv2.IMREAD_UNCHANGED)
+    off = int((np.abs(gold.astype(int) - img.astype(int)).max(axis=-1) > GOLDEN_OFF_LEVELS).sum())
+    assert abs(off - px) <= GOLDEN_MAX_OFF_PX, f"{part} covers {off} pixels (expected {px}): regenerated goldens?"
+    why = golden_mismatch(gold, img)
+    assert why is not None and why.startswith(f"{off} pixels more than {GOLDEN_OFF_LEVELS} levels off")
 
 
 @pytest.mark.parametrize("case", list(GOLDEN_CASES))
