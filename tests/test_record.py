@@ -99,9 +99,18 @@ def test_csv_is_exact_and_byte_identical(tmp_path):
         assert log["g500.joint.Elbow.effort"][k] == e.effort[1]
         assert log["blackbox.box.contacts"][k] == s.entities[1].contacts[0]
         assert math.isnan(log["g500.sp.x"][k]) == (k < ROWS // 2)
-    text = (a / "log.csv").read_text().splitlines()[1]
-    assert ",0," in text or text.split(",")[1] == "0"        # iteration is an integer
-    assert "np.float64" not in (a / "log.csv").read_text()
+    # the text itself: integers bare, floats as Python's repr (exact round trip, no 'np.float64')
+    lines = (a / "log.csv").read_text().splitlines()
+    header = lines[0].split(",")
+    it, t = header.index("iteration"), header.index("t")
+    contacts = [i for i, c in enumerate(header) if c.endswith(".contacts")]
+    assert len(lines) == ROWS + 1 and len(contacts) == 3
+    for s, line in zip(samples, lines[1:]):
+        f = line.split(",")
+        assert len(f) == len(header)
+        assert f[it] == str(s.iteration) and f[t] == repr(float(s.t))
+        assert [f[i] for i in contacts] == [str(c) for e in s.entities for c in e.contacts]
+        assert f[header.index("g500.x")] == repr(float(s.entities[0].position[0]))
 
 
 def test_every_mcap_message_decodes_and_matches_the_csv(tmp_path):

@@ -265,9 +265,7 @@ def test_sync_imports_no_engine_renderer_mesh_library_or_scipy(tmp_path):
 
 
 def test_cli_sync_and_bad_input_exit_codes(tmp_path):
-    exe = Path(sys.executable).with_name("uwscene")
-    if not exe.exists():
-        pytest.skip("uwscene console script not installed in this venv")
+    exe = Path(sys.executable).with_name("uwscene")     # `make setup` installs it (pip -e)
     r = subprocess.run([str(exe), "sync", str(SCENE), "-o", str(tmp_path / "o")], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert sorted(p.name for p in (tmp_path / "o").iterdir()) == EXPECTED_FILES
@@ -295,8 +293,24 @@ def test_project_scenes_sync(scene, tmp_path):
         assert f"{v.name}.urdf" in res.files and f"{v.name}_uwsim.urdf" in res.files
 
 
-def test_project_has_the_blackbox_recovery_scene():
-    assert (ROOT / "scenes" / "blackbox_recovery.xml").is_file()
+def test_blackbox_recovery_scene_syncs_the_papers_setup(tmp_path):
+    """The paper's scene: the g500 (its absent g500_arm_uwsim.urdf written from the xacro beside
+    it), the black box as a vehicle with a URDF (as in freefloating) and the terrain object."""
+    scene = ROOT / "scenes" / "blackbox_recovery.xml"
+    res = sync(scene, tmp_path / "o", Resolver(scene.parent, data_paths=[ROOT]), Diagnostics())
+    assert sorted(res.files) == ["blackbox.urdf", "blackbox_uwsim.urdf", "g500.urdf", "g500_uwsim.urdf",
+                                 "scene.xml", "spawn.json", "spawner.launch", "terrain.sdf", "underwater.world"]
+    spawn = json.loads((tmp_path / "o" / "spawn.json").read_text())
+    got = [(e["name"], e["kind"], e.get("urdf") or e.get("sdf"), e["position"]) for e in spawn["entities"]]
+    assert got == [("g500", "vehicle", "g500.urdf", [3.0, 6.5, -10.0]),
+                   ("blackbox", "vehicle", "blackbox.urdf", [5.0, 7.0, -13.33]),
+                   ("terrain", "object", "terrain.sdf", [0.0, 0.0, 0.0])]
+    assert spawn["entities"][0]["joints"] == {"Slew": 0.0, "Shoulder": 0.5, "Elbow": -1.2}
+    # the lean URDF UWSim opens has the full one's movable joints
+    full = load_robot(tmp_path / "o" / "g500.urdf", Resolver(tmp_path), Diagnostics())
+    lean = load_robot(tmp_path / "o" / "g500_uwsim.urdf", Resolver(tmp_path), Diagnostics())
+    assert [j.name for j in lean.movable_joints] == [j.name for j in full.movable_joints] == \
+        ["Slew", "Shoulder", "Elbow"]
 
 
 def _ref_or_skip(rel: str) -> Path:
