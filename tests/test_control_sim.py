@@ -178,3 +178,36 @@ def test_arm_joint_effort_saturates_at_the_urdf_limit():
     assert abs(last.effort[loop.jidx][k]) == pytest.approx(limit, rel=1e-12)
     q = loop.series("q")[:, loop.jidx][:, k]
     assert abs(q[-1] - 0.3) > 5 * JOINT_TOL_RAD       # the load wins: it cannot hold its setpoint
+
+
+# joint velocity mode: the Slew joint (vertical axis: no gravity torque) of robots/arm/arm.xacro
+SLEW_VEL_SP = 0.3                       # rad/s, under its 0.5 rad/s limit: 5 s to its +pi/2 stop
+JOINT_VEL_TOL = 0.01                    # rad/s, held from 3 s on
+PI_MODEL_TOL_FRAC = 0.3                 # first-order model vs DART (link drag, vehicle reaction)
+
+
+def test_arm_joint_velocity_mode_reaches_and_holds_its_setpoint():
+    """PI on the velocity error against viscous damping b and friction f: the fast pole settles
+    within a few ticks at e0 = (b w + f) / (kp + b), then the integral removes it with time
+    constant (kp + b) / ki. The measured error follows that envelope and is held within
+    JOINT_VEL_TOL; the other joints hold their positions meanwhile."""
+    loop = Loop(G500_ARM, [BODY_YAML, JOINTS_YAML])
+    hold_all(loop)
+    held = {"Shoulder": 0.5, "Elbow": -1.0}
+    loop.ctrl.set_joint_setpoint("position", held)
+    loop.ctrl.set_joint_setpoint("velocity", {"Slew": SLEW_VEL_SP})
+    loop.run(4.0)
+    gains = load_gains([JOINTS_YAML], loop.robot, Diagnostics()).joints["Slew"].velocity
+    slew = loop.robot.joint("Slew")                          # <dynamics damping=b friction=f>
+    e0 = (slew.damping * SLEW_VEL_SP + slew.friction) / (gains.p + slew.damping)
+    tau = (gains.p + slew.damping) / gains.i
+    t = np.array(loop.t)
+    k = loop.ctrl.joint_names.index("Slew")
+    err = SLEW_VEL_SP - loop.series("qd")[:, loop.jidx][:, k]
+    after = t >= 1.0                                        # past the fast pole
+    ratio = err[after] / (e0 * np.exp(-t[after] / tau))
+    assert np.all(np.abs(ratio - 1.0) <= PI_MODEL_TOL_FRAC), (ratio.min(), ratio.max())
+    assert np.abs(err[t >= 3.0]).max() <= JOINT_VEL_TOL
+    q = loop.states[-1].q[loop.jidx]
+    for name, val in held.items():
+        assert abs(q[loop.ctrl.joint_names.index(name)] - val) <= JOINT_TOL_RAD, (name, q)
