@@ -567,9 +567,7 @@ def test_clear_vs_turbid_contrast():
 
 # ----------------------------------------------------------------------------- CLI
 def test_render_command_bad_camera_and_output(tmp_path):
-    scene_file = Path(__file__).parents[1] / "scenes" / "blackbox_recovery.xml"
-    if not scene_file.is_file():
-        pytest.skip("scenes/blackbox_recovery.xml not there yet")
+    scene_file = PROJECT_SCENE
     import argparse
     from uwscene.errors import Diagnostics
     from uwscene.resolve import Resolver
