@@ -1,7 +1,8 @@
 """The `uwscene` command line: check, sync, run, render, sweep (design.md "Command line").
 
-Exit codes: 0 ok; 2 bad input (usage, scene, scenario, URDF, gains); 3 simulation failure;
-130 interrupted. Errors are ONE stderr line; warnings `FILE:LINE: warning: ...` as they come.
+Exit codes: 0 ok; 2 bad input (usage, scene, scenario, URDF, gains) or an output that cannot be
+written (`uwscene CMD: error: cannot write PATH: REASON`); 3 simulation failure; 130 interrupted.
+Errors are ONE stderr line; warnings `FILE:LINE: warning: ...` as they come.
 Subcommands other than `check` live in other modules and are imported only when used, so
 `uwscene check` stays light (no dartpy, OpenGL, yourdfpy or trimesh).
 """
@@ -13,7 +14,7 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
-from .errors import Diagnostics, SceneError, SimulationError
+from .errors import Diagnostics, OutputError, SceneError, SimulationError
 
 # subcommand -> (module, function) called as function(args, resolver, diag) -> int
 _DISPATCH = {
@@ -172,6 +173,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(command(args, make_resolver(args), diag) or 0)
     except SceneError as e:
         print(str(e), file=sys.stderr)
+        return 2
+    except OutputError as e:
+        print(f"uwscene {args.command}: error: {e}", file=sys.stderr)
         return 2
     except SimulationError as e:
         print(str(e), file=sys.stderr)

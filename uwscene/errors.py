@@ -1,12 +1,14 @@
 """The only exceptions users see, and the warning collector.
 
 Every user-facing message is one line, `FILE:LINE: error: what is wrong (what was expected)`,
-or `FILE:LINE: warning: ...`. The CLI prints `str(exc)` and exits 2 (SceneError) or 3
-(SimulationError); it never shows a traceback for bad input.
+or `FILE:LINE: warning: ...`. The CLI prints `str(exc)` and exits 2 (SceneError, OutputError as
+`uwscene CMD: error: cannot write PATH: REASON`) or 3 (SimulationError); it never shows a
+traceback for bad input nor for an output that cannot be written.
 """
 from __future__ import annotations
 
 import sys
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -52,6 +54,39 @@ class SimulationError(Exception):
     def __str__(self) -> str:
         where = getattr(self, "_where", "")
         return f"simulation error: {self.message}" + (f" ({where})" if where else "")
+
+
+class OutputError(Exception):
+    """An output that cannot be created or written (read-only file system, a path through a
+    regular file, no permission, disk full): exit code 2. `str()` is `cannot write PATH: REASON`;
+    the CLI puts `uwscene CMD: error: ` in front."""
+
+    def __init__(self, path: str | Path, reason: str):
+        self.path = str(path)
+        self.reason = " ".join(str(reason).split())  # one line, always
+        super().__init__(self.__str__())
+
+    def __str__(self) -> str:
+        return f"cannot write {self.path}: {self.reason}"
+
+
+def os_reason(exc: OSError) -> str:
+    """The OS's words for a failed file operation ('No space left on device'), without the path."""
+    return exc.strerror or str(exc) or type(exc).__name__
+
+
+@contextmanager
+def writing(path: str | Path):
+    """Turn an OSError raised inside the block into OutputError(path, the OS's reason).
+
+    Wrap only the calls that create or write `path`, so a failure to READ an input is never
+    reported as an output error."""
+    try:
+        yield
+    except OutputError:
+        raise
+    except OSError as exc:
+        raise OutputError(path, os_reason(exc)) from exc
 
 
 @dataclass

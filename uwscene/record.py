@@ -30,15 +30,19 @@ Not in the MCAP: E.err.* and E.L.contacts (no freefloating topic carries them).
 from __future__ import annotations
 
 import csv
+import errno
 import json
 import math
+import os
 import struct
+from contextlib import contextmanager, suppress
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
 
 import numpy as np
 
+from uwscene.errors import OutputError, os_reason, writing
 from uwscene.frames import shepperd_into as _shepperd  # compiled on first use (_compiled)
 
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")   # body axes, design.md names
@@ -398,35 +402,135 @@ _EYE4 = np.eye(4)
 # --------------------------------------------------------------------------------------------
 # Recorder
 # --------------------------------------------------------------------------------------------
+def _open_output(path: Path, mode: str):
+    """The file a Recorder writes: log.csv as text ("w"), log.mcap unbuffered ("wb", so that
+    `_Tracked` knows what reached the file). Tests replace it to fill the disk."""
+    if mode == "w":
+        return open(path, "w", newline="")
+    return open(path, "wb", buffering=0)
+
+
+class _Tracked:
+    """The MCAP writer's stream: writes every byte it is given (a short write is continued) and
+    keeps `good`, the offset after the last write that completed. mcap writes whole records per
+    call, so after a failed write (disk full) the file is cut back to `good`: the MCAP then reads
+    up to its last complete chunk."""
+
+    def __init__(self, raw):
+        self.raw, self.pos, self.good = raw, 0, 0
+
+    def write(self, data) -> int:
+        view = memoryview(data).cast("B")
+        done = 0
+        while done < len(view):
+            n = self.raw.write(view[done:])
+            if not n:
+                raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+            done += n
+            self.pos += n
+        self.good = self.pos
+        return done
+
+    def tell(self) -> int:
+        return self.pos
+
+    def flush(self) -> None:
+        pass   # unbuffered: every write went to the file
+
+    def close(self) -> None:
+        self.raw.close()
+
+
+def _cut_after_last_newline(path: Path, block: int = 1 << 16) -> None:
+    """Truncate `path` just after its last newline (drops a partly written CSV row; truncating
+    needs no free space)."""
+    with open(path, "r+b") as f:
+        end = f.seek(0, os.SEEK_END)
+        pos = end
+        while pos > 0:
+            start = max(0, pos - block)
+            f.seek(start)
+            k = f.read(pos - start).rfind(b"\n")
+            if k >= 0:
+                f.truncate(start + k + 1)
+                return
+            pos = start
+        f.truncate(0)
+
+
 class Recorder:
     """Writes log.csv and log.mcap into `outdir` as samples come; `close()` flushes both and is
-    safe twice (an interrupted run keeps a complete CSV and a finalized MCAP)."""
+    safe twice (an interrupted run keeps a complete CSV and a finalized MCAP).
+
+    A write that fails (disk full, ...) raises OutputError naming the file, after keeping what is
+    complete: log.csv cut to its last complete row, log.mcap cut to its last complete chunk (not
+    finalized: that may need space that is not there). The recorder is then closed (`failed`)."""
 
     def __init__(self, outdir: str | Path, layouts: Sequence[EntityLayout], *, mcap: bool = True):
         self.outdir = Path(outdir)
-        self.outdir.mkdir(parents=True, exist_ok=True)
         self.layouts = list(layouts)
         self.columns = csv_columns(self.layouts)
         self.rows = 0
-        self._csv = open(self.outdir / "log.csv", "w", newline="")
-        self._csv.write(",".join(self.columns) + "\n")
-        self._mcap_file = self._mcap = None
+        self.failed = False
+        self._csv = self._mcap_file = self._mcap = None
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}
         self._templates: dict[str, _Fill] = {}   # topic -> its reused payload and slots
         self._static_tf: list = []
+        with self._guard(self.outdir):
+            self.outdir.mkdir(parents=True, exist_ok=True)
+        with self._guard(self.csv_path):
+            self._csv = _open_output(self.csv_path, "w")
+            self._csv.write(",".join(self.columns) + "\n")
         if mcap:
             from mcap.writer import Writer
             from mcap.well_known import Profile
-            self._mcap_file = open(self.outdir / "log.mcap", "wb")
-            self._mcap = Writer(self._mcap_file)
-            self._mcap.start(profile=Profile.ROS2, library="uwscene")
+            with self._guard(self.mcap_path):
+                self._mcap_file = _Tracked(_open_output(self.mcap_path, "wb"))
+                self._mcap = Writer(self._mcap_file)
+                self._mcap.start(profile=Profile.ROS2, library="uwscene")
             relative_poses(_EYE4[None], _EYE4[None])   # load the compiled kernels now, not at row 0
-            for lay in self.layouts:
-                if lay.robot_description:
-                    c = _Cdr()
-                    c.string(lay.robot_description)
-                    self._put(f"/{lay.name}/robot_description", "std_msgs/String", c, 0)
+            with self._guard(self.mcap_path):
+                for lay in self.layouts:
+                    if lay.robot_description:
+                        c = _Cdr()
+                        c.string(lay.robot_description)
+                        self._put(f"/{lay.name}/robot_description", "std_msgs/String", c, 0)
+
+    @property
+    def csv_path(self) -> Path:
+        return self.outdir / "log.csv"
+
+    @property
+    def mcap_path(self) -> Path:
+        return self.outdir / "log.mcap"
+
+    @contextmanager
+    def _guard(self, path: Path):
+        """An OSError inside the block: keep what is complete (see the class), raise OutputError."""
+        try:
+            yield
+        except OSError as exc:
+            self._salvage()
+            raise OutputError(path, os_reason(exc)) from exc
+
+    def _salvage(self) -> None:
+        """Close both files without finalizing; cut each back to its last complete unit."""
+        self.failed = True
+        csv_file, self._csv = self._csv, None
+        if csv_file is not None:
+            try:
+                csv_file.close()        # flushes what it can; the descriptor is closed either way
+            except OSError:
+                pass
+            with suppress(OSError):
+                _cut_after_last_newline(self.csv_path)
+        mcap_file, self._mcap_file, self._mcap = self._mcap_file, None, None
+        if mcap_file is not None:
+            with suppress(OSError):
+                mcap_file.close()
+            with suppress(OSError):
+                os.truncate(self.mcap_path, mcap_file.good)
 
     def _new(self, topic: str):
         """The encoder for the next message on `topic`: a _Cdr the first time, then its _Fill."""
@@ -466,9 +570,13 @@ class Recorder:
 
     def write(self, sample: Sample) -> None:
         """One log row and its MCAP messages."""
-        self._csv.write(_csv_row(sample, self.layouts))
+        if self.failed:
+            raise RuntimeError("the recorder failed on an earlier write and is closed")
+        with self._guard(self.csv_path):
+            self._csv.write(_csv_row(sample, self.layouts))
         if self._mcap is not None:
-            self._write_mcap(sample)
+            with self._guard(self.mcap_path):
+                self._write_mcap(sample)
         self.rows += 1
 
     def _write_mcap(self, sample: Sample) -> None:
@@ -547,6 +655,10 @@ class Recorder:
         sensor_msgs/CameraInfo on `info_topic` (K (9,), P (12,), D plumb_bob; optical frame)."""
         if self._mcap is None:
             return
+        with self._guard(self.mcap_path):
+            self._write_camera(image_topic, info_topic, t, image, k, p, frame_id, d)
+
+    def _write_camera(self, image_topic, info_topic, t, image, k, p, frame_id, d) -> None:
         ns = int(round(t * 1e9))
         st = divmod(ns, 1_000_000_000)
         h, w = image.shape[:2]
@@ -577,11 +689,13 @@ class Recorder:
     def close(self) -> None:
         """Flush and close the CSV and finalize the MCAP (summary, index). Safe twice."""
         if self._csv is not None:
-            self._csv.close()
+            with self._guard(self.csv_path):
+                self._csv.close()
             self._csv = None
         if self._mcap is not None:
-            self._mcap.finish()
-            self._mcap_file.close()
+            with self._guard(self.mcap_path):
+                self._mcap.finish()
+                self._mcap_file.close()
             self._mcap = self._mcap_file = None
 
     def __enter__(self) -> "Recorder":
@@ -618,7 +732,8 @@ def write_run_json(path: str | Path, *, scene: str, scenario: str | None, seed: 
             "wall_time": wall_time, "real_time_factor": (sim_time / wall_time) if wall_time > 0 else None,
             "interrupted": interrupted, "warnings": list(warnings), "versions": versions()}
     data.update(extra or {})
-    Path(path).write_text(json.dumps(data, indent=2) + "\n")
+    with writing(path):
+        Path(path).write_text(json.dumps(data, indent=2) + "\n")
     return data
 
 
@@ -649,7 +764,8 @@ def write_plots(csv_path: str | Path, plots_dir: str | Path, layouts: Sequence[E
     log = read_log(csv_path)
     it = log["iteration"]
     out = Path(plots_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    with writing(out):
+        out.mkdir(parents=True, exist_ok=True)
     written = []
 
     def finish(fig, ax, name, ylabel, title):
@@ -663,8 +779,11 @@ def write_plots(csv_path: str | Path, plots_dir: str | Path, layouts: Sequence[E
             ax.legend(loc="best", fontsize=8)
         fig.tight_layout()
         path = out / name
-        fig.savefig(path, dpi=100)
-        plt.close(fig)
+        try:
+            with writing(path):
+                fig.savefig(path, dpi=100)
+        finally:
+            plt.close(fig)
         written.append(path)
 
     for lay in layouts:
@@ -714,7 +833,8 @@ class FrameWriter:
 
     def __init__(self, frames_dir: str | Path, camera: str, rate: float):
         self.dir = Path(frames_dir) / camera
-        self.dir.mkdir(parents=True, exist_ok=True)
+        with writing(self.dir):
+            self.dir.mkdir(parents=True, exist_ok=True)
         self.mp4 = Path(frames_dir) / f"{camera}.mp4"
         self.rate = rate
         self.count = 0
@@ -722,10 +842,21 @@ class FrameWriter:
 
     def write(self, image: np.ndarray) -> None:
         """image: (h, w, 3) uint8 RGB or (h, w) uint8 grey, top row first."""
-        import av
         import cv2
         rgb = image if image.ndim == 3 else np.repeat(image[:, :, None], 3, axis=2)
-        cv2.imwrite(str(self.dir / f"{self.count:06d}.png"), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
+        png = self.dir / f"{self.count:06d}.png"
+        # imencode + write, not imwrite: imwrite only returns False, the OS's reason is lost
+        ok, buf = cv2.imencode(".png", cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
+        if not ok:
+            raise OutputError(png, "OpenCV could not encode the frame as PNG")
+        with writing(png):
+            png.write_bytes(buf)
+        with writing(self.mp4):
+            self._encode(rgb)
+        self.count += 1
+
+    def _encode(self, rgb: np.ndarray) -> None:
+        import av
         if self._container is None:
             from fractions import Fraction
             self._container = av.open(str(self.mp4), mode="w")
@@ -740,11 +871,13 @@ class FrameWriter:
         frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(rgb), format="rgb24")
         for packet in self._stream.encode(frame):
             self._container.mux(packet)
-        self.count += 1
 
     def close(self) -> None:
         if self._container is not None:
-            for packet in self._stream.encode():
-                self._container.mux(packet)
-            self._container.close()
-            self._container = None
+            container, self._container = self._container, None
+            with writing(self.mp4):
+                try:
+                    for packet in self._stream.encode():
+                        container.mux(packet)
+                finally:
+                    container.close()

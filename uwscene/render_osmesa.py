@@ -22,12 +22,13 @@ from pathlib import Path
 import numpy as np
 
 from . import render_backend_osmesa as _backend  # sets PYOPENGL_PLATFORM before OpenGL loads
-from .errors import Diagnostics, SceneError
+from .errors import Diagnostics, SceneError, writing
 from .scene import check_joint_values, scene_to_world, urdf_rotation, vehicle_rotation
 from .water import (AMBIENT, DIFFUSE, INSCATTER_DEPTH_K, SPECULAR, SPECULAR_EXPONENT,
                     SUN_DIRECTION, WATER_MODELS, WaterModel)
 
 GL = _backend.GL
+from OpenGL.error import GLError  # noqa: E402
 # unchecked entry points for the per-draw hot loop (PyOpenGL's wrappers cost ~10 us a call)
 from OpenGL.raw.GL.VERSION.GL_1_0 import glReadPixels as _raw_read_pixels  # noqa: E402
 from OpenGL.raw.GL.VERSION.GL_1_1 import glDrawElements as _raw_draw_elements  # noqa: E402
@@ -137,6 +138,8 @@ class _Camera:
     frame_id: str = ""
     particles_in_depth: bool = False
     track_offset: np.ndarray | None = None   # main camera tracking a link: eye - lookAt (world)
+    line: int = 0             # of its element in the scene file
+    resized: bool = False     # width/height given by the caller (--width/--height), not the scene
 
 
 def perspective(fovy_deg: float, aspect: float, near: float, far: float) -> np.ndarray:
@@ -191,7 +194,8 @@ def _virtual_camera(vehicle, cam, kind: str, width, height) -> _Camera:
                    grayscale=bool(getattr(cam, "grayscale", 0)),
                    std=float(getattr(cam, "std", 0.0)) if kind == "virtual" else 0.0,
                    frame_id=cam.frame_id or cam.name,
-                   particles_in_depth=bool(getattr(cam, "underwater_particles", False)))
+                   particles_in_depth=bool(getattr(cam, "underwater_particles", False)),
+                   line=int(getattr(cam, "line", 0) or 0), resized=bool(width or height))
 
 
 def _main_camera(scene, robots: dict, width, height) -> _Camera:
@@ -216,7 +220,8 @@ def _main_camera(scene, robots: dict, width, height) -> _Camera:
             offset = np.asarray(c.position, float) - np.asarray(c.look_at, float)
     return _Camera(name="main", kind="main", entity=entity, link=link,
                    local=look_at(c.position, c.look_at), width=w, height=h, projection=proj,
-                   fx=fx, fy=fy, cx=w / 2.0, cy=h / 2.0, frame_id="main", track_offset=offset)
+                   fx=fx, fy=fy, cx=w / 2.0, cy=h / 2.0, frame_id="main", track_offset=offset,
+                   line=int(getattr(c, "line", 0) or 0), resized=bool(width or height))
 
 
 # ----------------------------------------------------------------------------------- meshes
@@ -618,26 +623,56 @@ class _Draw:
     fixed: np.ndarray | None = None  # (4,4) world of a static object's mesh
 
 
+_TARGET_BYTES_PER_PIXEL = 4 + 4 + 4 + 4    # RGBA8, R32F and two 24-bit depth buffers (4 bytes each)
+
+
+class _OutOfMemory(Exception):
+    """GL_OUT_OF_MEMORY while allocating a _Target."""
+
+
+def gl_size_limits() -> dict[str, tuple[int, int]]:
+    """The largest framebuffer (width, height) the current GL context allows, per limit name:
+    our targets are renderbuffers read back as images, the viewport must cover them, and a
+    texture of the same size must be possible for a backend that renders to textures."""
+    rb = int(GL.glGetIntegerv(GL.GL_MAX_RENDERBUFFER_SIZE))
+    tex = int(GL.glGetIntegerv(GL.GL_MAX_TEXTURE_SIZE))
+    vw, vh = (int(x) for x in np.ravel(GL.glGetIntegerv(GL.GL_MAX_VIEWPORT_DIMS)))
+    return {"GL_MAX_RENDERBUFFER_SIZE": (rb, rb), "GL_MAX_TEXTURE_SIZE": (tex, tex),
+            "GL_MAX_VIEWPORT_DIMS": (vw, vh)}
+
+
 class _Target:
-    """A framebuffer of one size: RGBA8 colour + R32F metric depth + a depth buffer."""
+    """A framebuffer of one size: RGBA8 colour + R32F metric depth + a depth buffer.
+    Raises _OutOfMemory (nothing left allocated) when GL cannot allocate it."""
 
     def __init__(self, w: int, h: int):
         self.w, self.h = w, h
+        GL.glGetError()   # start from a clean error flag: only this allocation's error counts
         self.fbo_color = GL.glGenFramebuffers(1)
         self.fbo_depth = GL.glGenFramebuffers(1)
         self.rbs = GL.glGenRenderbuffers(4)
         rb_color, rb_z1, rb_float, rb_z2 = (int(x) for x in self.rbs)
-        for fbo, rb, fmt, rbz in ((self.fbo_color, rb_color, GL.GL_RGBA8, rb_z1),
-                                  (self.fbo_depth, rb_float, GL.GL_R32F, rb_z2)):
-            GL.glBindRenderbuffer(GL.GL_RENDERBUFFER, rb)
-            GL.glRenderbufferStorage(GL.GL_RENDERBUFFER, fmt, w, h)
-            GL.glBindRenderbuffer(GL.GL_RENDERBUFFER, rbz)
-            GL.glRenderbufferStorage(GL.GL_RENDERBUFFER, GL.GL_DEPTH_COMPONENT24, w, h)
-            GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, fbo)
-            GL.glFramebufferRenderbuffer(GL.GL_FRAMEBUFFER, GL.GL_COLOR_ATTACHMENT0, GL.GL_RENDERBUFFER, rb)
-            GL.glFramebufferRenderbuffer(GL.GL_FRAMEBUFFER, GL.GL_DEPTH_ATTACHMENT, GL.GL_RENDERBUFFER, rbz)
-            if GL.glCheckFramebufferStatus(GL.GL_FRAMEBUFFER) != GL.GL_FRAMEBUFFER_COMPLETE:
-                raise RuntimeError(f"incomplete framebuffer {w}x{h}")
+        try:
+            for fbo, rb, fmt, rbz in ((self.fbo_color, rb_color, GL.GL_RGBA8, rb_z1),
+                                      (self.fbo_depth, rb_float, GL.GL_R32F, rb_z2)):
+                for buf, f in ((rb, fmt), (rbz, GL.GL_DEPTH_COMPONENT24)):
+                    GL.glBindRenderbuffer(GL.GL_RENDERBUFFER, buf)
+                    GL.glRenderbufferStorage(GL.GL_RENDERBUFFER, f, w, h)
+                    if GL.glGetError() == GL.GL_OUT_OF_MEMORY:
+                        raise _OutOfMemory
+                GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, fbo)
+                GL.glFramebufferRenderbuffer(GL.GL_FRAMEBUFFER, GL.GL_COLOR_ATTACHMENT0, GL.GL_RENDERBUFFER, rb)
+                GL.glFramebufferRenderbuffer(GL.GL_FRAMEBUFFER, GL.GL_DEPTH_ATTACHMENT, GL.GL_RENDERBUFFER, rbz)
+                if GL.glCheckFramebufferStatus(GL.GL_FRAMEBUFFER) != GL.GL_FRAMEBUFFER_COMPLETE:
+                    raise RuntimeError(f"incomplete framebuffer {w}x{h}")
+        except GLError as e:   # PyOpenGL's error checking reports it before glGetError can
+            self.delete()
+            if e.err == GL.GL_OUT_OF_MEMORY:
+                raise _OutOfMemory from None
+            raise
+        except BaseException:
+            self.delete()
+            raise
 
     def delete(self):
         GL.glDeleteFramebuffers(2, [self.fbo_color, self.fbo_depth])
@@ -726,6 +761,7 @@ class Renderer:
         GL.glEnable(GL.GL_PROGRAM_POINT_SIZE)
         GL.glPixelStorei(GL.GL_PACK_ALIGNMENT, 1)
         GL.glPixelStorei(GL.GL_UNPACK_ALIGNMENT, 1)
+        self._gl_limits = gl_size_limits()
         rng = np.random.default_rng(self.seed)
         self._n_particles = int(round(SILT_DENSITY_PER_M3 * SILT_BOX_M ** 3))
         pts = rng.random((self._n_particles, 3), dtype=np.float64).astype(np.float32)
@@ -941,9 +977,27 @@ class Renderer:
         P[0, 3] = -c.fx * c.baseline
         return CameraInfo(c.width, c.height, K, np.zeros(4), np.eye(3), P, c.frame_id)
 
-    def _target(self, w: int, h: int) -> _Target:
+    def _target(self, cam: _Camera) -> _Target:
+        """The framebuffer for `cam`'s size; SceneError (one line naming the limit) when the size
+        is beyond what GL allows, checked before allocating, or GL cannot allocate it."""
+        w, h = cam.width, cam.height
         if (w, h) not in self._targets:
-            self._targets[(w, h)] = _Target(w, h)
+            where = ("--width/--height" if cam.resized else
+                     "the scene's <resw>/<resh>" if cam.kind == "main" else "its <resw>/<resh>")
+            for limit, (mw, mh) in self._gl_limits.items():
+                if w > mw or h > mh:
+                    raise SceneError(self.scene.path, cam.line,
+                                     f"camera '{cam.name}' is {w}x{h} pixels ({where}), beyond this "
+                                     f"OpenGL's {limit} = {mw}x{mh} (expected a width of at most "
+                                     f"{mw} and a height of at most {mh})")
+            try:
+                self._targets[(w, h)] = _Target(w, h)
+            except _OutOfMemory:
+                mib = w * h * _TARGET_BYTES_PER_PIXEL / 2 ** 20
+                raise SceneError(self.scene.path, cam.line,
+                                 f"camera '{cam.name}' is {w}x{h} pixels ({where}): OpenGL cannot "
+                                 f"allocate its framebuffers (GL_OUT_OF_MEMORY, {mib:.0f} MiB; "
+                                 "expected a smaller size)") from None
         return self._targets[(w, h)]
 
     def _link_world(self, d: _Draw, poses: dict) -> np.ndarray | None:
@@ -1089,7 +1143,7 @@ class Renderer:
         poses, pose, view, proj = self._begin(cam, link_poses)
         eye = pose[:3, 3]
         seed = zlib.crc32(struct.pack("<q16sd", self.seed, cam.name.encode()[:16], float(time)))
-        tgt = self._target(cam.width, cam.height)
+        tgt = self._target(cam)
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, tgt.fbo_color)
         GL.glViewport(0, 0, cam.width, cam.height)
         GL.glDepthMask(GL.GL_TRUE)
@@ -1141,7 +1195,7 @@ class Renderer:
         """
         cam = self._camera(camera)
         poses, pose, view, proj = self._begin(cam, link_poses)
-        tgt = self._target(cam.width, cam.height)
+        tgt = self._target(cam)
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, tgt.fbo_depth)
         GL.glViewport(0, 0, cam.width, cam.height)
         GL.glDepthMask(GL.GL_TRUE)
@@ -1197,11 +1251,13 @@ class Renderer:
 def render_command(args, resolver, diag) -> int:
     """`uwscene render SCENE --camera NAME -o IMAGE.png [--depth D.npy] [--width W --height H]`.
 
-    Renders the initial state. Writes the image with OpenCV (and the depth as .npy) only after
-    both rendered, through temporary files, so a failure leaves nothing behind.
+    Renders the initial state. Writes the image (encoded by OpenCV) and the depth (.npy) only
+    after both rendered, through temporary files, so a failure leaves nothing behind; an output
+    that cannot be written is an OutputError (exit 2) naming it.
     """
     import os
     import cv2
+    from .outdir import make_parent
     from .scene import check_scene
     scene, robots = check_scene(args.scene, resolver, diag)
     out = Path(args.output)
@@ -1212,19 +1268,26 @@ def render_command(args, resolver, diag) -> int:
         r._camera(args.camera)  # a bad name is a SceneError listing the valid ones
         img = r.render(args.camera).copy()
         depth = r.render_depth(args.camera).copy() if getattr(args, "depth", None) else None
-    out.parent.mkdir(parents=True, exist_ok=True)
+    bgr = img if img.ndim == 2 else cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
+    # imencode + write, not imwrite: imwrite only returns False, the OS's reason is lost
+    ok, encoded = cv2.imencode(out.suffix.lower(), bgr)
+    if not ok:
+        raise SceneError(out, 0, f"OpenCV cannot encode a {img.shape[1]}x{img.shape[0]} image as "
+                         f"{out.suffix} (expected .png for large images)")
+    make_parent(out)
     tmp_img = out.with_name(f".{out.stem}.tmp{out.suffix}")
     dpath = Path(args.depth) if depth is not None else None
     tmp_d = dpath.with_name(f".{dpath.stem}.tmp.npy") if dpath is not None else None
     try:
-        bgr = img if img.ndim == 2 else cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
-        if not cv2.imwrite(str(tmp_img), bgr):
-            raise SceneError(out, 0, "cannot write the image (is the folder writable?)")
+        with writing(out):
+            tmp_img.write_bytes(encoded)
         if dpath is not None:
-            dpath.parent.mkdir(parents=True, exist_ok=True)
-            np.save(tmp_d, depth)
-            os.replace(tmp_d, dpath)
-        os.replace(tmp_img, out)
+            make_parent(dpath)
+            with writing(dpath):
+                np.save(tmp_d, depth)
+                os.replace(tmp_d, dpath)
+        with writing(out):
+            os.replace(tmp_img, out)
     finally:
         for t in (tmp_img, tmp_d):
             if t is not None and t.exists():

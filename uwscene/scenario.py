@@ -15,13 +15,14 @@ import shutil
 import signal
 import sys
 import time as _time
+from contextlib import suppress
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
-from uwscene.errors import Diagnostics, SceneError, SimulationError
-from uwscene.outdir import install, make_staging
+from uwscene.errors import Diagnostics, OutputError, SceneError, SimulationError
+from uwscene.outdir import discard, install, make_staging
 
 from uwscene.record import AXES
 
@@ -591,6 +592,7 @@ class Simulation:
         self.interrupted = False
         self.error: str | None = None
         self._closed = False
+        self.output_error: OutputError | None = None   # a record that could not be written
         self._wall = 0.0
         self._render_wall = 0.0     # of _wall, spent rendering and writing frames
         w2s = np.linalg.inv(self.world.world_from_scene)
@@ -847,14 +849,20 @@ class Simulation:
         return not self.done
 
     def run(self, progress: "Progress | None" = None) -> None:
-        """Step until the duration is reached or `stop_requested` is set (then `interrupted`)."""
-        while not self.done:
-            if self.stop_requested:
-                self.interrupted = True
-                break
-            self.step()
-            if progress is not None:
-                progress.update(self.time)
+        """Step until the duration is reached or `stop_requested` is set (then `interrupted`).
+        A record that cannot be written (OutputError) stops the run: `output_error` is set and
+        close() then keeps what was written without adding to it."""
+        try:
+            while not self.done:
+                if self.stop_requested:
+                    self.interrupted = True
+                    break
+                self.step()
+                if progress is not None:
+                    progress.update(self.time)
+        except OutputError as e:
+            self.output_error = e
+            raise
 
     # ------------------------------------------------------------------------------ records
     @property
@@ -864,13 +872,19 @@ class Simulation:
 
     def close(self) -> dict | None:
         """Finish the records (CSV complete, MCAP finalized, frames encoded, run.json, plots);
-        release the world and the renderer. Safe twice. Returns run.json's content (or None)."""
+        release the world and the renderer. Safe twice. Returns run.json's content (or None).
+        After an `output_error` the files are only closed (no plots, no run.json) and None is
+        returned: the disk may be full."""
         if self._closed:
             return None
         self._closed = True
         info = None
         try:
-            if self.recorder is not None:
+            if self.recorder is not None and self.output_error is not None:
+                for w in (self.recorder, *self._frame_writers.values()):
+                    with suppress(OutputError):
+                        w.close()
+            elif self.recorder is not None:
                 from uwscene.record import write_plots, write_run_json
                 self.recorder.close()
                 for fw in self._frame_writers.values():
@@ -942,13 +956,25 @@ class _StopOnSignal:
             signal.signal(s, h)
 
 
+def _output_failure(e: OutputError, sim: "Simulation | None", tmp: Path, outdir: Path) -> OutputError:
+    """The error to report when a run's record could not be written. Rows already written (the
+    disk filled up mid-run) stay in the staging folder, which the message names; otherwise the
+    staging folder is removed and the message names the file's place in OUTDIR."""
+    if sim is not None and sim.recorder is not None and sim.recorder.rows > 0:
+        return OutputError(e.path, f"{e.reason}; the run stopped at t={sim.time:.3f} s, what it wrote "
+                                   f"is kept in {tmp} ({outdir} is left as it was)")
+    return discard(tmp, outdir, e)
+
+
 def run_command(args, resolver=None, diag: Diagnostics | None = None) -> int:
     """`uwscene run FILE [-o OUTDIR] [--duration S] [--current X,Y,Z] [--frames] [--seed N]`.
 
     Exit 0 on success (OUTDIR replaced as a whole). Bad input raises SceneError before anything
     is written (exit 2). On a SimulationError the records up to the failing step are finalized
     and installed in OUTDIR with run.json "error", then the error propagates (exit 3). SIGINT or
-    SIGTERM: records finalized with run.json "interrupted": true, installed, exit 130.
+    SIGTERM: records finalized with run.json "interrupted": true, installed, exit 130. An output
+    that cannot be written raises OutputError (exit 2) and OUTDIR is left as it was; when the run
+    had written rows (disk full mid-run), its staging folder is kept and the error names it.
     """
     diag = diag if diag is not None else Diagnostics(echo=True)
     path = Path(getattr(args, "file", None) or getattr(args, "scene"))
@@ -976,6 +1002,8 @@ def run_command(args, resolver=None, diag: Diagnostics | None = None) -> int:
         else:
             shutil.rmtree(tmp, ignore_errors=True)
         raise
+    except OutputError as e:
+        raise _output_failure(e, sim, tmp, outdir) from e
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise

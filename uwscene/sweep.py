@@ -30,8 +30,8 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable, Iterable, Sequence
 
-from uwscene.errors import Diagnostics, SceneError, SimulationError
-from uwscene.outdir import install, make_staging
+from uwscene.errors import Diagnostics, OutputError, SceneError, SimulationError, writing
+from uwscene.outdir import discard, install, make_staging
 
 BACKENDS = ("ray", "local")
 GAINS = ("p", "i", "d")
@@ -347,8 +347,9 @@ def _run_ray(ray, job: SweepJob, specs: list[RunSpec], tmp: Path, done: Callable
                                        error=" ".join(f"ray: {type(e).__name__}: {e}".split())[:500]), {}
             for rel, data in files.items():
                 p = tmp / spec.name / rel
-                p.parent.mkdir(parents=True, exist_ok=True)
-                p.write_bytes(data)
+                with writing(p):
+                    p.parent.mkdir(parents=True, exist_ok=True)
+                    p.write_bytes(data)
             res.outdir = tmp / spec.name if files else None
             if not done(res):
                 break
@@ -388,12 +389,18 @@ class _Progress:
 
 def _write_summaries(tmp: Path, results: list[RunResult], header: dict) -> None:
     data = dict(header, runs=[r.to_json() for r in results])
-    (tmp / "sweep.json").write_text(json.dumps(data, indent=2) + "\n")
+    with writing(tmp / "sweep.json"):
+        (tmp / "sweep.json").write_text(json.dumps(data, indent=2) + "\n")
+    with writing(tmp / "sweep.csv"):
+        _write_sweep_csv(tmp / "sweep.csv", results, header)
+
+
+def _write_sweep_csv(path: Path, results: list[RunResult], header: dict) -> None:
     param_cols = list(header["grid"])
     metric_cols: list[str] = []
     for r in results:
         metric_cols += [k for k in r.metrics if k not in metric_cols]
-    with open(tmp / "sweep.csv", "w", newline="") as f:
+    with open(path, "w", newline="") as f:
         w = csv.writer(f)
         pcols: list[str] = []
         for k in param_cols:
@@ -523,6 +530,8 @@ def sweep(scenario_path: str | Path, grid: dict, outdir: str | Path, *, workers:
                   "runs_total": len(specs), "runs_ok": sum(r.status == "ok" for r in ordered),
                   "wall_time": _time.perf_counter() - t0, "interrupted": interrupted}
         _write_summaries(tmp, ordered, header)
+    except OutputError as e:
+        raise discard(tmp, outdir, e) from e
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise

@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 from lxml import etree
 
-from .errors import Diagnostics, SceneError
+from .errors import Diagnostics, SceneError, writing
 from .outdir import install, make_staging
 from .robot import (RobotSpec, homogeneous, matrix_quaternion, matrix_rpy, parse_robot_xml,
                     resolve_asset, rpy_rotation, write_urdf)
@@ -405,14 +405,13 @@ def _refuse_input_inside(outdir: Path, inputs: list[Path]) -> None:
 
 
 def _replace_dir(files: dict[str, bytes], outdir: Path) -> None:
-    """Write `files` into a staging folder beside `outdir`, then swap it into place."""
-    if outdir.exists() and not outdir.is_dir():
-        raise SceneError(outdir, 0, "output path exists and is not a folder (expected a folder "
-                         "or a new name)")
+    """Write `files` into a staging folder beside `outdir`, then swap it into place (OutputError
+    naming the final path of a file that cannot be written; the staging folder is removed)."""
     tmp = make_staging(outdir, "sync")
     try:
         for name in sorted(files):
-            (tmp / name).write_bytes(files[name])
+            with writing(outdir / name):
+                (tmp / name).write_bytes(files[name])
         install(tmp, outdir)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
