@@ -402,6 +402,9 @@ _EYE4 = np.eye(4)
 # --------------------------------------------------------------------------------------------
 # Recorder
 # --------------------------------------------------------------------------------------------
+MCAP_CHUNK_SIZE = 1 << 20   # uncompressed bytes per MCAP chunk (mcap's default)
+
+
 def _open_output(path: Path, mode: str):
     """The file a Recorder writes: log.csv as text ("w"), log.mcap unbuffered ("wb", so that
     `_Tracked` knows what reached the file). Tests replace it to fill the disk."""
@@ -410,10 +413,22 @@ def _open_output(path: Path, mode: str):
     return open(path, "wb", buffering=0)
 
 
+def _mcap_closing() -> bytes:
+    """DataEnd + Footer without a summary + the magic (46 bytes): what turns an MCAP cut after a
+    complete record into a valid file (readers then scan its chunks in order)."""
+    from mcap.data_stream import RecordBuilder
+    from mcap.records import DataEnd, Footer
+    from mcap.writer import MCAP0_MAGIC
+    b = RecordBuilder()
+    DataEnd(data_section_crc=0).write(b)
+    Footer(summary_start=0, summary_offset_start=0, summary_crc=0).write(b)
+    return bytes(b.end()) + MCAP0_MAGIC
+
+
 class _Tracked:
     """The MCAP writer's stream: writes every byte it is given (a short write is continued) and
     keeps `good`, the offset after the last write that completed. mcap writes whole records per
-    call, so after a failed write (disk full) the file is cut back to `good`: the MCAP then reads
+    call, so after a failed write (disk full) `cut()` drops the partial record: the MCAP then reads
     up to its last complete chunk."""
 
     def __init__(self, raw):
@@ -433,6 +448,18 @@ class _Tracked:
 
     def tell(self) -> int:
         return self.pos
+
+    def cut(self) -> None:
+        """Truncate to `good` (that frees the partial record's space), then close the file with
+        `_mcap_closing()` when it fits; when it does not, the file ends at its last complete
+        record (a streaming reader, mcap's NonSeekingReader, still reads every chunk)."""
+        self.raw.truncate(self.good)
+        self.raw.seek(self.good)
+        self.pos = self.good
+        try:
+            self.write(_mcap_closing())
+        except OSError:
+            self.raw.truncate(self.good)
 
     def flush(self) -> None:
         pass   # unbuffered: every write went to the file
@@ -487,7 +514,7 @@ class Recorder:
             from mcap.well_known import Profile
             with self._guard(self.mcap_path):
                 self._mcap_file = _Tracked(_open_output(self.mcap_path, "wb"))
-                self._mcap = Writer(self._mcap_file)
+                self._mcap = Writer(self._mcap_file, chunk_size=MCAP_CHUNK_SIZE)
                 self._mcap.start(profile=Profile.ROS2, library="uwscene")
             relative_poses(_EYE4[None], _EYE4[None])   # load the compiled kernels now, not at row 0
             with self._guard(self.mcap_path):
@@ -528,9 +555,9 @@ class Recorder:
         mcap_file, self._mcap_file, self._mcap = self._mcap_file, None, None
         if mcap_file is not None:
             with suppress(OSError):
-                mcap_file.close()
+                mcap_file.cut()
             with suppress(OSError):
-                os.truncate(self.mcap_path, mcap_file.good)
+                mcap_file.close()
 
     def _new(self, topic: str):
         """The encoder for the next message on `topic`: a _Cdr the first time, then its _Fill."""

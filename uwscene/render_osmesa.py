@@ -658,7 +658,10 @@ class _Target:
                 for buf, f in ((rb, fmt), (rbz, GL.GL_DEPTH_COMPONENT24)):
                     GL.glBindRenderbuffer(GL.GL_RENDERBUFFER, buf)
                     GL.glRenderbufferStorage(GL.GL_RENDERBUFFER, f, w, h)
-                    if GL.glGetError() == GL.GL_OUT_OF_MEMORY:
+                    # Mesa reports a failed allocation by GL_OUT_OF_MEMORY or, as llvmpipe does
+                    # when malloc fails, by leaving the renderbuffer 0x0 without an error
+                    if (GL.glGetError() == GL.GL_OUT_OF_MEMORY or GL.glGetRenderbufferParameteriv(
+                            GL.GL_RENDERBUFFER, GL.GL_RENDERBUFFER_WIDTH) != w):
                         raise _OutOfMemory
                 GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, fbo)
                 GL.glFramebufferRenderbuffer(GL.GL_FRAMEBUFFER, GL.GL_COLOR_ATTACHMENT0, GL.GL_RENDERBUFFER, rb)
@@ -996,7 +999,7 @@ class Renderer:
                 mib = w * h * _TARGET_BYTES_PER_PIXEL / 2 ** 20
                 raise SceneError(self.scene.path, cam.line,
                                  f"camera '{cam.name}' is {w}x{h} pixels ({where}): OpenGL cannot "
-                                 f"allocate its framebuffers (GL_OUT_OF_MEMORY, {mib:.0f} MiB; "
+                                 f"allocate its {mib:.0f} MiB of framebuffers (GL_OUT_OF_MEMORY; "
                                  "expected a smaller size)") from None
         return self._targets[(w, h)]
 
