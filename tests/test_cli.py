@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from uwscene import cli
-from uwscene.errors import SceneError, SimulationError
+from uwscene.errors import OutputError, SceneError, SimulationError
 
 ROOT = Path(__file__).parents[1]
 DATA = ROOT / "tests" / "data" / "scenes"
@@ -128,8 +128,13 @@ def _raise_scene(args, resolver, diag):
     raise SceneError("sc.xml", 4, "bad thing (expected good)")
 
 
+def _raise_output(args, resolver, diag):
+    raise OutputError("/ro/out", "Read-only file system")
+
+
 @pytest.mark.parametrize("func,code,words", [
     ("_raise_simulation", 3, "simulation error: state is NaN (entity 'rov', t=1.5 s)"),
+    ("_raise_output", 2, "uwscene run: error: cannot write /ro/out: Read-only file system"),
     ("_raise_interrupt", 130, "interrupted"),
     ("_raise_scene", 2, "sc.xml:4: error: bad thing (expected good)"),
 ])
