@@ -450,7 +450,9 @@ def sweep(scenario_path: str | Path, grid: dict, outdir: str | Path, *, workers:
     the local cluster, or of the RAY_ADDRESS cluster). Bad input raises SceneError before
     anything is written. A failing run is recorded (status 'failed') and the sweep goes on.
     Ctrl-C (or SIGTERM) stops it: the finished runs are installed and returned, the others have
-    status 'cancelled' (or 'interrupted' for a local run stopped mid-way, records kept).
+    status 'cancelled' (or 'interrupted' for a local run stopped mid-way, records kept). An output
+    that cannot be written (OUTDIR, a run's records, the summaries) stops the sweep with
+    OutputError naming its place in OUTDIR; OUTDIR is left as it was, no staging folder remains.
     """
     from uwscene.resolve import Resolver
     from uwscene.scenario import (GainsCommand, TimedCommands, check_scenario,
@@ -548,8 +550,8 @@ def sweep(scenario_path: str | Path, grid: dict, outdir: str | Path, *, workers:
 def sweep_command(args, resolver=None, diag: Diagnostics | None = None) -> int:
     """`uwscene sweep SCENARIO -o OUTDIR [--seeds ...] [--current X,Y,Z ...] [--set K=v1,v2 ...]
     [--duration S] [--workers N] [--backend ray|local]`. Exit 0 when every run succeeded, 3 when
-    some failed (all runs still recorded and installed), 2 on bad arguments (nothing written),
-    130 on Ctrl-C (finished runs installed)."""
+    some failed (all runs still recorded and installed), 2 on bad arguments or an output that
+    cannot be written (nothing written), 130 on Ctrl-C (finished runs installed)."""
     grid: dict = {}
     if args.seeds is not None:
         grid[SEED_KEY] = args.seeds
