@@ -414,7 +414,7 @@ def _open_output(path: Path, mode: str):
 
 
 def _mcap_closing() -> bytes:
-    """DataEnd + Footer without a summary + the magic (46 bytes): what turns an MCAP cut after a
+    """DataEnd + Footer without a summary + the magic (50 bytes): what turns an MCAP cut after a
     complete record into a valid file (readers then scan its chunks in order)."""
     from mcap.data_stream import RecordBuilder
     from mcap.records import DataEnd, Footer
@@ -490,8 +490,9 @@ class Recorder:
     safe twice (an interrupted run keeps a complete CSV and a finalized MCAP).
 
     A write that fails (disk full, ...) raises OutputError naming the file, after keeping what is
-    complete: log.csv cut to its last complete row, log.mcap cut to its last complete chunk (not
-    finalized: that may need space that is not there). The recorder is then closed (`failed`)."""
+    complete: log.csv cut to its last complete row, log.mcap cut to its last complete chunk and,
+    when its 50 bytes fit, closed by a footer without summary (not finalized: the index and the
+    chunk being filled may need space that is not there). The recorder is then closed (`failed`)."""
 
     def __init__(self, outdir: str | Path, layouts: Sequence[EntityLayout], *, mcap: bool = True):
         self.outdir = Path(outdir)
