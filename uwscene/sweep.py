@@ -30,8 +30,8 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable, Iterable, Sequence
 
-from uwscene.errors import Diagnostics, SceneError, SimulationError
-from uwscene.outdir import install, make_staging
+from uwscene.errors import Diagnostics, OutputError, SceneError, SimulationError, writing
+from uwscene.outdir import discard, install, make_staging
 
 BACKENDS = ("ray", "local")
 GAINS = ("p", "i", "d")
@@ -347,8 +347,9 @@ def _run_ray(ray, job: SweepJob, specs: list[RunSpec], tmp: Path, done: Callable
                                        error=" ".join(f"ray: {type(e).__name__}: {e}".split())[:500]), {}
             for rel, data in files.items():
                 p = tmp / spec.name / rel
-                p.parent.mkdir(parents=True, exist_ok=True)
-                p.write_bytes(data)
+                with writing(p):
+                    p.parent.mkdir(parents=True, exist_ok=True)
+                    p.write_bytes(data)
             res.outdir = tmp / spec.name if files else None
             if not done(res):
                 break
@@ -388,12 +389,18 @@ class _Progress:
 
 def _write_summaries(tmp: Path, results: list[RunResult], header: dict) -> None:
     data = dict(header, runs=[r.to_json() for r in results])
-    (tmp / "sweep.json").write_text(json.dumps(data, indent=2) + "\n")
+    with writing(tmp / "sweep.json"):
+        (tmp / "sweep.json").write_text(json.dumps(data, indent=2) + "\n")
+    with writing(tmp / "sweep.csv"):
+        _write_sweep_csv(tmp / "sweep.csv", results, header)
+
+
+def _write_sweep_csv(path: Path, results: list[RunResult], header: dict) -> None:
     param_cols = list(header["grid"])
     metric_cols: list[str] = []
     for r in results:
         metric_cols += [k for k in r.metrics if k not in metric_cols]
-    with open(tmp / "sweep.csv", "w", newline="") as f:
+    with open(path, "w", newline="") as f:
         w = csv.writer(f)
         pcols: list[str] = []
         for k in param_cols:
@@ -443,7 +450,9 @@ def sweep(scenario_path: str | Path, grid: dict, outdir: str | Path, *, workers:
     the local cluster, or of the RAY_ADDRESS cluster). Bad input raises SceneError before
     anything is written. A failing run is recorded (status 'failed') and the sweep goes on.
     Ctrl-C (or SIGTERM) stops it: the finished runs are installed and returned, the others have
-    status 'cancelled' (or 'interrupted' for a local run stopped mid-way, records kept).
+    status 'cancelled' (or 'interrupted' for a local run stopped mid-way, records kept). An output
+    that cannot be written (OUTDIR, a run's records, the summaries) stops the sweep with
+    OutputError naming its place in OUTDIR; OUTDIR is left as it was, no staging folder remains.
     """
     from uwscene.resolve import Resolver
     from uwscene.scenario import (GainsCommand, TimedCommands, check_scenario,
@@ -523,6 +532,8 @@ def sweep(scenario_path: str | Path, grid: dict, outdir: str | Path, *, workers:
                   "runs_total": len(specs), "runs_ok": sum(r.status == "ok" for r in ordered),
                   "wall_time": _time.perf_counter() - t0, "interrupted": interrupted}
         _write_summaries(tmp, ordered, header)
+    except OutputError as e:
+        raise discard(tmp, outdir, e) from e
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
@@ -539,8 +550,8 @@ def sweep(scenario_path: str | Path, grid: dict, outdir: str | Path, *, workers:
 def sweep_command(args, resolver=None, diag: Diagnostics | None = None) -> int:
     """`uwscene sweep SCENARIO -o OUTDIR [--seeds ...] [--current X,Y,Z ...] [--set K=v1,v2 ...]
     [--duration S] [--workers N] [--backend ray|local]`. Exit 0 when every run succeeded, 3 when
-    some failed (all runs still recorded and installed), 2 on bad arguments (nothing written),
-    130 on Ctrl-C (finished runs installed)."""
+    some failed (all runs still recorded and installed), 2 on bad arguments or an output that
+    cannot be written (nothing written), 130 on Ctrl-C (finished runs installed)."""
     grid: dict = {}
     if args.seeds is not None:
         grid[SEED_KEY] = args.seeds
