@@ -225,19 +225,33 @@ def test_thruster_mode_and_steering_thrusters(tmp_path):
     out = tick(ctrl)
     np.testing.assert_allclose(out.thruster_efforts[:5], [10.0, 30.0, 0, 0, 0])
     np.testing.assert_allclose(out.body_wrench, [40.0, 0, 0, 0, 0, 0.35 * 20.0], atol=1e-9)
-    with pytest.raises(SceneError, match="surge_left, surge_right"):
+    with pytest.raises(KeyError, match="surge_left, surge_right"):
         ctrl.set_thruster_efforts({"main": 1.0})
 
 
 def test_bad_commands_name_the_valid_options(tmp_path):
     robot = stand_in_uvms()
     ctrl = VehicleController(robot, gains_for(robot, SIMPLE, tmp_path=tmp_path))
-    with pytest.raises(SceneError, match="position, velocity, effort, thruster"):
+    with pytest.raises(ValueError, match="position, velocity, effort, thruster"):
         ctrl.set_body_mode("hover")
-    with pytest.raises(SceneError, match="u, v, w, p, q, r"):
+    with pytest.raises(KeyError, match="u, v, w, p, q, r"):
         ctrl.set_body_setpoint("velocity", {"x": 1.0})
-    with pytest.raises(SceneError, match="Slew, Shoulder"):
+    with pytest.raises(KeyError, match="Slew, Shoulder"):
         ctrl.set_joint_setpoint("position", {"Wrist": 0.0})
+    with pytest.raises(ValueError, match="position, velocity, effort"):
+        ctrl.set_joint_mode("torque")
+    with pytest.raises(ValueError, match="position, velocity, effort"):
+        ctrl.set_body_setpoint("hover", {"z": 1.0})
+    with pytest.raises(ValueError, match="expected position, velocity"):
+        ctrl.set_gains("z", "inner", p=1.0)
+    # the same mistakes read from a scenario file are SceneErrors at its line
+    with pytest.raises(SceneError) as e:
+        ctrl.set_body_mode("hover", file="s.scenario.xml", line=7)
+    assert str(e.value) == ("s.scenario.xml:7: error: unknown body mode 'hover' "
+                            "(expected one of position, velocity, effort, thruster)")
+    with pytest.raises(SceneError) as e:
+        ctrl.set_joint_setpoint("position", {"Wrist": 0.0}, file="s.scenario.xml", line=9)
+    assert str(e.value).startswith("s.scenario.xml:9: error: ") and "no movable joint 'Wrist'" in str(e.value)
 
 
 def test_joint_setpoint_outside_limits_is_clamped_with_a_warning(tmp_path):
@@ -395,14 +409,14 @@ def test_retuning_the_integral_gain_is_bumpless(tmp_path):
     run_heave(ctrl, plant, 1)
     # only this tick's integration moves the integral: the retune itself does not
     assert abs(ctrl.pid_state("z").integral_position - i_before) <= 50.0 * abs(e) * DT + 1e-12
-    with pytest.raises(SceneError, match=">= 0"):
+    with pytest.raises(ValueError, match=">= 0"):
         ctrl.set_gains("z", "position", p=-1.0)
 
 
 def test_retune_unknown_name(tmp_path):
     robot = stand_in_g500()
     ctrl = VehicleController(robot, gains_for(robot, SIMPLE, tmp_path=tmp_path))
-    with pytest.raises(SceneError, match="x, y, z, pitch, yaw"):
+    with pytest.raises(KeyError, match="x, y, z, pitch, yaw"):
         ctrl.set_gains("heave", "position", p=1.0)
 
 

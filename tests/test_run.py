@@ -213,8 +213,25 @@ def test_api_with_own_controller(tmp_path, SCENE):
                 sim.set_gains("g500", "z", "position", p=400.0)
         assert sim.time == 2.0
         assert sim.state("g500").position[2] < z0 - 0.1
-        with pytest.raises(SceneError):
+        # Python-API mistakes: KeyError / ValueError naming the valid options, no SceneError
+        with pytest.raises(KeyError, match=r"'blackbox' is not controlled \(controlled: g500\)"):
             sim.set_body_setpoint("blackbox", "position", z=0.0)
+        with pytest.raises(ValueError, match="expected one of position, velocity, effort, depth"):
+            sim.set_body_setpoint("g500", "hover", z=0.0)
+        with pytest.raises(ValueError, match="depth mode needs z="):
+            sim.set_body_setpoint("g500", "depth")
+        with pytest.raises(KeyError, match="expected x, y, z, roll, pitch, yaw"):
+            sim.set_body_setpoint("g500", "position", heave=1.0)
+        with pytest.raises(KeyError, match="Slew"):
+            sim.set_joint_setpoint("g500", "position", {"Wrist": 0.0})
+        with pytest.raises(ValueError, match="expected one of position, velocity, effort"):
+            sim.set_joint_mode("g500", "torque")
+        with pytest.raises(KeyError, match="axes: x, y, z, pitch, yaw"):
+            sim.set_gains("g500", "heave", "position", p=1.0)
+        with pytest.raises(ValueError, match="tau > 0"):
+            sim.set_current(0.0, 0.1, 0.0, tau=0.0, sigma=0.01)
+        with pytest.raises(KeyError, match="unknown entity 'nobody'"):
+            sim.state("nobody")
 
 
 def test_frames_png_mp4_and_mcap_images(tmp_path, SCENE):

@@ -16,7 +16,22 @@ def _loc(file: str | Path | None, line: int | None) -> str:
     return f"{f}:{line if line else 0}"
 
 
-class SceneError(Exception):
+def _restore(cls, args: tuple, state: dict) -> BaseException:
+    exc = cls.__new__(cls)
+    exc.args = args
+    exc.__dict__.update(state)
+    return exc
+
+
+class _PicklableError(Exception):
+    """Pickles by state, not by re-calling __init__ (whose signature differs per subclass), so
+    errors cross process boundaries (Ray workers) unchanged."""
+
+    def __reduce__(self):
+        return _restore, (type(self), self.args, dict(self.__dict__))
+
+
+class SceneError(_PicklableError):
     """Bad input: scene, scenario, URDF/xacro, gains YAML or command line (exit code 2).
 
     `file` is the file that holds the fault, `line` its 1-based line (0 when unknown).
@@ -32,7 +47,14 @@ class SceneError(Exception):
         return f"{_loc(self.file, self.line)}: error: {self.message}"
 
 
-class SimulationError(Exception):
+def input_error(file: str | Path | None, line: int | None, message: str,
+                kind: type[Exception] = ValueError) -> Exception:
+    """The error for a bad command: SceneError at (file, line) when it was read from a file,
+    else `kind(message)` for a Python caller (ValueError: a bad value, KeyError: an unknown name)."""
+    return SceneError(file, line, message) if file is not None else kind(message)
+
+
+class SimulationError(_PicklableError):
     """The simulation diverged (non-finite state, |p| > 1e4 m or |v| > 1e3 m/s): exit code 3."""
 
     def __init__(self, message: str, entity: str | None = None, link: str | None = None,

@@ -39,7 +39,7 @@ from typing import Iterable
 import numpy as np
 
 from .allocation import AXES, Allocator, allocate_into, direct_into
-from .errors import Diagnostics, SceneError
+from .errors import Diagnostics, SceneError, input_error
 from .kernels import njit
 from .robot import RobotSpec
 
@@ -740,7 +740,7 @@ class VehicleController:
         out = []
         for name in names:
             if name not in AXES:
-                raise SceneError(file, line, f"unknown axis '{name}' (expected one of {', '.join(AXES)})")
+                raise input_error(file, line, f"unknown axis '{name}' (expected one of {', '.join(AXES)})", KeyError)
             ch = self._body_by_name.get(name)
             if ch is None:
                 self.diag.warn(file, line, f"axis '{name}' of '{self.robot.name}' is not controllable "
@@ -773,7 +773,7 @@ class VehicleController:
         (0 until given); leaving it, axes not named are uncontrolled.
         """
         if mode not in BODY_MODES:
-            raise SceneError(file, line, f"unknown body mode '{mode}' (expected one of {', '.join(BODY_MODES)})")
+            raise input_error(file, line, f"unknown body mode '{mode}' (expected one of {', '.join(BODY_MODES)})")
         if mode == "thruster":
             self.thruster_mode = True
             for ch in self._body:
@@ -792,11 +792,11 @@ class VehicleController:
         """
         keys = SETPOINT_KEYS.get(mode)
         if keys is None:
-            raise SceneError(file, line, f"unknown setpoint mode '{mode}' (expected one of {', '.join(SETPOINT_KEYS)})")
+            raise input_error(file, line, f"unknown setpoint mode '{mode}' (expected one of {', '.join(SETPOINT_KEYS)})")
         axes = []
         for key in values:
             if key not in keys:
-                raise SceneError(file, line, f"unknown {mode} setpoint '{key}' (expected {', '.join(keys)})")
+                raise input_error(file, line, f"unknown {mode} setpoint '{key}' (expected {', '.join(keys)})", KeyError)
             axes.append(AXES[keys.index(key)])
         chans = self._body_channels(axes, mode, file, line)
         self._leave_thruster_mode()
@@ -817,8 +817,8 @@ class VehicleController:
         for name, val in efforts.items():
             t = self._thr.get(name)
             if t is None:
-                raise SceneError(file, line, f"unknown thruster '{name}' (expected one of "
-                                 f"{', '.join(self.thruster_names) or 'none'})")
+                raise input_error(file, line, f"unknown thruster '{name}' (expected one of "
+                                  f"{', '.join(self.thruster_names) or 'none'})", KeyError)
             if t.kind == "fixed":
                 if not self.thruster_mode:
                     self.set_body_mode("thruster")
@@ -832,8 +832,8 @@ class VehicleController:
         for name in names:
             ch = self._joint_by_name.get(name)
             if ch is None:
-                raise SceneError(file, line, f"'{self.robot.name}' has no movable joint '{name}' "
-                                 f"(expected one of {', '.join(self.joint_names) or 'none'})")
+                raise input_error(file, line, f"'{self.robot.name}' has no movable joint '{name}' "
+                                  f"(expected one of {', '.join(self.joint_names) or 'none'})", KeyError)
             if self._usable(ch, mode, "joint", file, line):
                 out.append(ch)
         return out
@@ -841,14 +841,14 @@ class VehicleController:
     def set_joint_mode(self, mode: str, joints: Iterable[str] | None = None, file=None, line=None) -> None:
         """Switch joints (default all movable) to position / velocity / effort, keeping setpoints."""
         if mode not in JOINT_MODES:
-            raise SceneError(file, line, f"unknown joint mode '{mode}' (expected one of {', '.join(JOINT_MODES)})")
+            raise input_error(file, line, f"unknown joint mode '{mode}' (expected one of {', '.join(JOINT_MODES)})")
         for ch in self._joint_channels(joints, mode, file, line):
             ch.set_mode(_MODE_CODE[mode])
 
     def set_joint_setpoint(self, mode: str, values: dict[str, float], file=None, line=None) -> None:
         """Command `mode` on the named joints with setpoints (position clamped to the URDF limits)."""
         if mode not in JOINT_MODES:
-            raise SceneError(file, line, f"unknown joint mode '{mode}' (expected one of {', '.join(JOINT_MODES)})")
+            raise input_error(file, line, f"unknown joint mode '{mode}' (expected one of {', '.join(JOINT_MODES)})")
         code = _MODE_CODE[mode]
         for ch in self._joint_channels(list(values), mode, file, line):
             val = float(values[ch.name])
@@ -870,23 +870,23 @@ class VehicleController:
         at once, as in the paper's dynamic reconfigure.
         """
         if loop not in LOOPS:
-            raise SceneError(file, line, f"unknown gains loop '{loop}' (expected {', '.join(LOOPS)})")
+            raise input_error(file, line, f"unknown gains loop '{loop}' (expected {', '.join(LOOPS)})")
         ch = self._body_by_name.get(name) or self._joint_by_name.get(name)
         if ch is None:
             if name in AXES:
                 self.diag.warn(file, line, f"axis '{name}' is not controllable: gains ignored")
                 return
-            raise SceneError(file, line, f"no axis or joint '{name}' (axes: {', '.join(self.body_axes)}; "
-                             f"joints: {', '.join(self.joint_names) or 'none'})")
+            raise input_error(file, line, f"no axis or joint '{name}' (axes: {', '.join(self.body_axes)}; "
+                              f"joints: {', '.join(self.joint_names) or 'none'})", KeyError)
         old = ch.pos if loop == "position" else ch.vel
         new = list(old) if old else [None, 0.0, 0.0]
         for k, val in enumerate((p, i, d)):
             if val is not None:
                 if not (math.isfinite(val) and val >= 0):
-                    raise SceneError(file, line, f"gain {'pid'[k]}={val} invalid (expected a finite value >= 0)")
+                    raise input_error(file, line, f"gain {'pid'[k]}={val} invalid (expected a finite value >= 0)")
                 new[k] = float(val)
         if new[0] is None:
-            raise SceneError(file, line, f"'{name}' has no {loop} gains yet: p is required")
+            raise input_error(file, line, f"'{name}' has no {loop} gains yet: p is required")
         ch.set_loop(loop, *new)
 
     # ------------------------------------------------------------------------------ state views

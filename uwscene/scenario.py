@@ -696,13 +696,16 @@ class Simulation:
         try:
             return self.controllers[vehicle]
         except KeyError:
-            raise SceneError(self.scenario.path, 0, f"vehicle '{vehicle}' is not controlled "
-                             f"(controlled: {', '.join(self.controllers) or 'none'})") from None
+            raise KeyError(f"vehicle '{vehicle}' is not controlled "
+                           f"(controlled: {', '.join(self.controllers) or 'none'})") from None
 
     # ------------------------------------------------------------------------- commands (API)
     def set_current(self, x: float, y: float, z: float, tau: float | None = None,
                     sigma: float | None = None) -> None:
         """Water current (m/s, world frame); with tau and sigma a Gauss-Markov process around it."""
+        if (tau is None) != (sigma is None) or (tau is not None and not (tau > 0 and sigma >= 0)):
+            raise ValueError(f"tau={tau}, sigma={sigma}: a Gauss-Markov current needs both, tau > 0 s "
+                             "and sigma >= 0 m/s (or neither for a constant current)")
         self.current.set(CurrentSpec((float(x), float(y), float(z)), tau, sigma))
         self.world.set_current(self.current.value)
 
@@ -710,7 +713,11 @@ class Simulation:
         """mode position (x y z roll pitch yaw, scene frame), velocity (u v w p q r, body frame),
         effort (fx fy fz tx ty tz, body frame) or depth (z)."""
         if mode == "depth":
+            if "z" not in values and "depth" not in values:
+                raise ValueError("depth mode needs z= (the depth setpoint, scene frame, m)")
             self.controller(vehicle).set_depth(values.get("z", values.get("depth")))
+        elif mode not in BODY_MODES:
+            raise ValueError(f"unknown body mode '{mode}' (expected one of {', '.join(BODY_MODES)})")
         else:
             self.controller(vehicle).set_body_setpoint(mode, values)
 
