@@ -15,6 +15,8 @@ from uwscene.robot import (Geometry, Hydro, Inertial, JointSpec, LinkSpec, Mimic
                            RobotSpec, link_transforms, load_robot)
 from uwscene.scene import OceanState, Scene, SceneObject, SimParams, Vehicle
 
+from meshfaults import BAD_MESHES, write_bad_meshes
+
 REPO = Path(__file__).resolve().parents[1]
 G = 9.81
 
@@ -359,6 +361,40 @@ def test_osg_terrain_warns_and_is_skipped(tmp_path):
                   objects=[terrain(ive)], diag=diag, surface=10.0)
     assert any("OSG mesh" in w for w in diag.warnings)
     assert pw.world.getNumSkeletons() == 1
+
+
+def test_unreadable_meshes_warn_and_get_no_collision(tmp_path):
+    """Missing, empty and corrupt meshes: as static objects and as a link's collision, one
+    warning each and no collision shape; the vehicle is still built."""
+    from uwscene.scene import ObjectPhysics
+    objects = [SceneObject(f"o{k}", p.name, path=p, physics=ObjectPhysics(mass=0.0))
+               for k, p in enumerate(write_bad_meshes(tmp_path / "objects").values())]
+    collisions = tuple(Geometry("mesh", filename=str(p)) for p in write_bad_meshes(tmp_path / "links").values())
+    lk = LinkSpec("base_link", inertial=box_inertial(2.0, (0.2, 0.2, 0.2)), collisions=collisions,
+                  hydro=Hydro(compensation=1.0))
+    spec = RobotSpec("m", (lk,), (), "base_link", "base_link")
+    diag = Diagnostics()
+    pw = world_of({"m": spec}, Vehicle("m", "m.urdf"), objects=objects, diag=diag, surface=10.0)
+    assert pw.world.getNumSkeletons() == 1 and pw.entities == ("m",)
+    assert pw.world.getSkeleton(0).getBodyNode(0).getNumShapeNodes() == 0
+    for name in BAD_MESHES:
+        for where in ("objects", "links"):
+            hits = [w for w in diag.warnings if f"{where}/{name}" in w]
+            assert len(hits) == 1 and ("could not be loaded" in hits[0] or "not found" in hits[0]), (name, diag.warnings)
+
+
+def test_mesh_loader_programming_errors_are_not_swallowed(tmp_path, monkeypatch):
+    """Only what the loaders raise for bad files becomes a warning: a TypeError propagates."""
+    import trimesh
+
+    from uwscene.scene import ObjectPhysics
+
+    def broken(*args, **kwargs):
+        raise TypeError("a bug, not a bad file")
+    monkeypatch.setattr(trimesh, "load", broken)
+    cube = SceneObject("cube", "cube.stl", path=tmp_path / "cube.stl", physics=ObjectPhysics(mass=0.0))
+    with pytest.raises(TypeError, match="a bug"):
+        world_of({}, objects=[cube])
 
 
 def test_physics_object_falls_and_static_object_collides(tmp_path):

@@ -10,12 +10,13 @@ import pytest
 from uwscene.errors import SceneError
 from uwscene.render_osmesa import Renderer, look_at, render_command
 from uwscene.robot import Geometry, LinkSpec, Material, Origin, RobotSpec
-from uwscene.scene import (CameraParameters, Fog, OceanState, Scene, SimParams, Vehicle, VirtualCamera,
-                           VirtualRangeImage)
+from uwscene.scene import (CameraParameters, Fog, OceanState, Scene, SceneObject, SimParams, Vehicle,
+                           VirtualCamera, VirtualRangeImage)
 from uwscene.water import clip_z, shade, to_uint8
 
 from golden.scenes import CLEAR, TURBID, golden_world
 from handcalc import rx as _rx, ry as _ry, rz as _rz
+from meshfaults import BAD_MESHES, write_bad_meshes
 
 GOLDEN = Path(__file__).parent / "golden"
 REFERENCE = Path(__file__).parents[2] / "shared" / "reference"
@@ -302,6 +303,28 @@ def test_missing_camera_link_and_mesh_warn():
         assert r.camera_names == ()
         text = " ".join(r.diag.warnings)
         assert "no_such_link" in text and "x.osg" in text
+
+
+def test_unreadable_meshes_warn_and_are_not_drawn(tmp_path):
+    """Missing, empty and corrupt mesh files, as link visuals and as objects: one warning each
+    naming the file, nothing drawn for them, the rest of the scene rendered as without them."""
+    sc, robots = _flat_world(4.0)
+    with Renderer(sc, robots, particles=False) as r:
+        clean = r.render("cam")
+    visuals = write_bad_meshes(tmp_path / "links").values()      # one set each: meshes are
+    links = tuple(LinkSpec(f"l{k}", visuals=(Geometry("mesh", filename=str(p)),)) for k, p in enumerate(visuals))
+    robots["junk"] = RobotSpec("junk", links, (), root="l0", base_link="l0")
+    objects = tuple(SceneObject(f"o{k}", p.name, path=p, position=(0.0, 0.0, EYE_Z - 2.0))   # cached by path
+                    for k, p in enumerate(write_bad_meshes(tmp_path / "objects").values()))
+    sc = Scene(path=sc.path, vehicles=sc.vehicles + (Vehicle("junk", "j.urdf", position=(0.0, 0.0, EYE_Z - 2.0)),),
+               objects=objects)
+    with Renderer(sc, robots, particles=False) as r:
+        img = r.render("cam")
+        warnings = r.diag.warnings
+    for name in BAD_MESHES:
+        for where in ("links", "objects"):
+            assert sum(f"{where}/{name}" in w and "not drawn" in w for w in warnings) == 1, (name, warnings)
+    assert np.array_equal(img, clean)
 
 
 # ----------------------------------------------------------------------------- camera pose

@@ -82,6 +82,19 @@ class RendererUnavailable(ImportError, RuntimeError):
     An ImportError too, so callers that import the renderer lazily can treat it as one."""
 
 
+def mesh_load_errors() -> tuple[type[BaseException], ...]:
+    """What trimesh (+ pycollada) raise for a missing, empty, truncated or corrupt mesh file:
+    ValueError (no such file, bad header or length, JSON of a .glb), LookupError (indices past
+    the data in .obj/.ply/.glb), OSError (unreadable, missing .gltf buffer), collada's DaeError
+    (malformed .dae). Catch these, not Exception, so programming errors still surface. Called
+    in an `except` clause, i.e. only after trimesh has been imported."""
+    try:
+        from collada.common import DaeError
+    except ImportError:          # no pycollada: trimesh then refuses .dae with a ValueError
+        return ValueError, LookupError, OSError
+    return ValueError, LookupError, OSError, DaeError
+
+
 @dataclass
 class Diagnostics:
     """Collects warnings; with `strict=True` the first warning raises SceneError instead.

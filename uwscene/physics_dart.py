@@ -41,7 +41,7 @@ import numpy as np
 
 from uwscene import hydro as _hydro
 from uwscene import kernels as _kernels
-from uwscene.errors import Diagnostics, SceneError, SimulationError
+from uwscene.errors import Diagnostics, SceneError, SimulationError, mesh_load_errors
 from uwscene.robot import Geometry, Hydro, JointSpec, RobotSpec
 from uwscene.scene import (scene_to_world, transform, urdf_rotation as _rot_urdf,
                            vehicle_rotation as _rot_vehicle)
@@ -373,7 +373,7 @@ class _MeshCache:
             return self._cache[k]
         try:
             mesh = trimesh.load(str(path), force="mesh")
-        except Exception:  # trimesh raises many types for unreadable files
+        except mesh_load_errors():
             mesh = None
         if mesh is None or len(getattr(mesh, "faces", ())) == 0:
             self._cache[k] = None

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from . import render_backend_osmesa as _backend  # sets PYOPENGL_PLATFORM before OpenGL loads
-from .errors import Diagnostics, SceneError
+from .errors import Diagnostics, SceneError, mesh_load_errors
 from .scene import check_joint_values, scene_to_world, urdf_rotation, vehicle_rotation
 from .water import (AMBIENT, DIFFUSE, INSCATTER_DEPTH_K, SPECULAR, SPECULAR_EXPONENT,
                     SUN_DIRECTION, WATER_MODELS, WaterModel)
@@ -799,7 +799,7 @@ class Renderer:
                     raise ValueError(f"format {path.suffix} is not supported (supported: "
                                      f"{' '.join(MESH_SUFFIXES)})")
                 self._file_cache[key] = load_mesh_file(path)
-            except Exception as exc:  # a missing/unreadable mesh is a warning (design.md)
+            except mesh_load_errors() as exc:  # a missing/unreadable mesh is a warning
                 self.diag.warn(where, line, f"mesh '{path}' not drawn: {exc}")
                 self._file_cache[key] = []
         return self._file_cache[key]
