@@ -12,7 +12,7 @@ from uwscene.scenario import Simulation
 
 # iterations (log rows at 30 Hz) of the paper's key steps
 IT_APPROACH, IT_SEABED_FROM, IT_NEW_JOINTS, IT_UP, IT_CARRIED = 70, 250, 520, 820, 840
-SATURATED_PCT = 99.9                # design.md: |load| >= 99.9 is saturated
+SATURATED_PCT = 99.9                # docs/control.md, section 5: |load| >= 99.9
 JOINT_ERR_STUCK_RAD = 0.1           # the arm "cannot follow its setpoint"
 STUCK_FRACTION = 0.5                # of the rows 250-520 with an arm contact AND that error
 BOX_RISE_M = 0.5

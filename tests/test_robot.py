@@ -284,7 +284,7 @@ def test_reference_uwsim_g500arm5_urdf():
     p = _ref("uwsim/data/scenes/g500ARM5.urdf")
     spec = load_robot(p, Resolver(p.parent), Diagnostics())
     assert spec.name == "girona500" and len(spec.links) == 10 and len(spec.joints) == 9
-    # the notes' order (urdfdom std::map): the mimic joint part4_to_link4_jaw2 is skipped
+    # UWSim's order (docs/scene_format.md, section 4): the mimic joint part4_to_link4_jaw2 is skipped
     assert [j.name for j in spec.movable_joints] == ["Slew", "Shoulder", "Elbow", "JawRotate", "JawOpening"]
     assert spec.thrusters == () and all(lk.hydro is None for lk in spec.links)
     assert spec.link("base_link").inertial.mass == 95.0

@@ -30,7 +30,7 @@ def test_urdf_rotation_order():
 
 
 def test_roll_pi_flips_yaw_between_orders():
-    # notes section 5: with roll = pi, the vehicle order equals URDF order with yaw negated
+    # docs/frames.md section 3: with roll = pi, the vehicle order equals URDF order with yaw negated
     y = 0.7
     assert np.allclose(vehicle_rotation((math.pi, 0, y)), urdf_rotation((math.pi, 0, -y)),
                        atol=TOL_ROT)
@@ -522,7 +522,7 @@ def _reference_scenes():
 # the only warnings a reference scene may raise: missing meshes (the UWSim data archive is not
 # here), jointValues that do not fit (clamped, or more values than movable joints: freefloating's
 # scene gives 5 for an arm whose jaw joints are commented out), links without <inertial>
-# (design.md: a warning), and freefloating's camera tracking 'g500/base_link' while the vehicle
+# (docs/hydro.md section 1: a warning), and freefloating's camera tracking 'g500/base_link' while the vehicle
 # is named 'g500arm5e' (UWSim silently falls back to a free trackball)
 _ALLOWED_WARNINGS = ("not found", "clamped", "jointValues for", "no <inertial>",
                      "objectToTrack 'g500/base_link'")

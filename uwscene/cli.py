@@ -1,4 +1,4 @@
-"""The `uwscene` command line: check, sync, run, render, sweep (design.md "Command line").
+"""The `uwscene` command line: check, sync, run, render, sweep (docs/cli.md).
 
 Exit codes: 0 ok; 2 bad input (usage, scene, scenario, URDF, gains); 3 simulation failure;
 130 interrupted. Errors are ONE stderr line; warnings `FILE:LINE: warning: ...` as they come.

@@ -3,7 +3,7 @@
 One home for the frame math that scene, robot, sync and the renderer share. numpy only (no
 scipy): `uwscene check|sync` start fast; tests compare every function with scipy's Rotation.
 Orders: "urdf" R = Rz(y) Ry(p) Rx(r) (URDF, UWSim objects, sensors and cameras); "vehicle"
-R = Rx(r) Ry(p) Rz(y) (UWSim vehicles and simParams offsetr; notes/uwsim-scene-format.md s. 5).
+R = Rx(r) Ry(p) Rz(y) (UWSim vehicles and simParams offsetr): docs/frames.md, section 3.
 """
 from __future__ import annotations
 

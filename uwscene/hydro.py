@@ -1,7 +1,7 @@
 """Buoyancy with freefloating's surface fall-off and hydrodynamic damping, for all links at once.
 
 numpy arrays in, numpy arrays out; no DART. The paper's eq. (1)-(3) as freefloating_gazebo codes them
-(notes/freefloating-gazebo.md section 2): per link, at its centre of buoyancy (CoB),
+(docs/hydro.md, sections 3 and 4): per link, at its centre of buoyancy (CoB),
 
 - buoyancy F_b = |g| m comp density * k along world +z, with k = 1 for d <= -r, 0 for d > r,
   cos(pi/4 (d/r + 1)) in between, d = z_cob - z_surface (a step at d = 0 when r = 0);

@@ -1,7 +1,7 @@
 """Output folders replaced as a whole: build in a staging folder beside OUTDIR, then swap it in.
 
-A command that fails leaves OUTDIR as it was; one that succeeds replaces it whole (design.md
-"Command line"). sync, run and sweep share this. Standard library only (sync starts fast).
+A command that fails leaves OUTDIR as it was; one that succeeds replaces it whole (docs/cli.md,
+section 3). sync, run and sweep share this. Standard library only (sync starts fast).
 """
 from __future__ import annotations
 

@@ -15,15 +15,12 @@ and `world.step(False)` finish the step. No per-body dartpy call in the loop. A 
 two steps reads `read_state` (one compiled call from those buffers) and hands its output to
 `apply_control` (one compiled call that recomputes only the inputs' part on top of `gen0`).
 
-Contacts: FCL (DART's default), chosen by measurement (`benchmarks/bench_physics.py --contacts`,
-benchmarks/RESULTS.md): the scene's black box resting on the scene's seabed mesh for 10 s at 1 kHz
-sits 0.1200 m above the floor (0.12 expected) and drifts 0.0000 mm with FCL, ODE and DART's own
-detector, but with Bullet it sits 0.8 mm high and slides 9.0 mm. Step cost of the whole black-box
-world (process CPU time, medians, shared machine): FCL 35-38 us, ODE 36-37 us (with 10 contact
-points on the box instead of 4), Bullet 22 us, DART's detector about 6x slower than FCL. FCL and
-ODE tie on speed; FCL keeps fewer contact rows and is DART's best-tested path. Friction: DART's
-Coulomb cone with coefficient FRICTION on every collision shape (DART combines a pair by the
-minimum), restitution 0. An object's UWSim `<collisionShape>` mesh collides instead of its
+Contacts: FCL (DART's default), chosen by measurement (`benchmarks/bench_physics.py --contacts`;
+the figures are in benchmarks/RESULTS.md): with FCL the black box rests on the seabed mesh
+exactly and does not drift; Bullet is faster but lets it slide; ODE keeps more contact rows for
+the same speed; DART's own detector is much slower. Friction: DART's Coulomb cone with
+coefficient FRICTION on every collision shape (DART combines a pair by the minimum),
+restitution 0. An object's UWSim `<collisionShape>` mesh collides instead of its
 visual mesh: FCL's cost grows with the triangles near each shape inside the mesh's bounding box,
 so the demo's seabed collides through a coarse mesh that keeps the visual triangles on the site
 (benchmarks/RESULTS.md, bench_run). `contact_counts` matches contacts to links by the identity of
@@ -359,7 +356,7 @@ def _iso(R: np.ndarray, t) -> "dart.math.Isometry3":
 class _MeshCache:
     """Mesh files -> DART MeshShapes: trimesh reads the file, DART loads a temporary STL.
 
-    (A MeshShape needs an aiScene and cannot be built from arrays: platform-facts.md.)
+    (A MeshShape needs an aiScene and cannot be built from arrays.)
     """
 
     def __init__(self):

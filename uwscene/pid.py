@@ -12,7 +12,7 @@ Frames and units (every array is float64):
 - Thruster mode: direct efforts (N) per thruster name (steering thrusters are only driven so).
 - Joints: position (rad or m), velocity, effort, in the robot's movable-joint order.
 
-Semantics (design.md "Control conventions"): parallel = only the active mode's PID acts; cascaded
+Semantics (docs/control.md, sections 3 and 4): parallel = only the active mode's PID acts; cascaded
 position = PID_v(clamp(PID_p(e_p), +-vmax) - v). D acts on the measured velocity (position loop) or
 the measured acceleration (velocity loop): no derivative kick. Integral stored as ki * sum(e dt)
 (bumpless retune), frozen while the output saturates in the error's direction, clamped at the

@@ -1,6 +1,6 @@
 """Records of a run: log.csv, log.mcap (ROS 2 messages), run.json, plots/, frames (PNG + MP4).
 
-design.md "Outputs of uwscene run" is the contract. The run loop fills one `Sample` per log tick
+docs/cli.md, section 4 is the contract. The run loop fills one `Sample` per log tick
 (all poses and world velocities in the scene frame, body velocities in the base-link frame) and
 hands it to `Recorder.write`, which writes the same numbers to the CSV row and the MCAP messages.
 Nothing here imports DART or OpenGL; matplotlib, PyAV and numba (the pose kernels) are imported
@@ -42,7 +42,7 @@ import numpy as np
 
 from uwscene.frames import shepperd_into as _shepperd  # compiled on first use (_compiled)
 
-AXES = ("x", "y", "z", "roll", "pitch", "yaw")   # body axes, design.md names
+AXES = ("x", "y", "z", "roll", "pitch", "yaw")   # body axes (docs/control.md, section 1)
 
 # --------------------------------------------------------------------------------------------
 # ROS 2 message definitions (ros2msg text as mcap-ros2-support expects: the type, then each
@@ -164,7 +164,7 @@ class Sample:
 
 
 def csv_columns(layouts: Sequence[EntityLayout]) -> list[str]:
-    """log.csv header, design.md order."""
+    """log.csv header, in the order of docs/cli.md, section 4."""
     cols = ["t", "iteration"]
     for e in layouts:
         n = e.name
@@ -628,7 +628,7 @@ def versions(extra: tuple[str, ...] = ()) -> dict:
 def write_run_json(path: str | Path, *, scene: str, scenario: str | None, seed: int, steps: int,
                    sim_time: float, wall_time: float, interrupted: bool, warnings: list[str],
                    extra: dict | None = None) -> dict:
-    """Write run.json with design.md's keys (plus `extra`, e.g. an `error` on exit 3)."""
+    """Write run.json with the keys of docs/cli.md, section 4 (plus `extra`, e.g. an `error` on exit 3)."""
     data = {"scene": scene, "scenario": scenario, "seed": seed, "steps": steps, "sim_time": sim_time,
             "wall_time": wall_time, "real_time_factor": (sim_time / wall_time) if wall_time > 0 else None,
             "interrupted": interrupted, "warnings": list(warnings),

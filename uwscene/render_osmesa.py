@@ -40,12 +40,12 @@ from OpenGL.raw.GL.VERSION.GL_2_0 import glUniformMatrix4fv as _raw_uniform_m4  
 from OpenGL.raw.GL.VERSION.GL_3_0 import glBindVertexArray as _raw_bind_vao  # noqa: E402
 from OpenGL.raw.GL.VERSION.GL_3_0 import glUniform1ui as _raw_uniform_1ui  # noqa: E402
 
-#: UWSim virtual camera near/far without `parameters` (notes section 3).
+#: UWSim virtual camera near/far without `parameters` (docs/image_formation.md, section 6).
 VCAM_NEAR, VCAM_FAR = 0.18, 2000.0
 #: Main camera near/far when the scene gives none: UWSim sets (1, 10) and lets OSG fit the far
 #: plane to the scene's bounds every frame; we keep its near plane and a far plane beyond any scene.
 MAIN_NEAR, MAIN_FAR = 1.0, 10000.0
-#: osgOcean SiltEffect (notes section 2) at UWSim's intensity.
+#: osgOcean SiltEffect at UWSim's intensity (docs/image_formation.md, section 4).
 SILT_INTENSITY = 0.07
 SILT_SIZE_M = 0.02 + 0.03 * SILT_INTENSITY
 SILT_GREY = 0.85 - 0.1 * SILT_INTENSITY

@@ -1,6 +1,6 @@
 """File resolution as UWSim does it, plus ROS-style package lookup and xacro expansion.
 
-Search order (design.md "Scene and sync rules"): the scene's folder; each --data-path DIR
+Search order (docs/scene_format.md, section 3): the scene's folder; each --data-path DIR
 (with UWSim's root-path semantics: DIR, DIR/data, DIR/data/scenes, DIR/data/shaders);
 ~/.uwsim/data (and its objects/terrain/robot/textures folders, which UWSim adds for meshes);
 the package roots (--package-path, then ROS_PACKAGE_PATH); then osgDB's bare-filename

@@ -77,7 +77,7 @@ class Geometry:
 
 @dataclass(frozen=True)
 class Hydro:
-    """freefloating's <buoyancy> / <fluid> tags of one link (notes/freefloating-gazebo.md section 1).
+    """freefloating's <buoyancy> / <fluid> tags of one link (docs/hydro.md, section 2).
 
     compensation: buoyancy / weight; cob: centre of buoyancy in the link frame (m);
     limit_radius: surface fall-off half-width (m, 0 = step); density: multiplier of buoyancy,

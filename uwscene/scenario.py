@@ -1,6 +1,6 @@
 """Scenario XML -> timeline; the run loop tying physics, control, rendering and records.
 
-A scenario (root `<scenario>`, design.md "Scenario XML") names a scene, rates, the controlled
+A scenario (root `<scenario>`, docs/scene_format.md, section 6) names a scene, rates, the controlled
 vehicles with their gains, a water current and an `<at iteration=|time=>` timeline of commands.
 `Simulation` runs it (or a plain scene, passively) step by step; `run_command` is `uwscene run`.
 

@@ -2,14 +2,14 @@
 
 CONTRACT (other modules rely on these names; the implementation may add fields and classes,
 never rename these). Positions are metres, angles radians, in the scene ("localized world")
-frame unless said otherwise. Values UWSim leaves undefined when absent take the notes' "std"
-defaults (notes/uwsim-scene-format.md section 1), as the field defaults below.
+frame unless said otherwise. Values UWSim leaves undefined when absent take the values of UWSim's
+default_oceanState macro (docs/scene_format.md, section 2), as the field defaults below.
 
 Equality (`==`) compares content only: `line`, `file_line`, resolved paths and `Scene.path` are
 excluded (compare=False), so parse -> write_scene -> parse gives an equal Scene.
 
 Each XML element has a `_parse_<tag>` / `_write_<tag>` pair; `ELEMENT_ORDER` is the project's own
-table of the children UWSim's DTD allows, in DTD order (written from the notes): the writer
+table of the children UWSim's DTD allows, in DTD order (docs/scene_format.md, section 1): the writer
 follows it, and the parser warns about children it does not list (errors with --strict).
 """
 from __future__ import annotations
@@ -37,7 +37,7 @@ _ZERO: Vec3 = (0.0, 0.0, 0.0)
 _ONE: Vec3 = (1.0, 1.0, 1.0)
 
 
-# --- frames (notes/uwsim-scene-format.md section 5) -------------------------------------------
+# --- frames (docs/frames.md, sections 2 and 3) -----------------------------------------------
 
 def vehicle_rotation(rpy) -> np.ndarray:
     """(3,3) rotation of a vehicle `orientation` (r, p, y): UWSim's order R = Rx(r) Ry(p) Rz(y)."""
@@ -101,7 +101,7 @@ class Fog:
 
 @dataclass(frozen=True)
 class OceanState:
-    """oceanState; absent values take the notes' "std" defaults (common.xacro default_oceanState).
+    """oceanState; absent values take UWSim's default_oceanState values (docs/scene_format.md, s. 2).
 
     color: underwater diffuse (r, g, b); attenuation (r, g, b) per metre; ocean_surface_height:
     surface z in the OSG world (m); crest_foam_height is parsed but unused by UWSim.
@@ -522,7 +522,7 @@ class Scene:
                 return v
         raise KeyError(f"no vehicle '{name}' (vehicles: {[v.name for v in self.vehicles]})")
 
-# --- element order (the project's own table, from notes/uwsim-scene-format.md section 1) -------
+# --- element order (the project's own table: docs/scene_format.md, section 1) ----------------
 
 _XYZ, _RPY, _RGB = ("x", "y", "z"), ("r", "p", "y"), ("r", "g", "b")
 _POSE = ("position", "orientation")

@@ -1,7 +1,7 @@
 """`uwscene sync SCENE|LAUNCH -o OUTDIR`: the paper's synchronizer (section 4.1).
 
 One scene file is the source of truth; sync writes the lesser-information files from it
-(design.md "Scene and sync rules"):
+(docs/scene_format.md, section 5):
 
 - `V.urdf` per vehicle V: the full robot (xacro expanded; inertial, collision, hydro and
   thruster tags kept; mesh and texture paths absolute `file://` when they resolve);

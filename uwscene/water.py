@@ -2,7 +2,7 @@
 
 Two models, chosen per renderer (`water_model=`):
 
-* ``"uwsim"`` reproduces UWSim / osgOcean's default scene shader (notes/uwsim-scene-format.md
+* ``"uwsim"`` reproduces UWSim / osgOcean's default scene shader (docs/image_formation.md,
   section 2)::
 
       lit  = lightRate * (amb*a + diff*max(N.L,0)*a + [N.L > 0] spec*max(R.E,0)^2)   (per pixel)
@@ -14,8 +14,8 @@ Two models, chosen per renderer (`water_model=`):
   The background (nothing hit) is the fog colour.
 
 * ``"jerlov"`` is a physically based single-scattering model (Akkaynak-Treibitz form) with
-  per-channel absorption a and scattering b (Stonefish's Jerlov table, notes/peers.md section 2),
-  c = a + b::
+  per-channel absorption a and scattering b (Stonefish's Jerlov table; docs/image_formation.md,
+  section 3), c = a + b::
 
       E(h) = lightRate * exp(-c * h)                   downwelling sun irradiance at depth h
       J    = shading(albedo) * E(h_p)                  direct signal at the surface point p
@@ -51,7 +51,7 @@ SPECULAR_EXPONENT = 2.0
 #: osgOcean's in-scattering depth constant kd (1/m) in exp(-kd * h).
 INSCATTER_DEPTH_K = 0.001
 
-#: Jerlov water types decoded from Stonefish's table (notes/peers.md section 2): type -> (a, b), 1/m RGB.
+#: Jerlov water types decoded from Stonefish's table (docs/image_formation.md, s. 3): type -> (a, b), 1/m RGB.
 JERLOV_TABLE = {
     0.0: ((0.460, 0.062, 0.018), (0.0008, 0.0017, 0.0042)),
     0.2: ((0.461, 0.062, 0.024), (0.031, 0.038, 0.050)),

@@ -3,7 +3,7 @@
 Every XML file the project reads (scenes, URDFs, scenarios, macro libraries) goes through
 `parse_xml_file` / `parse_xml_string`: lxml with entity resolution, DTD loading and network
 access all off, and any document that declares an entity refused before anything is expanded.
-Numbers follow UWSim's parser (notes/uwsim-scene-format.md section 1): floats are
+Numbers follow UWSim's parser (docs/scene_format.md, section 2): floats are
 `boost::lexical_cast` plus the constants `M_PI`, `M_PI_2`, `M_PI_4` (optionally negated); only
 spaces and tabs are trimmed; nan and inf are refused here (they would only poison the physics).
 """
