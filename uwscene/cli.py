@@ -1,4 +1,4 @@
-"""The `uwscene` command line: check, sync, run, render, sweep (design.md "Command line").
+"""The `uwscene` command line: check, sync, run, render, sweep (docs/cli.md).
 
 Exit codes: 0 ok; 2 bad input (usage, scene, scenario, URDF, gains) or an output that cannot be
 written (`uwscene CMD: error: cannot write PATH: REASON`); 3 simulation failure; 130 interrupted.

@@ -1,6 +1,6 @@
 """Scenario XML -> timeline; the run loop tying physics, control, rendering and records.
 
-A scenario (root `<scenario>`, design.md "Scenario XML") names a scene, rates, the controlled
+A scenario (root `<scenario>`, docs/scene_format.md, section 6) names a scene, rates, the controlled
 vehicles with their gains, a water current and an `<at iteration=|time=>` timeline of commands.
 `Simulation` runs it (or a plain scene, passively) step by step; `run_command` is `uwscene run`.
 
@@ -698,8 +698,8 @@ class Simulation:
         try:
             return self.controllers[vehicle]
         except KeyError:
-            raise SceneError(self.scenario.path, 0, f"vehicle '{vehicle}' is not controlled "
-                             f"(controlled: {', '.join(self.controllers) or 'none'})") from None
+            raise KeyError(f"vehicle '{vehicle}' is not controlled "
+                           f"(controlled: {', '.join(self.controllers) or 'none'})") from None
 
     # ------------------------------------------------------------------------- commands (API)
     def set_current(self, x: float, y: float, z: float, tau: float | None = None,
@@ -711,6 +711,9 @@ class Simulation:
         running changes nothing, so calling this on every tick keeps the process going instead of
         pinning it to its mean (each restart would leave only one step's worth of noise).
         """
+        if (tau is None) != (sigma is None) or (tau is not None and not (tau > 0 and sigma >= 0)):
+            raise ValueError(f"tau={tau}, sigma={sigma}: a Gauss-Markov current needs both, tau > 0 s "
+                             "and sigma >= 0 m/s (or neither for a constant current)")
         spec = CurrentSpec((float(x), float(y), float(z)), None if tau is None else float(tau),
                            None if sigma is None else float(sigma))
         old = self.current.spec
@@ -723,7 +726,11 @@ class Simulation:
         """mode position (x y z roll pitch yaw, scene frame), velocity (u v w p q r, body frame),
         effort (fx fy fz tx ty tz, body frame) or depth (z)."""
         if mode == "depth":
+            if "z" not in values and "depth" not in values:
+                raise ValueError("depth mode needs z= (the depth setpoint, scene frame, m)")
             self.controller(vehicle).set_depth(values.get("z", values.get("depth")))
+        elif mode not in BODY_MODES:
+            raise ValueError(f"unknown body mode '{mode}' (expected one of {', '.join(BODY_MODES)})")
         else:
             self.controller(vehicle).set_body_setpoint(mode, values)
 
