@@ -1,4 +1,4 @@
-"""The package's import graph against design.md's layer order: arrows point down (or sideways
+"""The package's import graph against the layer order of docs/architecture.md, section 1: arrows point down (or sideways
 within a layer, without a cycle); only physics_dart imports dartpy; only the renderer's modules
 import OpenGL. A module the order does not name fails until it is placed."""
 from __future__ import annotations
@@ -8,7 +8,7 @@ from pathlib import Path
 
 PKG = Path(__file__).resolve().parents[1] / "uwscene"
 
-# design.md "Layers", top to bottom (8 = cli ... 0 = errors)
+# docs/architecture.md, section 1: top to bottom (8 = cli ... 0 = errors)
 LAYERS = {
     8: {"cli", "__main__"},
     7: {"sweep", "live"},
@@ -19,7 +19,7 @@ LAYERS = {
     3: {"placement", "hydro", "allocation", "water", "camera", "gains", "check"},
     2: {"scene", "robot", "meshes"},
     1: {"resolve", "xmlutil"},
-    0: {"errors", "conventions", "frames", "kernels", "outdir", "__init__"},
+    0: {"errors", "conventions", "frames", "kernels", "outdir", "layouts", "__init__"},
 }
 LAYER_OF = {m: k for k, ms in LAYERS.items() for m in ms}
 RENDERER = {"render_osmesa", "render_backend_osmesa"}
@@ -54,7 +54,7 @@ def _graph():
 
 def test_every_module_is_placed():
     unplaced = sorted(set(_graph()) - set(LAYER_OF))
-    assert not unplaced, f"modules not in design.md's layer order: {unplaced}"
+    assert not unplaced, f"modules not in docs/architecture.md's layer order: {unplaced}"
 
 
 def test_imports_point_down():

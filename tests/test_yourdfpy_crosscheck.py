@@ -132,7 +132,7 @@ def test_reference_robot_matches_yourdfpy(rel):
 @pytest.mark.parametrize("rel", SYNCED_SCENES)
 def test_synced_urdfs_load_in_yourdfpy(rel, tmp_path):
     """Per vehicle, the full URDF has the source robot's tree, limits and total mass; the lean one
-    (links, joints, visuals: design.md) the same joints."""
+    (links, joints, visuals) the same joints."""
     scene = ROOT / rel
     res = Resolver(scene.parent, data_paths=[ROOT], package_paths=[ROOT / "tests" / "data"])
     out = tmp_path / "o"
