@@ -245,23 +245,9 @@ def test_compiled_kinematics_match_dart_and_robot_module():
     W = pw.world_from_scene
     Ts = np.linalg.inv(W) @ root
     assert np.allclose(st.position, Ts[:3, 3]) and st.joint_names == ("j1", "j2")
-    from uwscene.scene import quat_to_matrix, urdf_rotation
-    assert np.allclose(urdf_rotation(st.rpy), Ts[:3, :3]) and np.allclose(quat_to_matrix(st.quaternion_xyzw), Ts[:3, :3])
+    from uwscene.frames import quaternion_matrix, rpy_rotation
+    assert np.allclose(rpy_rotation(st.rpy), Ts[:3, :3]) and np.allclose(quaternion_matrix(st.quaternion_xyzw), Ts[:3, :3])
     assert np.allclose(Ts[:3, :3] @ st.v_body, st.v_world) and np.allclose(Ts[:3, :3] @ st.w_body, st.w_world)
-
-
-def test_compiled_quaternion_and_rpy_match_scene_helpers():
-    from scipy.spatial.transform import Rotation
-
-    from uwscene.physics_dart import _quat_rpy
-    from uwscene.scene import quat_xyzw, rpy_from_matrix
-    mats = list(Rotation.random(200, random_state=7).as_matrix())
-    mats += [np.eye(3), np.diag([1.0, -1, -1]), np.diag([-1.0, 1, -1]), np.diag([-1.0, -1, 1])]
-    for R in mats:
-        qr = _quat_rpy(np.ascontiguousarray(R))
-        assert np.allclose(qr[:4], quat_xyzw(R), atol=1e-12) or (
-            abs(qr[3]) < 1e-12 and np.allclose(np.abs(qr[:4]), np.abs(quat_xyzw(R)), atol=1e-12))
-        assert np.allclose(qr[4:], rpy_from_matrix(R), atol=1e-9)
 
 
 def test_spawn_pose_in_scene_frame():
@@ -269,11 +255,11 @@ def test_spawn_pose_in_scene_frame():
     sim = SimParams(offsetp=(3.0, -1.0, 0.5), offsetr=(math.pi, 0.0, -math.pi / 2))
     pw = world_of({"box": spec}, Vehicle("box", "b.urdf", position=(1, 2, 3), orientation=(0.2, 0.1, -0.4)), sim=sim)
     st = pw.entity_state("box")
-    from uwscene.scene import scene_to_world, vehicle_rotation
+    from uwscene.frames import rpy_rotation
+    from uwscene.placement import world_from_scene
     assert np.allclose(st.position, (1, 2, 3))
-    assert np.allclose(scene_to_world(sim), pw.world_from_scene)
-    from uwscene.scene import urdf_rotation
-    assert np.allclose(urdf_rotation(st.rpy), vehicle_rotation((0.2, 0.1, -0.4)))
+    assert np.allclose(world_from_scene(sim), pw.world_from_scene)
+    assert np.allclose(rpy_rotation(st.rpy), rpy_rotation((0.2, 0.1, -0.4), "vehicle"))
 
 
 def test_joint_limits_efforts_mimic():

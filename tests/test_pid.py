@@ -10,8 +10,8 @@ from scipy.spatial.transform import Rotation
 
 from test_allocation import REPO, UMAX, stand_in_g500
 from uwscene.errors import Diagnostics, SceneError
-from uwscene.pid import (Gains, VehicleController, load_gains, orientation_error, quat_to_rpy,
-                         rotate_inverse, rpy_to_quat, terminal_velocity)
+from uwscene.frames import rpy_to_quat
+from uwscene.pid import Gains, VehicleController, load_gains, terminal_velocity
 from uwscene.robot import Inertial, JointSpec, LinkSpec, Origin, RobotSpec, ThrusterSpec
 
 REFERENCE = Path(__file__).resolve().parents[2] / "shared" / "reference" / "freefloating" / "config"
@@ -65,19 +65,6 @@ def tick(ctrl, pos=(0, 0, 0), quat=(0, 0, 0, 1), v=(0, 0, 0), w=(0, 0, 0), q=Non
     return ctrl.update(DT, np.asarray(pos, float), np.asarray(quat, float), np.asarray(v, float),
                        np.asarray(w, float), np.zeros(nj) if q is None else np.asarray(q, float),
                        np.zeros(nj) if qd is None else np.asarray(qd, float))
-
-
-# ------------------------------------------------------------------------------------ rotations
-@pytest.mark.parametrize("rpy", [(0.1, -0.2, 0.3), (2.0, 0.5, -2.5), (-0.4, 1.2, 3.1)])
-def test_rotation_helpers_match_scipy(rpy):
-    ref = Rotation.from_euler("ZYX", rpy[::-1])           # URDF: Rz(y) Ry(p) Rx(r)
-    np.testing.assert_allclose(rpy_to_quat(*rpy), ref.as_quat(), atol=TOL_ROT)
-    np.testing.assert_allclose(quat_to_rpy(*ref.as_quat()), rpy, atol=TOL_ROT)
-    v = (0.3, -1.2, 2.0)
-    np.testing.assert_allclose(rotate_inverse(ref.as_quat(), v), ref.inv().apply(v), atol=TOL_ROT)
-    qd = Rotation.from_euler("ZYX", (0.5, 0.1, -0.3))
-    np.testing.assert_allclose(orientation_error(ref.as_quat(), qd.as_quat()),
-                               (ref.inv() * qd).as_rotvec(), atol=TOL_ROT)
 
 
 def test_position_error_is_in_the_body_frame(tmp_path):

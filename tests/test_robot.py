@@ -291,29 +291,6 @@ def test_reference_uwsim_g500arm5_urdf():
     assert spec.joint("part4_to_link4_jaw2").mimic.joint == "JawOpening"
 
 
-# -- plain-numpy rotation helpers, checked against scipy ----------------------------------------
-ANGLES = [(0.3, 0.2, 1.0), (math.pi, 0.0, -math.pi / 2), (0.1, -0.4, 2.0), (-2.5, 1.2, 3.0),
-          (0.0, math.pi / 2, 0.7), (1.0, -math.pi / 2, 0.0), (math.pi, 0.0, 0.0), (0.0, 0.0, 0.0)]
-
-
-@pytest.mark.parametrize("rpy", ANGLES)
-def test_rotation_helpers_match_scipy(rpy):
-    from scipy.spatial.transform import Rotation
-    from uwscene.robot import matrix_quaternion, matrix_rpy, rpy_rotation
-    Ru = rpy_rotation(rpy, "urdf")
-    Rv = rpy_rotation(rpy, "vehicle")
-    assert np.allclose(Ru, Rotation.from_euler("xyz", rpy).as_matrix(), atol=TOL)   # extrinsic
-    assert np.allclose(Rv, Rotation.from_euler("XYZ", rpy).as_matrix(), atol=TOL)   # intrinsic
-    for R in (Ru, Rv):
-        q = np.array(matrix_quaternion(R))
-        qs = Rotation.from_matrix(R).as_quat()
-        qs = -qs if qs[3] < 0 else qs
-        assert q[3] >= 0 and np.allclose(q, qs, atol=1e-12)
-        assert np.allclose(rpy_rotation(matrix_rpy(R), "urdf"), R, atol=1e-12)
-    with pytest.raises(ValueError, match="urdf or vehicle"):
-        rpy_rotation(rpy, "zyx")
-
-
 # -- writing: round trip ------------------------------------------------------------------------
 def _same_model(a, b) -> None:
     assert (a.name, a.root, a.base_link, a.body_command_topic, a.joint_command_topic) == \

@@ -1,61 +1,9 @@
-"""Scene model: frames, parse/write round trip, bad input (uwscene.scene)."""
+"""Scene model: parse/write round trip, bad input (uwscene.scene); the frames are test_frames'."""
 from __future__ import annotations
 
 import math
 
-import numpy as np
 import pytest
-
-from uwscene.scene import (SimParams, quat_to_matrix, quat_xyzw, rpy_from_matrix, scene_to_world,
-                           transform, urdf_rotation, vehicle_rotation)
-
-TOL_ROT = 1e-12   # rotation matrix entries, exact trigonometry up to rounding
-H = math.pi / 2
-
-
-# --- frames: hand-computed cases -------------------------------------------------------------
-
-def test_vehicle_rotation_order():
-    # Rx(90) Rz(90): Rz(90) = [[0,-1,0],[1,0,0],[0,0,1]], Rx(90) = [[1,0,0],[0,0,-1],[0,1,0]]
-    expect = np.array([[0, -1, 0], [0, 0, -1], [1, 0, 0]], float)
-    assert np.allclose(vehicle_rotation((H, 0, H)), expect, atol=TOL_ROT)
-
-
-def test_urdf_rotation_order():
-    # Rz(90) Rx(90) = [[0,0,1],[1,0,0],[0,1,0]]
-    expect = np.array([[0, 0, 1], [1, 0, 0], [0, 1, 0]], float)
-    assert np.allclose(urdf_rotation((H, 0, H)), expect, atol=TOL_ROT)
-    # pitch alone: Ry(90) maps x to -z
-    assert np.allclose(urdf_rotation((0, H, 0)) @ [1, 0, 0], [0, 0, -1], atol=TOL_ROT)
-
-
-def test_roll_pi_flips_yaw_between_orders():
-    # notes section 5: with roll = pi, the vehicle order equals URDF order with yaw negated
-    y = 0.7
-    assert np.allclose(vehicle_rotation((math.pi, 0, y)), urdf_rotation((math.pi, 0, -y)),
-                       atol=TOL_ROT)
-
-
-def test_scene_to_world_ned_offset():
-    # offsetr (pi, 0, -pi/2): Rx(pi) Rz(-pi/2) = [[0,1,0],[1,0,0],[0,0,-1]] (NED scene -> ENU world)
-    T = scene_to_world(SimParams(offsetp=(1.0, 2.0, 3.0), offsetr=(math.pi, 0.0, -H)))
-    expect = np.array([[0, 1, 0, 1], [1, 0, 0, 2], [0, 0, -1, 3], [0, 0, 0, 1]], float)
-    assert np.allclose(T, expect, atol=TOL_ROT)
-    assert np.allclose(T @ [1, 0, 0, 1], [1, 3, 3, 1], atol=TOL_ROT)   # north -> +y (east-north-up)
-    assert np.allclose(scene_to_world(SimParams()), np.eye(4))
-
-
-def test_quaternion_helpers():
-    # a rotation of 90 deg about z: q = (0, 0, sin 45, cos 45)
-    q = quat_xyzw(urdf_rotation((0, 0, H)))
-    s = math.sqrt(0.5)
-    assert np.allclose(q, (0, 0, s, s), atol=TOL_ROT)
-    assert quat_xyzw(urdf_rotation((0, 0, math.pi * 0.999)))[3] >= 0
-    assert np.allclose(quat_to_matrix((0, 0, 2 * s, 2 * s)), urdf_rotation((0, 0, H)), atol=TOL_ROT)
-    assert np.allclose(rpy_from_matrix(urdf_rotation((0.1, -0.2, 0.3))), (0.1, -0.2, 0.3), atol=1e-12)
-    T = transform(urdf_rotation((0, 0, H)), (1, 2, 3))
-    assert np.allclose(T @ [1, 0, 0, 1], [1, 3, 3, 1], atol=TOL_ROT)
-
 
 # --- parsing the project's own scenes ----------------------------------------------------------
 
@@ -73,7 +21,7 @@ from uwscene.errors import Diagnostics, SceneError
 from uwscene.resolve import Resolver
 from uwscene.scene import (ELEMENT_ORDER, CameraImageInterface, OceanState,
                            Scene, SensorTopicInterface, SimulatedDeviceROS, VehicleTopicInterface,
-                           check_joint_values, check_scene, parse_scene, scene_to_xml, write_scene)
+                           check_scene, parse_scene, scene_to_xml, write_scene)
 
 DATA = Path(__file__).parent / "data" / "scenes"
 FULL = DATA / "full.xml"
@@ -386,31 +334,6 @@ def _robot(path=ROV):
         return robot.load_robot(path, _res(), Diagnostics())
     except NotImplementedError:
         pytest.skip("uwscene.robot.load_robot not implemented yet")
-
-
-def test_check_joint_values_clamps_and_warns():
-    spec = _robot()
-    assert [j.name for j in spec.movable_joints] == ["arm_slide", "yaw_j", "wrist", "jaw1"]
-    from uwscene.scene import Vehicle
-    d = Diagnostics()
-    v = Vehicle("rov", "rov.urdf", joint_values=(0.7, -2.0, 5.0, 0.4), joint_values_line=9)
-    q = check_joint_values(v, spec, d, "s.xml")
-    assert q == (0.5, -1.0, math.pi, 0.4)        # prismatic 0..0.5, revolute -1..1, no limit: +-pi
-    assert len(d.warnings) == 3 and all(w.startswith("s.xml:9: warning:") for w in d.warnings)
-    d = Diagnostics()                             # with per-<joint> lines, each warning names its own
-    check_joint_values(replace(v, joint_lines=(10, 11, 12, 13)), spec, d, "s.xml")
-    assert [w.split(": warning")[0] for w in d.warnings] == ["s.xml:10", "s.xml:11", "s.xml:12"]
-    assert "joint 'arm_slide' value 0.7 is outside its limits [0, 0.5]" in d.warnings[0]
-    d = Diagnostics()
-    assert check_joint_values(Vehicle("rov", "f", joint_values=(0.1,)), spec, d) == (0.1, 0, 0, 0)
-    assert "1 jointValues for 4 movable joints" in d.warnings[0]
-    d = Diagnostics()
-    assert check_joint_values(Vehicle("rov", "f", joint_values=(0,) * 6), spec, d) == (0, 0, 0, 0)
-    assert "extra/missing ones are ignored" in d.warnings[0]
-    assert check_joint_values(Vehicle("rov", "f"), spec, d := Diagnostics()) == (0, 0, 0, 0)
-    assert d.warnings == []
-    with pytest.raises(SceneError):
-        check_joint_values(v, spec, Diagnostics(strict=True), "s.xml")
 
 
 def test_check_scene_full():

@@ -11,12 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from .conventions import ALLOCATION_MODES, AXES
 from .kernels import njit
 from .robot import RobotSpec, thruster_matrix
 
-AXES: tuple[str, ...] = ("x", "y", "z", "roll", "pitch", "yaw")
 ZERO_THRESHOLD = 0.07      # freefloating's threshold: |T_ij| below it is treated as 0
-MODES = ("scale", "saturate")
 
 @njit
 def _finish_into(T_raw, umax, u, wrench, load):
@@ -79,8 +78,9 @@ class Allocator:
     """
 
     def __init__(self, robot: RobotSpec, mode: str = "scale"):
-        if mode not in MODES:
-            raise ValueError(f"allocation mode '{mode}' unknown (expected one of {', '.join(MODES)})")
+        if mode not in ALLOCATION_MODES:
+            raise ValueError(f"allocation mode '{mode}' unknown (expected one of "
+                             f"{', '.join(ALLOCATION_MODES)})")
         self.mode = mode
         fixed = [t for t in robot.thrusters if t.kind == "fixed"]
         self.names: tuple[str, ...] = tuple(t.name for t in fixed)

@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
+from .conventions import ExitCode
 from .errors import Diagnostics, RendererUnavailable, SceneError, SimulationError
 
 # subcommand -> (module, function) called as function(args, resolver, diag) -> int
@@ -150,7 +151,7 @@ def check_command(args: argparse.Namespace, resolver, diag: Diagnostics) -> int:
     note = f", robots not checked: {skipped}" if skipped else ""
     print(f"{args.scene}: ok ({len(scene.vehicles)} vehicles, {len(scene.objects)} objects, "
           f"{len(scene.ros_interfaces)} ROS interfaces, {len(diag.warnings)} warnings{note})")
-    return 0
+    return ExitCode.OK
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -159,7 +160,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = build_parser().parse_args(argv)
     except _UsageError as e:
         print(str(e), file=sys.stderr)
-        return 2
+        return ExitCode.BAD_INPUT
     diag = Diagnostics(strict=args.strict, echo=True)
     try:
         module, func = _DISPATCH[args.command]
@@ -170,20 +171,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         except (ImportError, AttributeError) as e:
             print(f"uwscene: error: '{args.command}' is not available in this build ({e})",
                   file=sys.stderr)
-            return 2
-        return int(command(args, make_resolver(args), diag) or 0)
+            return ExitCode.BAD_INPUT
+        return int(command(args, make_resolver(args), diag) or ExitCode.OK)
     except SceneError as e:
         print(str(e), file=sys.stderr)
-        return 2
+        return ExitCode.BAD_INPUT
     except SimulationError as e:
         print(str(e), file=sys.stderr)
-        return 3
+        return ExitCode.SIMULATION
     except RendererUnavailable as e:  # e.g. libOSMesa missing: one line naming the apt package
         print(f"uwscene {args.command}: error: {' '.join(str(e).split())}", file=sys.stderr)
-        return 2
+        return ExitCode.BAD_INPUT
     except KeyboardInterrupt:
         print("uwscene: interrupted", file=sys.stderr)
-        return 130
+        return ExitCode.INTERRUPTED
 
 
 def console_main() -> None:

@@ -1,9 +1,14 @@
-"""Rotations and rigid transforms of the scene and URDF conventions, in plain numpy.
+"""Rotations and rigid transforms of the scene and URDF conventions: the ONLY home of this math.
 
-One home for the frame math that scene, robot, sync and the renderer share. numpy only (no
-scipy): `uwscene check|sync` start fast; tests compare every function with scipy's Rotation.
-Orders: "urdf" R = Rz(y) Ry(p) Rx(r) (URDF, UWSim objects, sensors and cameras); "vehicle"
-R = Rx(r) Ry(p) Rz(y) (UWSim vehicles and simParams offsetr; notes/uwsim-scene-format.md s. 5).
+numpy only (no scipy): `uwscene check|sync` start fast; tests compare every function with
+scipy's Rotation. Orders: "urdf" R = Rz(y) Ry(p) Rx(r) (URDF, UWSim objects, sensors and
+cameras); "vehicle" R = Rx(r) Ry(p) Rz(y) (UWSim vehicles and simParams offsetr;
+notes/uwsim-scene-format.md s. 5). Quaternions are (x, y, z, w).
+
+The scalar functions (`shepperd_into`, `matrix_rpy`, `axis_angle_into`, `quat_to_rpy`,
+`rpy_to_quat`, `orientation_error`, `rotate_inverse`) are plain math on floats and arrays, so
+`uwscene.kernels` compiles these same functions once for the 1 kHz loop; here they serve the
+Python callers (and importing this module does not load numba).
 """
 from __future__ import annotations
 
@@ -32,14 +37,14 @@ def rpy_rotation(rpy, order: str = "urdf") -> np.ndarray:
     raise ValueError(f"order '{order}' (expected urdf or vehicle)")
 
 
-def matrix_rpy(R: np.ndarray) -> tuple[float, float, float]:
-    """(r, p, y) with rpy_rotation(rpy, "urdf") == R (3,3); pitch in [-pi/2, pi/2], yaw 0 at
-    gimbal lock."""
-    R = np.asarray(R, dtype=float)
-    p = math.asin(max(-1.0, min(1.0, -R[2, 0])))
-    if abs(R[2, 0]) < 1.0 - 1e-12:
-        return math.atan2(R[2, 1], R[2, 2]), p, math.atan2(R[1, 0], R[0, 0])
-    return math.atan2(-R[1, 2], R[1, 1]), p, 0.0
+def matrix_rpy(m) -> tuple[float, float, float]:
+    """(r, p, y) with rpy_rotation(rpy, "urdf") == m (3,3); pitch in [-pi/2, pi/2], yaw 0 at
+    gimbal lock. Scalar (compiled as kernels.matrix_rpy); pitch from atan2, which stays accurate
+    near +-pi/2 where asin loses digits."""
+    p = math.atan2(-m[2, 0], math.sqrt(m[0, 0] * m[0, 0] + m[1, 0] * m[1, 0]))
+    if abs(m[2, 0]) < 1.0 - 1e-12:
+        return math.atan2(m[2, 1], m[2, 2]), p, math.atan2(m[1, 0], m[0, 0])
+    return math.atan2(-m[1, 2], m[1, 1]), p, 0.0
 
 
 def shepperd_into(m, out) -> None:
@@ -85,3 +90,66 @@ def quaternion_matrix(q_xyzw) -> np.ndarray:
     return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
                      [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def axis_angle_into(k0: float, k1: float, k2: float, th: float, out) -> None:
+    """out (3,3) = rotation by th (rad) about the unit axis (k0, k1, k2) (Rodrigues). Scalar."""
+    s, c = math.sin(th), math.cos(th)
+    t = 1.0 - c
+    out[0, 0] = c + k0 * k0 * t
+    out[0, 1] = k0 * k1 * t - k2 * s
+    out[0, 2] = k0 * k2 * t + k1 * s
+    out[1, 0] = k1 * k0 * t + k2 * s
+    out[1, 1] = c + k1 * k1 * t
+    out[1, 2] = k1 * k2 * t - k0 * s
+    out[2, 0] = k2 * k0 * t - k1 * s
+    out[2, 1] = k2 * k1 * t + k0 * s
+    out[2, 2] = c + k2 * k2 * t
+
+
+def quat_to_rpy(qx: float, qy: float, qz: float, qw: float) -> tuple[float, float, float]:
+    """Unit quaternion -> URDF roll, pitch, yaw (R = Rz Ry Rx). Scalar."""
+    r21 = 2.0 * (qy * qz + qw * qx)
+    r22 = 1.0 - 2.0 * (qx * qx + qy * qy)
+    r20 = 2.0 * (qx * qz - qw * qy)
+    r10 = 2.0 * (qx * qy + qw * qz)
+    r00 = 1.0 - 2.0 * (qy * qy + qz * qz)
+    return math.atan2(r21, r22), math.asin(max(-1.0, min(1.0, -r20))), math.atan2(r10, r00)
+
+
+def rpy_to_quat(r: float, p: float, y: float) -> tuple[float, float, float, float]:
+    """URDF roll, pitch, yaw -> quaternion of Rz(y) Ry(p) Rx(r); NaN in, NaN out. Scalar."""
+    cr, sr = math.cos(0.5 * r), math.sin(0.5 * r)
+    cp, sp = math.cos(0.5 * p), math.sin(0.5 * p)
+    cy, sy = math.cos(0.5 * y), math.sin(0.5 * y)
+    return (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy)
+
+
+def orientation_error(x1: float, y1: float, z1: float, w1: float,
+                      x2: float, y2: float, z2: float, w2: float) -> tuple[float, float, float]:
+    """Rotation vector (rad, in frame 1) of R(q1)^T R(q2), the shorter way; unit quaternions.
+    Scalar."""
+    # conj(q1) * q2
+    w = w1 * w2 + x1 * x2 + y1 * y2 + z1 * z2
+    x = w1 * x2 - x1 * w2 - y1 * z2 + z1 * y2
+    y = w1 * y2 + x1 * z2 - y1 * w2 - z1 * x2
+    z = w1 * z2 - x1 * y2 + y1 * x2 - z1 * w2
+    if w < 0.0:  # shortest rotation
+        w, x, y, z = -w, -x, -y, -z
+    s = math.sqrt(x * x + y * y + z * z)
+    if s < 1e-12:
+        return 2.0 * x, 2.0 * y, 2.0 * z
+    k = 2.0 * math.atan2(s, w) / s
+    return k * x, k * y, k * z
+
+
+def rotate_inverse(qx: float, qy: float, qz: float, qw: float,
+                   vx: float, vy: float, vz: float) -> tuple[float, float, float]:
+    """R(q)^T v for a unit quaternion q and a vector v. Scalar."""
+    ux, uy, uz, w = -qx, -qy, -qz, qw
+    tx = 2.0 * (uy * vz - uz * vy)
+    ty = 2.0 * (uz * vx - ux * vz)
+    tz = 2.0 * (ux * vy - uy * vx)
+    return (vx + w * tx + uy * tz - uz * ty, vy + w * ty + uz * tx - ux * tz,
+            vz + w * tz + ux * ty - uy * tx)

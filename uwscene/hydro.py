@@ -21,10 +21,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uwscene.conventions import G_STD
 from uwscene.kernels import njit
 from uwscene.robot import Hydro
-
-G_STD = 9.81
 
 
 def _k(d: float, r: float) -> float:

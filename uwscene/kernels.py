@@ -7,7 +7,7 @@ sync, check) do not import it.
 """
 from __future__ import annotations
 
-from uwscene.frames import shepperd_into
+from uwscene import frames as _frames
 
 try:
     import numba as _numba
@@ -16,4 +16,12 @@ except ImportError:  # pragma: no cover - numba is a dependency; plain Python, s
     def njit(f):
         return f
 
-shepperd = njit(shepperd_into)   # (3,3) rotation -> (4,) quaternion (x, y, z, w), in place
+# frames' scalar rotation functions, compiled once here (the loops call these; Python callers
+# call frames' own): one source, so the two agree to rounding.
+shepperd = njit(_frames.shepperd_into)             # (3,3) rotation -> (4,) quaternion, in place
+matrix_rpy = njit(_frames.matrix_rpy)              # (3,3) rotation -> URDF (r, p, y)
+axis_angle = njit(_frames.axis_angle_into)         # (axis, angle) -> (3,3), in place
+quat_to_rpy = njit(_frames.quat_to_rpy)
+rpy_to_quat = njit(_frames.rpy_to_quat)
+orientation_error = njit(_frames.orientation_error)
+rotate_inverse = njit(_frames.rotate_inverse)

@@ -41,10 +41,11 @@ import numpy as np
 
 from uwscene import hydro as _hydro
 from uwscene import kernels as _kernels
+from uwscene.conventions import gravity_vector
 from uwscene.errors import Diagnostics, SceneError, SimulationError
+from uwscene.frames import rpy_rotation
+from uwscene.placement import initial_joint_positions, object_mesh_transform, world_from_scene, world_pose
 from uwscene.robot import Geometry, Hydro, JointSpec, RobotSpec
-from uwscene.scene import (scene_to_world, transform, urdf_rotation as _rot_urdf,
-                           vehicle_rotation as _rot_vehicle)
 
 FRICTION = 0.8          # Coulomb coefficient of every collision shape (seabed, hulls, box)
 DIVERGE_POS_M = 1e4
@@ -55,6 +56,8 @@ _FREE, _REV, _PRISM, _WELD = 0, 1, 2, 3
 
 _njit = _kernels.njit
 _shepperd = _kernels.shepperd
+_axis_angle = _kernels.axis_angle
+_matrix_rpy = _kernels.matrix_rpy
 
 
 # ----------------------------------------------------------------------------- compiled step
@@ -71,22 +74,6 @@ def _matvec(A, x, out):
     """out (3,) = A (3,3) @ x (3,)."""
     for i in range(3):
         out[i] = A[i, 0] * x[0] + A[i, 1] * x[1] + A[i, 2] * x[2]
-
-
-@_njit
-def _axis_angle(k0, k1, k2, th, out):
-    """out (3,3) = rotation by th about the unit axis k (Rodrigues)."""
-    s, c = math.sin(th), math.cos(th)
-    t = 1.0 - c
-    out[0, 0] = c + k0 * k0 * t
-    out[0, 1] = k0 * k1 * t - k2 * s
-    out[0, 2] = k0 * k2 * t + k1 * s
-    out[1, 0] = k1 * k0 * t + k2 * s
-    out[1, 1] = c + k1 * k1 * t
-    out[1, 2] = k1 * k2 * t - k0 * s
-    out[2, 0] = k2 * k0 * t - k1 * s
-    out[2, 1] = k2 * k1 * t + k0 * s
-    out[2, 2] = c + k2 * k2 * t
 
 
 @_njit
@@ -310,17 +297,12 @@ def _control_inputs(fbuf, ibuf, ent, wrench, efforts):
 
 @_njit
 def _quat_rpy(R):
-    """(x, y, z, w) quaternion with w >= 0 and URDF (roll, pitch, yaw) of a rotation (3,3).
-
-    The conventions of scene.quat_xyzw / scene.rpy_from_matrix (tested equal); compiled here
-    because entity_state runs at the control and log rates and scipy costs about 40 us a call.
-    The quaternion is record's compiled Shepperd kernel (one implementation for both).
-    """
+    """(x, y, z, w) quaternion with w >= 0 and URDF (roll, pitch, yaw) of a rotation (3,3):
+    frames' kernels compiled (entity_state runs at the control and log rates; scipy costs about
+    40 us a call)."""
     out = np.empty(7)
     _shepperd(R, out[0:4])
-    out[4] = math.atan2(R[2, 1], R[2, 2])
-    out[5] = math.atan2(-R[2, 0], math.sqrt(R[0, 0] * R[0, 0] + R[1, 0] * R[1, 0]))
-    out[6] = math.atan2(R[1, 0], R[0, 0])
+    out[4], out[5], out[6] = _matrix_rpy(R)
     return out
 
 
@@ -445,10 +427,9 @@ class PhysicsWorld:
         self.scene = scene
         self.dt = 1.0 / float(physics_rate)
         self.steps = 0
-        self.world_from_scene = scene_to_world(scene.sim)
+        self.world_from_scene = world_from_scene(scene.sim)
         self._scene_from_world = np.linalg.inv(self.world_from_scene)
-        g = scene.sim.gravity
-        gvec = np.array(g if g is not None and any(g) else (0.0, 0.0, -9.81), float)
+        gvec = np.array(gravity_vector(scene.sim.gravity), float)
         self.gravity = gvec
         self.surface_z = float(scene.ocean.ocean_surface_height)
         self._meshes = _MeshCache()
@@ -544,7 +525,7 @@ class PhysicsWorld:
             sn = body.createShapeNode(shp)
             name = f"{owner[0]}/{owner[1]}/{i}"
             sn.setName(name)
-            sn.setRelativeTransform(_iso(_rot_urdf(g.origin.rpy), g.origin.xyz))
+            sn.setRelativeTransform(_iso(rpy_rotation(g.origin.rpy), g.origin.xyz))
             sn.createCollisionAspect()
             sn.createDynamicsAspect().setFrictionCoeff(FRICTION)
             self._own_shape(sn, name, owner)
@@ -601,7 +582,7 @@ class PhysicsWorld:
             links.append(link)
             if js is not None:
                 djoints[js.name] = dj
-                dj.setTransformFromParentBodyNode(_iso(_rot_urdf(js.origin.rpy), js.origin.xyz))
+                dj.setTransformFromParentBodyNode(_iso(rpy_rotation(js.origin.rpy), js.origin.xyz))
                 if jt in (_REV, _PRISM):
                     ax = np.asarray(js.axis, float)
                     ax = ax / np.linalg.norm(ax)
@@ -617,7 +598,7 @@ class PhysicsWorld:
             # inertia
             if lk.inertial is not None:
                 I = lk.inertial
-                Rc = _rot_urdf(I.origin.rpy)
+                Rc = rpy_rotation(I.origin.rpy)
                 Mi = np.array([[I.ixx, I.ixy, I.ixz], [I.ixy, I.iyy, I.iyz], [I.ixz, I.iyz, I.izz]])
                 b.setInertia(dart.dynamics.Inertia(float(I.mass), np.asarray(I.origin.xyz, float),
                                                    Rc @ Mi @ Rc.T))
@@ -638,7 +619,7 @@ class PhysicsWorld:
                 self._po.append(np.zeros(3))
                 self._ax.append(np.zeros(3))
             else:
-                self._Ro.append(_rot_urdf(js.origin.rpy))
+                self._Ro.append(rpy_rotation(js.origin.rpy))
                 self._po.append(np.asarray(js.origin.xyz, float))
                 a = np.asarray(js.axis, float)
                 self._ax.append(a / np.linalg.norm(a) if jt in (_REV, _PRISM) else np.zeros(3))
@@ -666,20 +647,13 @@ class PhysicsWorld:
         self._blacklist_near(skel, spec, bodies)
         # spawn pose and joint values
         movable = spec.movable_joints
-        T = self.world_from_scene @ transform(_rot_vehicle(veh.orientation), veh.position)
+        T = world_pose(self.scene, veh)
         q = skel.getPositions()
         from scipy.spatial.transform import Rotation
         q[0:3] = Rotation.from_matrix(T[:3, :3]).as_rotvec()
         q[3:6] = T[:3, 3]
-        vals = {}
-        for js, val in zip(movable, veh.joint_values):
-            lo = js.lower if js.lower is not None and js.type != "continuous" else -np.inf
-            hi = js.upper if js.upper is not None and js.type != "continuous" else np.inf
-            vals[js.name] = float(min(max(val, lo), hi))
-        for js in spec.joints:
-            if js.mimic is not None and js.movable and js.mimic.joint in vals:
-                vals[js.name] = js.mimic.multiplier * vals[js.mimic.joint] + js.mimic.offset
-        for name, val in vals.items():
+        # clamped as UWSim does; check gave the warnings
+        for name, val in initial_joint_positions(veh, spec).items():
             idx = djoints[name].getIndexInSkeleton(0)
             q[idx] = val
         skel.setPositions(q)
@@ -753,18 +727,14 @@ class PhysicsWorld:
                            f"'{src.name}' cannot be read for physics (use .obj .stl .dae .ply "
                            ".glb): no collision body")
             return dof0
-        # mesh vertices into the object frame: diag(scale) Rx Ry Rz(offsetr) (x - offsetp)
-        M = np.eye(4)
-        M[:3, :3] = np.diag(obj.scale) @ _rot_vehicle(obj.offsetr)
-        M[:3, 3] = -(M[:3, :3] @ np.asarray(obj.offsetp, float))
-        got = self._meshes.shape(src, M, key=("obj", tuple(obj.scale), tuple(obj.offsetp),
-                                              tuple(obj.offsetr)))
+        got = self._meshes.shape(src, object_mesh_transform(obj),
+                                 key=("obj", tuple(obj.scale), tuple(obj.offsetp), tuple(obj.offsetr)))
         if got is None or got[0] is None:
             self.diag.warn(self.scene.path, obj.line, f"object '{obj.name}': mesh '{src}' "
                            "could not be loaded (formats: .obj .stl .dae .ply .glb): no collision body")
             return dof0
         mesh_shape, tmesh = got
-        T = self.world_from_scene @ transform(_rot_urdf(obj.orientation), obj.position)
+        T = world_pose(self.scene, obj)
         skel = dart.dynamics.Skeleton(obj.name)
         dynamic = ph is not None and ph.mass > 0 and not ph.is_kinematic
         if not dynamic:

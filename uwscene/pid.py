@@ -38,20 +38,12 @@ from typing import Iterable
 
 import numpy as np
 
-from .allocation import AXES, Allocator, allocate_into, direct_into
+from .allocation import Allocator, allocate_into, direct_into
+from .conventions import AXES, CONTROLLER_BODY_MODES, CONTROLLERS, JOINT_MODES, LOOPS, SETPOINT_KEYS
 from .errors import Diagnostics, SceneError
-from .kernels import njit
+from .kernels import njit, orientation_error, quat_to_rpy, rotate_inverse, rpy_to_quat
 from .robot import RobotSpec
 
-BODY_MODES = ("position", "velocity", "effort", "thruster")
-JOINT_MODES = ("position", "velocity", "effort")
-LOOPS = ("position", "velocity")
-CONTROLLERS = ("parallel", "cascaded")
-SETPOINT_KEYS = {
-    "position": ("x", "y", "z", "roll", "pitch", "yaw"),
-    "velocity": ("u", "v", "w", "p", "q", "r"),
-    "effort": ("fx", "fy", "fz", "tx", "ty", "tz"),
-}
 _OFF, _POS, _VEL, _EFF, _THR = 0, 1, 2, 3, 4
 _MODE_CODE = {"off": _OFF, "position": _POS, "velocity": _VEL, "effort": _EFF, "thruster": _THR}
 _MODE_NAME = {v: k for k, v in _MODE_CODE.items()}
@@ -242,64 +234,6 @@ def load_gains(paths: Iterable[str | Path], robot: RobotSpec, diag: Diagnostics 
                           f"'{name}' (axes: {', '.join(AXES)}; joints: {', '.join(joint_names) or 'none'}): ignored")
     gains.files = tuple(files)
     return gains
-
-
-# ------------------------------------------------------------------------------- rotation helpers
-@njit
-def quat_to_rpy(qx: float, qy: float, qz: float, qw: float) -> tuple[float, float, float]:
-    """Unit quaternion (x y z w) -> URDF roll, pitch, yaw (R = Rz Ry Rx). Scalar, for the tick."""
-    r21 = 2.0 * (qy * qz + qw * qx)
-    r22 = 1.0 - 2.0 * (qx * qx + qy * qy)
-    r20 = 2.0 * (qx * qz - qw * qy)
-    r10 = 2.0 * (qx * qy + qw * qz)
-    r00 = 1.0 - 2.0 * (qy * qy + qz * qz)
-    return math.atan2(r21, r22), math.asin(max(-1.0, min(1.0, -r20))), math.atan2(r10, r00)
-
-
-@njit
-def rpy_to_quat(r: float, p: float, y: float) -> tuple[float, float, float, float]:
-    """URDF roll, pitch, yaw -> quaternion (x y z w) of Rz(y) Ry(p) Rx(r)."""
-    cr, sr = math.cos(0.5 * r), math.sin(0.5 * r)
-    cp, sp = math.cos(0.5 * p), math.sin(0.5 * p)
-    cy, sy = math.cos(0.5 * y), math.sin(0.5 * y)
-    return (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
-            cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy)
-
-
-@njit
-def _orientation_error(x1, y1, z1, w1, x2, y2, z2, w2):
-    # conj(q1) * q2
-    w = w1 * w2 + x1 * x2 + y1 * y2 + z1 * z2
-    x = w1 * x2 - x1 * w2 - y1 * z2 + z1 * y2
-    y = w1 * y2 + x1 * z2 - y1 * w2 - z1 * x2
-    z = w1 * z2 - x1 * y2 + y1 * x2 - z1 * w2
-    if w < 0.0:  # shortest rotation
-        w, x, y, z = -w, -x, -y, -z
-    s = math.sqrt(x * x + y * y + z * z)
-    if s < 1e-12:
-        return 2.0 * x, 2.0 * y, 2.0 * z
-    k = 2.0 * math.atan2(s, w) / s
-    return k * x, k * y, k * z
-
-
-def orientation_error(q, qd) -> tuple[float, float, float]:
-    """Rotation vector (rad, body frame) of R(q)^T R(qd); both quaternions (x y z w), unit."""
-    return _orientation_error(*(float(c) for c in q), *(float(c) for c in qd))
-
-
-@njit
-def _rotate_inverse(qx, qy, qz, qw, vx, vy, vz):
-    ux, uy, uz, w = -qx, -qy, -qz, qw
-    tx = 2.0 * (uy * vz - uz * vy)
-    ty = 2.0 * (uz * vx - ux * vz)
-    tz = 2.0 * (ux * vy - uy * vx)
-    return (vx + w * tx + uy * tz - uz * ty, vy + w * ty + uz * tx - ux * tz,
-            vz + w * tz + ux * ty - uy * tx)
-
-
-def rotate_inverse(q, v) -> tuple[float, float, float]:
-    """R(q)^T v for a unit quaternion q (x y z w) and a 3-vector v."""
-    return _rotate_inverse(*(float(c) for c in q), *(float(c) for c in v))
 
 
 # ------------------------------------------------------------------------------------ one channel
@@ -561,9 +495,9 @@ def _tick(fbuf, ibuf, dt):
                         c[_C_HAS_SP] = 1.0
                     des[a] = c[_C_SP]
                     res[6 + a] = c[_C_SP]
-            err[0], err[1], err[2] = _rotate_inverse(qx, qy, qz, qw, des[0] - px, des[1] - py, des[2] - pz)
+            err[0], err[1], err[2] = rotate_inverse(qx, qy, qz, qw, des[0] - px, des[1] - py, des[2] - pz)
             dx, dy, dz, dw = rpy_to_quat(des[3], des[4], des[5])
-            err[3], err[4], err[5] = _orientation_error(qx, qy, qz, qw, dx, dy, dz, dw)
+            err[3], err[4], err[5] = orientation_error(qx, qy, qz, qw, dx, dy, dz, dw)
         for k in range(nb):
             a = body_index[k]
             c = table[k]
@@ -766,14 +700,16 @@ class VehicleController:
                 ch.set_mode(_OFF)
 
     def set_body_mode(self, mode: str, axes: Iterable[str] | None = None, file=None, line=None) -> None:
-        """Switch body axes (default: all controllable) to `mode` (BODY_MODES), keeping setpoints.
+        """Switch body axes (default: all controllable) to `mode` (conventions.CONTROLLER_BODY_MODES),
+        keeping setpoints.
 
         A position axis without a setpoint holds the pose measured at the next update. "thruster"
         is vehicle-wide: the PIDs stop and the fixed thrusters take `set_thruster_efforts` values
         (0 until given); leaving it, axes not named are uncontrolled.
         """
-        if mode not in BODY_MODES:
-            raise SceneError(file, line, f"unknown body mode '{mode}' (expected one of {', '.join(BODY_MODES)})")
+        if mode not in CONTROLLER_BODY_MODES:
+            raise SceneError(file, line, f"unknown body mode '{mode}' (expected one of "
+                             f"{', '.join(CONTROLLER_BODY_MODES)})")
         if mode == "thruster":
             self.thruster_mode = True
             for ch in self._body:

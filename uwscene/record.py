@@ -40,9 +40,9 @@ from typing import Sequence
 
 import numpy as np
 
+from uwscene.conventions import AXES
 from uwscene.frames import shepperd_into as _shepperd  # compiled on first use (_compiled)
 
-AXES = ("x", "y", "z", "roll", "pitch", "yaw")   # body axes, design.md names
 
 # --------------------------------------------------------------------------------------------
 # ROS 2 message definitions (ros2msg text as mcap-ros2-support expects: the type, then each
@@ -204,7 +204,7 @@ def _csv_row(sample: Sample, layouts: Sequence[EntityLayout]) -> str:
 # --------------------------------------------------------------------------------------------
 def quat_from_rpy(rpy) -> np.ndarray:
     """URDF-order rpy (R = Rz(y) Ry(p) Rx(r)) -> quaternion (x, y, z, w); NaN in, NaN out."""
-    from uwscene.pid import rpy_to_quat  # the controller's closed form (scipy's costs ~40 us)
+    from uwscene.kernels import rpy_to_quat  # the controller's compiled closed form (scipy: ~40 us)
     return np.array(rpy_to_quat(*(float(a) for a in rpy)))
 
 

@@ -1,7 +1,7 @@
 """Off-screen underwater renderer (OpenGL 3.3 core on OSMesa): virtual cameras, depth, CameraInfo.
 
 Frames: everything is drawn in the OSG world (z up, the main camera's and the shaders' frame);
-entities are placed from the scene frame with `scene_to_world(scene.sim)`. A camera looks along -Z
+entities are placed from the scene frame by `uwscene.placement`. A camera looks along -Z
 of its frame with +Y up; the ROS optical frame is that frame rotated by Rx(pi). Images come back
 with a top-left origin (the projection is flipped vertically, so no copy is needed).
 
@@ -23,7 +23,8 @@ import numpy as np
 
 from . import render_backend_osmesa as _backend  # sets PYOPENGL_PLATFORM before OpenGL loads
 from .errors import Diagnostics, SceneError
-from .scene import check_joint_values, scene_to_world, urdf_rotation, vehicle_rotation
+from .frames import rpy_rotation
+from .placement import initial_link_poses, object_mesh_transform, world_pose
 from .water import (AMBIENT, DIFFUSE, INSCATTER_DEPTH_K, SPECULAR, SPECULAR_EXPONENT,
                     SUN_DIRECTION, WATER_MODELS, WaterModel)
 
@@ -67,34 +68,6 @@ def _transform(r: np.ndarray | None = None, t=(0.0, 0.0, 0.0), scale=(1.0, 1.0, 
     m[:3, :3] = (np.eye(3) if r is None else r) @ np.diag(scale)
     m[:3, 3] = t
     return m
-
-
-def initial_link_poses(scene, robots: dict) -> dict[str, dict[str, np.ndarray]]:
-    """entity -> link -> (4,4) world pose at spawn (vehicle order Rx*Ry*Rz, scaleFactor, jointValues)."""
-    from .robot import link_transforms
-    w = scene_to_world(scene.sim)
-    out = {}
-    for v in scene.vehicles:
-        spec = robots.get(v.name)
-        if spec is None:
-            continue
-        root = w @ _transform(vehicle_rotation(v.orientation), v.position, v.scale)
-        # clamped as UWSim does; the warnings were given when the scene was checked
-        q = check_joint_values(v, spec, Diagnostics(), scene.path)
-        rel = link_transforms(spec, {j.name: x for j, x in zip(spec.movable_joints, q)})
-        out[v.name] = {link: root @ np.asarray(m, dtype=float) for link, m in rel.items()}
-    return out
-
-
-def object_world_pose(scene, obj) -> np.ndarray:
-    """(4,4) world pose of an object's frame (position, URDF-order orientation; no scale/offsets)."""
-    return scene_to_world(scene.sim) @ _transform(urdf_rotation(obj.orientation), obj.position)
-
-
-def object_mesh_local(obj) -> np.ndarray:
-    """(4,4) mesh vertices -> object frame: diag(scale) Rx Ry Rz(offsetr) (x - offsetp)."""
-    r_off = vehicle_rotation(obj.offsetr)  # Rx*Ry*Rz, the same order as the vehicle rotation
-    return _transform(None, (0, 0, 0), obj.scale) @ _transform(r_off) @ _transform(None, -np.asarray(obj.offsetp))
 
 
 # ----------------------------------------------------------------------------------- cameras
@@ -184,7 +157,7 @@ def _virtual_camera(vehicle, cam, kind: str, width, height) -> _Camera:
         p = type(p)(fx=p.fx * sx, fy=p.fy * sy, x0=p.x0 * sx, y0=p.y0 * sy, f=p.f, n=p.n, k=p.k * sx)
         proj = parameters_projection(p, w, h)
         fx, fy, cx, cy = p.fx, p.fy, p.x0, h - p.y0
-    local = _transform(urdf_rotation(cam.orientation), cam.position)
+    local = _transform(rpy_rotation(cam.orientation), cam.position)
     return _Camera(name=cam.name, kind=kind, entity=vehicle.name, link=cam.relative_to, local=local,
                    width=w, height=h, projection=proj, fx=fx, fy=fy, cx=cx, cy=cy,
                    baseline=float(getattr(cam, "baseline", 0.0)),
@@ -805,7 +778,7 @@ class Renderer:
         return self._file_cache[key]
 
     def _geometry_draws(self, g, entity: str, link: str, where) -> list[_Draw]:
-        origin = _transform(urdf_rotation(g.origin.rpy), g.origin.xyz)
+        origin = _transform(rpy_rotation(g.origin.rpy), g.origin.xyz)
         mat = g.material
         rgba = tuple(mat.rgba) if (mat is not None and mat.rgba is not None) else None
         image = self._texture_image(mat.texture) if mat is not None else None
@@ -847,8 +820,8 @@ class Renderer:
                 self.diag.warn(self.scene.path, obj.file_line or obj.line,
                                f"object '{obj.name}': mesh '{obj.file}' not found (not drawn)")
                 continue
-            local = object_mesh_local(obj)
-            fixed = object_world_pose(self.scene, obj) @ local
+            local = object_mesh_transform(obj)
+            fixed = world_pose(self.scene, obj) @ local
             for md in self._mesh_file(Path(obj.path), self.scene.path, obj.file_line or obj.line):
                 gm = self._upload(md)
                 color = gm.base_rgba or (DEFAULT_RGBA if gm.texture == 0 else (1.0, 1.0, 1.0, 1.0))
@@ -899,7 +872,7 @@ class Renderer:
     def initial_link_poses(self) -> dict[str, dict[str, np.ndarray]]:
         """entity -> link -> (4,4) world at the scene's initial state (cached)."""
         if self._initial_poses is None:
-            self._initial_poses = initial_link_poses(self.scene, self.robots)
+            self._initial_poses = initial_link_poses(self.scene, self.robots, scaled=True)
         return self._initial_poses
 
     def camera_pose(self, camera: str, link_poses: dict | None = None) -> np.ndarray:

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,7 +22,7 @@ import numpy as np
 from lxml import etree
 
 from .errors import SceneError
-from .frames import axis_rotation, homogeneous, matrix_quaternion, matrix_rpy, rpy_rotation  # noqa: F401 (re-exported)
+from .frames import axis_angle_into, homogeneous, rpy_rotation
 from .xmlutil import (children, find_child, fmt_float, parse_float, parse_xml_file,
                       parse_xml_string, require, text_of)
 
@@ -906,9 +905,8 @@ def write_urdf(spec: RobotSpec, *, lean: bool = False, absolute_paths: bool = Fa
 
 
 # -- kinematics -------------------------------------------------------------------------------
-# Plain-numpy rotations: `uwscene sync` must start fast, and importing scipy.spatial costs
-# 0.3 s unloaded (0.9 s on a busy machine), most of sync's 1 s budget. Checked against scipy in
-# tests/test_robot.py. (scene.py's scipy-based helpers compute the same; see the report.)
+# frames' plain-numpy rotations: `uwscene sync` must start fast, and importing scipy.spatial
+# costs 0.3 s unloaded (0.9 s on a busy machine), most of sync's 1 s budget.
 @functools.lru_cache(maxsize=4096)
 def origin_matrix(origin: Origin) -> np.ndarray:
     """(4,4) homogeneous transform of a URDF origin (R = Rz(y) Ry(p) Rx(r)); read-only array."""
@@ -923,8 +921,7 @@ def joint_motion(joint: JointSpec, q: float) -> np.ndarray:
     if joint.type in ("revolute", "continuous"):
         a = np.asarray(joint.axis, dtype=float)
         a = a / np.linalg.norm(a)
-        K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
-        T[:3, :3] = np.eye(3) + math.sin(q) * K + (1.0 - math.cos(q)) * (K @ K)
+        axis_angle_into(float(a[0]), float(a[1]), float(a[2]), float(q), T[:3, :3])
     elif joint.type == "prismatic":
         a = np.asarray(joint.axis, dtype=float)
         T[:3, 3] = q * a / np.linalg.norm(a)

@@ -20,18 +20,11 @@ from pathlib import Path
 
 import numpy as np
 
+from uwscene.conventions import (ALLOCATION_MODES, AXES, CONTROLLERS, EFFORT_KEYS, JOINT_MODES,
+                                 LOOPS, SCENARIO_BODY_MODES, SETPOINT_KEYS, VELOCITY_KEYS)
 from uwscene.errors import Diagnostics, SceneError, SimulationError
 from uwscene.outdir import install, make_staging
 
-from uwscene.record import AXES
-
-VELOCITY_KEYS = ("u", "v", "w", "p", "q", "r")
-EFFORT_KEYS = ("fx", "fy", "fz", "tx", "ty", "tz")
-BODY_MODES = ("position", "velocity", "effort", "depth")
-JOINT_MODES = ("position", "velocity", "effort")
-CONTROLLERS = ("parallel", "cascaded")
-ALLOCATIONS = ("scale", "saturate")
-GAIN_LOOPS = ("position", "velocity")
 _EVENT_EPS = 1e-9          # relative slack when turning an event time into a physics step index
                            # (70 / 30 * 1000 must give step 2334, not 2335 from rounding up)
 DEFAULT_SCENE_DURATION = 10.0
@@ -211,7 +204,7 @@ def _parse_current(elem, file: Path) -> CurrentSpec:
 
 def _parse_body(elem, file: Path) -> BodyCommand:
     vehicle = _required(elem, "vehicle", file)
-    mode = _choice(elem, "mode", BODY_MODES, file)
+    mode = _choice(elem, "mode", SCENARIO_BODY_MODES, file)
     keys = {"position": AXES, "depth": ("z", "depth"), "velocity": VELOCITY_KEYS,
             "effort": EFFORT_KEYS}[mode]
     _check_attrs(elem, ("vehicle", "mode", "axes") + keys, file)
@@ -270,7 +263,7 @@ def _parse_gains(elem, file: Path) -> GainsCommand:
         raise SceneError(file, elem.sourceline, "<gains> needs exactly one of axis= or joint=")
     if axis is not None and axis.strip() not in AXES:
         raise SceneError(file, elem.sourceline, f"axis='{axis}' is not valid (valid: {', '.join(AXES)})")
-    loop = _choice(elem, "loop", GAIN_LOOPS, file, "position")
+    loop = _choice(elem, "loop", LOOPS, file, "position")
     gains = {k: _float(elem, k, file) for k in "pid"}
     for k, v in gains.items():
         if v is not None and v < 0.0:
@@ -351,7 +344,7 @@ def parse_scenario(path: str | Path, diag: Diagnostics | None = None) -> Scenari
                 if not g.is_file():
                     raise SceneError(path, c.sourceline, f"gains file '{g}' does not exist")
             vehicles.append(VehicleConfig(name, gains, _choice(c, "controller", CONTROLLERS, path, "parallel"),
-                                          _choice(c, "allocation", ALLOCATIONS, path, "scale"), c.sourceline or 0))
+                                          _choice(c, "allocation", ALLOCATION_MODES, path, "scale"), c.sourceline or 0))
         elif c.tag == "current":
             if current is not None:
                 raise SceneError(path, c.sourceline, "a second top-level <current> (change it in an <at>)")
@@ -520,7 +513,7 @@ def _apply_command(cmd, controllers: dict, current: "CurrentModel", file: Path) 
             ctl.set_depth(cmd.values["z"], file, line)
             return
         if cmd.values:
-            keys = {"position": AXES, "velocity": VELOCITY_KEYS, "effort": EFFORT_KEYS}[cmd.mode]
+            keys = SETPOINT_KEYS[cmd.mode]
             ctl.set_body_setpoint(cmd.mode, {keys[AXES.index(a)]: v for a, v in cmd.values.items()}, file, line)
         if cmd.hold:
             ctl.set_body_mode(cmd.mode, cmd.hold, file, line)

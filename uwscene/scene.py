@@ -22,11 +22,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
-import numpy as np
 from lxml import etree
 
 from .errors import Diagnostics, SceneError
-from .frames import homogeneous, matrix_quaternion, matrix_rpy, quaternion_matrix, rpy_rotation
 from .resolve import Resolver, expand_xacro
 from .xmlutil import (children, elem_float, elem_int, find_child, fmt_float, parse_bool_attr,
                       parse_flag, parse_float, parse_floats, parse_xml_file, parse_xml_string,
@@ -35,45 +33,6 @@ from .xmlutil import (children, elem_float, elem_int, find_child, fmt_float, par
 Vec3 = tuple[float, float, float]
 _ZERO: Vec3 = (0.0, 0.0, 0.0)
 _ONE: Vec3 = (1.0, 1.0, 1.0)
-
-
-# --- frames (notes/uwsim-scene-format.md section 5) -------------------------------------------
-
-def vehicle_rotation(rpy) -> np.ndarray:
-    """(3,3) rotation of a vehicle `orientation` (r, p, y): UWSim's order R = Rx(r) Ry(p) Rz(y)."""
-    return rpy_rotation(rpy, "vehicle")
-
-
-def urdf_rotation(rpy) -> np.ndarray:
-    """(3,3) rotation of an object/sensor/camera `orientation` or a URDF rpy:
-    R = Rz(y) Ry(p) Rx(r)."""
-    return rpy_rotation(rpy, "urdf")
-
-
-def rpy_from_matrix(R) -> Vec3:
-    """(r, p, y) with urdf_rotation(rpy) == R (3,3); pitch in [-pi/2, pi/2], yaw 0 at gimbal lock."""
-    return matrix_rpy(R)
-
-
-def quat_xyzw(R) -> tuple[float, float, float, float]:
-    """Unit quaternion (x, y, z, w), w >= 0, of a (3,3) rotation matrix."""
-    return matrix_quaternion(R)
-
-
-def quat_to_matrix(q_xyzw) -> np.ndarray:
-    """(3,3) rotation of a quaternion (x, y, z, w) (normalised first)."""
-    return quaternion_matrix(q_xyzw)
-
-
-def transform(R, t) -> np.ndarray:
-    """(4,4) homogeneous transform from a (3,3) rotation and a (3,) translation."""
-    return homogeneous(np.asarray(R, dtype=float), np.asarray(t, dtype=float))
-
-
-def scene_to_world(sim: "SimParams") -> np.ndarray:
-    """(4,4) map of scene ("localized world") coordinates into the OSG world (z up):
-    p_world = Rx(offsetr.x) Ry(offsetr.y) Rz(offsetr.z) p + offsetp (the vehicle order)."""
-    return transform(vehicle_rotation(sim.offsetr), sim.offsetp)
 
 
 def _meta(default=0):
@@ -136,7 +95,7 @@ PHYSICS_SOLVERS = ("Dantzig", "SolveProjectedGauss", "SequentialImpulse")
 
 @dataclass(frozen=True)
 class SimParams:
-    """simParams. offsetp/offsetr map the scene frame into the OSG world (scene_to_world);
+    """simParams. offsetp/offsetr map the scene frame into the OSG world (placement.world_from_scene);
     gravity None (absent) or all-zero means (0, 0, -9.81); physics_frequency in Hz;
     physics_sub_steps 0 = automatic; light_rate multiplies all lighting terms."""
     disable_shaders: int = 0
@@ -1563,41 +1522,6 @@ def write_scene(scene: Scene, path: str | Path) -> None:
 
 # --- checks that need the robots ---------------------------------------------------------------
 
-def joint_limits(joint) -> tuple[float, float]:
-    """(lower, upper) UWSim clamps to: the URDF <limit> (urdfdom reads it for continuous joints
-    too), or +-pi when the joint has none (or a degenerate one)."""
-    lo, hi = joint.lower, joint.upper
-    if lo is None or hi is None or lo >= hi:
-        return (-np.pi, np.pi)
-    return (float(lo), float(hi))
-
-
-def check_joint_values(vehicle: Vehicle, robot_spec, diag: Diagnostics,
-                       file: str | Path | None = None) -> tuple[float, ...]:
-    """Joint positions, one per `robot_spec.movable_joints` (UWSim order), from the vehicle's
-    jointValues, as UWSim applies them: values beyond the limits are clamped, missing ones are 0
-    (then clamped), extra ones ignored; each of these is a warning (an error with --strict)."""
-    movable = tuple(robot_spec.movable_joints)
-    given = vehicle.joint_values
-    line = vehicle.joint_values_line or vehicle.line
-    names = [j.name for j in movable]
-    if given and len(given) != len(movable):
-        what = "ignored" if len(given) > len(movable) else "set to 0"
-        diag.warn(file, line, f"vehicle '{vehicle.name}': {len(given)} jointValues for "
-                  f"{len(movable)} movable joints {names}; the extra/missing ones are {what}")
-    out = []
-    for i, j in enumerate(movable):
-        q = float(given[i]) if i < len(given) else 0.0
-        lo, hi = joint_limits(j)
-        c = min(max(q, lo), hi)
-        if c != q and i < len(given):
-            at = vehicle.joint_lines[i] if i < len(vehicle.joint_lines) else line
-            diag.warn(file, at, f"vehicle '{vehicle.name}': joint '{j.name}' value {q:g} is "
-                      f"outside its limits [{lo:g}, {hi:g}] and is clamped to {c:g}")
-        out.append(c)
-    return tuple(out)
-
-
 def _link_names(spec) -> set[str]:
     return {lk.name for lk in spec.links}
 
@@ -1611,6 +1535,7 @@ def check_scene(path: str | Path, resolver=None, diag: Diagnostics | None = None
     Raises SceneError on the first error. Imports neither dartpy, OpenGL, yourdfpy nor trimesh.
     """
     from . import robot as robot_mod
+    from .placement import joint_values
     diag = diag if diag is not None else Diagnostics()
     scene = parse_scene(path, resolver, diag)
     if resolver is None:
@@ -1629,7 +1554,7 @@ def check_scene(path: str | Path, resolver=None, diag: Diagnostics | None = None
             raise SceneError(e.file, e.line, f"{e.message} (robot of vehicle '{v.name}', named "
                              f"at {file}:{v.file_line})") from None
         robots[v.name] = spec
-        check_joint_values(v, spec, diag, file)
+        joint_values(v, spec, diag, file)   # warns about clamped, missing and extra values
         links = _link_names(spec)
         for s in v.sensors():
             if s.relative_to not in links:

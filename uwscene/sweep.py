@@ -30,15 +30,14 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable, Iterable, Sequence
 
+from uwscene.conventions import LOOPS, ExitCode
 from uwscene.errors import Diagnostics, SceneError, SimulationError
 from uwscene.outdir import install, make_staging
 
 BACKENDS = ("ray", "local")
 GAINS = ("p", "i", "d")
-LOOPS = ("position", "velocity")     # the controller's loops (pid.LOOPS, scenario.GAIN_LOOPS)
 SEED_KEY, CURRENT_KEY = "seed", "current"
 STATUSES = ("ok", "failed", "interrupted", "cancelled")
-EXIT_OK, EXIT_BAD_INPUT, EXIT_SIMULATION, EXIT_INTERRUPTED = 0, 2, 3, 130
 
 
 # --------------------------------------------------------------------------------------------
@@ -241,7 +240,7 @@ def execute_run(job: SweepJob, spec: RunSpec, run_dir: Path) -> RunResult:
     from uwscene.scenario import Simulation
 
     t0 = _time.perf_counter()
-    res = RunResult(spec.index, spec.name, dict(spec.params), status="ok", exit_code=EXIT_OK)
+    res = RunResult(spec.index, spec.name, dict(spec.params), status="ok", exit_code=int(ExitCode.OK))
     diag = Diagnostics(strict=job.strict)     # warnings go to run.json; the driver echoed them once
     sim = None
     try:
@@ -256,11 +255,11 @@ def execute_run(job: SweepJob, spec: RunSpec, run_dir: Path) -> RunResult:
             sim.run()
         except KeyboardInterrupt:
             sim.interrupted = True
-            res.status, res.exit_code = "interrupted", EXIT_INTERRUPTED
+            res.status, res.exit_code = "interrupted", int(ExitCode.INTERRUPTED)
     except SceneError as e:
-        res.status, res.exit_code, res.error = "failed", EXIT_BAD_INPUT, str(e)
+        res.status, res.exit_code, res.error = "failed", int(ExitCode.BAD_INPUT), str(e)
     except SimulationError as e:
-        res.status, res.exit_code, res.error = "failed", EXIT_SIMULATION, str(e)
+        res.status, res.exit_code, res.error = "failed", int(ExitCode.SIMULATION), str(e)
     finally:
         info = sim.close() if sim is not None else None
     if info is not None:
@@ -562,5 +561,5 @@ def sweep_command(args, resolver=None, diag: Diagnostics | None = None) -> int:
     if cancelled:
         print(f"uwscene sweep: interrupted: {len(results) - len(cancelled)} of {len(results)} runs finished; "
               f"records in {args.output}", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    return EXIT_SIMULATION if failed else EXIT_OK
+        return ExitCode.INTERRUPTED
+    return ExitCode.SIMULATION if failed else ExitCode.OK

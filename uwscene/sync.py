@@ -34,18 +34,19 @@ from pathlib import Path
 import numpy as np
 from lxml import etree
 
+from .conventions import gravity_vector
 from .errors import Diagnostics, SceneError
+from .frames import matrix_quaternion, matrix_rpy
 from .outdir import install, make_staging
-from .robot import (RobotSpec, homogeneous, matrix_quaternion, matrix_rpy, parse_robot_xml,
-                    resolve_asset, rpy_rotation, write_urdf)
-from .scene import check_joint_values, check_scene, write_scene
+from .placement import entity_rotation, joint_values, offset_rotation, scene_pose, world_from_scene
+from .robot import RobotSpec, parse_robot_xml, resolve_asset, write_urdf
+from .scene import check_scene, write_scene
 from .xmlutil import fmt_float, parse_xml_file, parse_xml_string
 
 # file kinds Gazebo (and trimesh) load; UWSim's .osg/.ive are not among them
 MESH_EXTENSIONS = (".dae", ".stl", ".obj", ".ply")
 SDF_FRICTION_MU = 100.0      # freefloating's uwsim_scene_to_gazebo_spawner.py values
 SDF_FRICTION_MU2 = 50.0
-DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
 _SUBST_ARG = re.compile(r"\$\(arg\s+([^)\s]+)\s*\)")
 
 
@@ -267,7 +268,7 @@ def object_sdf(obj, mesh: Path, diag, scene_file) -> bytes:
         if phys.is_kinematic:
             _sub(link, "kinematic", "true")
     scale = np.asarray(obj.scale, dtype=float)
-    Roff = rpy_rotation(obj.offsetr, "vehicle")
+    Roff = offset_rotation(obj)   # SDF scales first, then poses: t = -scale Roff offsetp
     if np.any(obj.offsetr) and not np.allclose(scale, scale[0]):
         diag.warn(scene_file, obj.line, f"object '{obj.name}': a non-uniform scaleFactor with "
                   "offsetr cannot be written exactly in SDF (the scale is applied after the offset)")
@@ -290,8 +291,8 @@ def object_sdf(obj, mesh: Path, diag, scene_file) -> bytes:
 
 
 # -- the whole scene --------------------------------------------------------------------------
-def _pose_world(T_sw: np.ndarray, position, R: np.ndarray) -> tuple[list[float], list[float]]:
-    Tw = T_sw @ homogeneous(R, position)
+def _pose_world(T_sw: np.ndarray, entity) -> tuple[list[float], list[float]]:
+    Tw = T_sw @ scene_pose(entity)
     return _nums(Tw[:3, 3]), gazebo_rpy(Tw[:3, :3])
 
 
@@ -308,7 +309,7 @@ def _spawner_group(launch, name: str, kind: str, model_file: Path, xyz, rpy) -> 
 
 def _world(scene) -> bytes:
     sim, ocean = scene.sim, scene.ocean
-    g = sim.gravity if sim.gravity is not None and any(sim.gravity) else DEFAULT_GRAVITY
+    g = gravity_vector(sim.gravity)
     sdf = etree.Element("sdf", version="1.6")
     w = _sub(sdf, "world", name="underwater")
     _sub(w, "gravity", _fmt3(g))
@@ -333,8 +334,7 @@ def build_outputs(scene_path: Path, outdir: Path, resolver, diag) -> tuple[dict[
                              f"line {seen[ent.name]}; expected unique vehicle and object names)")
         seen[ent.name] = ent.line
     files: dict[str, bytes] = {}
-    # scene frame -> world: p_w = Rx Ry Rz(offsetr) p + offsetp (scene.scene_to_world, without scipy)
-    T_sw = homogeneous(rpy_rotation(scene.sim.offsetr, "vehicle"), scene.sim.offsetp)
+    T_sw = world_from_scene(scene.sim)
     entities, vehicles_out, objects_out = [], [], []
     launch = etree.Element("launch")
     for v in scene.vehicles:
@@ -342,22 +342,20 @@ def build_outputs(scene_path: Path, outdir: Path, resolver, diag) -> tuple[dict[
         full = full_urdf(spec, src, resolver)
         files[f"{v.name}.urdf"] = full
         files[f"{v.name}_uwsim.urdf"] = lean_urdf(full, src, resolver, v.name)
-        R = rpy_rotation(v.orientation, "vehicle")
         entities.append({
             "name": v.name, "kind": "vehicle", "urdf": f"{v.name}.urdf",
             "position": _nums(v.position), "rpy": _nums(v.orientation),
-            "quaternion_xyzw": quaternion_xyzw(R), "scale": _nums(v.scale),
+            "quaternion_xyzw": quaternion_xyzw(entity_rotation(v)), "scale": _nums(v.scale),
             "joints": dict(zip((j.name for j in spec.movable_joints),
-                               check_joint_values(v, spec, diag, scene_path))),
+                               joint_values(v, spec, diag, scene_path))),
         })
-        xyz, rpy = _pose_world(T_sw, v.position, R)
+        xyz, rpy = _pose_world(T_sw, v)
         _spawner_group(launch, v.name, "urdf", outdir / f"{v.name}.urdf", xyz, rpy)
         lean = outdir / f"{v.name}_uwsim.urdf"
         vehicles_out.append(dataclasses.replace(v, file=str(lean), path=lean))
     for o in scene.objects:
-        R = rpy_rotation(o.orientation, "urdf")
         ent = {"name": o.name, "kind": "object", "position": _nums(o.position),
-               "rpy": _nums(o.orientation), "quaternion_xyzw": quaternion_xyzw(R),
+               "rpy": _nums(o.orientation), "quaternion_xyzw": quaternion_xyzw(entity_rotation(o)),
                "scale": _nums(o.scale), "offsetp": _nums(o.offsetp), "offsetr": _nums(o.offsetr)}
         mesh = loadable_mesh(o, resolver, scene_path)
         if mesh is None:
@@ -368,7 +366,7 @@ def build_outputs(scene_path: Path, outdir: Path, resolver, diag) -> tuple[dict[
         else:
             files[f"{o.name}.sdf"] = object_sdf(o, mesh, diag, scene_path)
             ent["sdf"] = f"{o.name}.sdf"
-            xyz, rpy = _pose_world(T_sw, o.position, R)
+            xyz, rpy = _pose_world(T_sw, o)
             _spawner_group(launch, o.name, "sdf", outdir / f"{o.name}.sdf", xyz, rpy)
         entities.append(ent)
         objects_out.append(dataclasses.replace(o, file=str(o.path), path=o.path)

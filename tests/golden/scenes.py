@@ -12,7 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from uwscene.robot import link_transforms, Geometry, JointSpec, LinkSpec, Material, Origin, RobotSpec
-from uwscene.scene import transform, vehicle_rotation, Fog, MainCamera, OceanState, Scene, SceneObject, SimParams, Vehicle, VirtualCamera
+from uwscene.frames import homogeneous, rpy_rotation
+from uwscene.scene import Fog, MainCamera, OceanState, Scene, SceneObject, SimParams, Vehicle, VirtualCamera
 
 SEABED_Z = -12.0
 BOX_OFFSET = (0.2, 0.1)   # black box centre from where the eye-in-hand optical axis meets the seabed (m)
@@ -88,7 +89,7 @@ def golden_world(tmp_dir: Path, ocean: OceanState = OceanState(), eye_res=(320, 
                   joint_values=(0.2, -0.3), virtual_cameras=(eye,))
     # the black box sits where the camera's optical axis meets the seabed, shifted a little
     rel = link_transforms(rov_robot(), {"Slew": 0.2, "Shoulder": -0.3})["hook"]
-    hook = transform(vehicle_rotation(rov.orientation), rov.position) @ rel
+    hook = homogeneous(rpy_rotation(rov.orientation, "vehicle"), rov.position) @ rel
     axis = -hook[:3, 2]
     t = (SEABED_Z - hook[2, 3]) / axis[2]
     target = hook[:3, 3] + t * axis

@@ -1,0 +1,229 @@
+"""uwscene.placement: the one placement rule, and physics, render, sync and check agreeing on it.
+
+For every project scene and every reference scene (../shared/reference, skipped when absent):
+PhysicsWorld's link poses after construction, the Renderer's initial link poses, sync's
+spawn.json (poses and joints) and the values check warns it clamps to all come out of the same
+joint positions and world poses.
+"""
+from __future__ import annotations
+
+import json
+import math
+import re
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from uwscene.errors import Diagnostics, SceneError
+from uwscene.frames import matrix_quaternion, rpy_rotation
+from uwscene.placement import (initial_joint_positions, initial_link_poses, joint_values,
+                               object_mesh_transform, scene_pose, world_from_scene, world_pose)
+from uwscene.resolve import Resolver
+from uwscene.robot import link_transforms, load_robot
+from uwscene.scene import SceneObject, SimParams, Vehicle, check_scene
+
+REPO = Path(__file__).resolve().parents[1]
+DATA = REPO / "tests" / "data"
+REF = REPO.parent / "shared" / "reference"
+TOL_ROT = 1e-12          # rotation entries, exact trigonometry up to rounding
+TOL_POSE = 1e-9          # m / rotation entries: DART's forward kinematics vs link_transforms
+TOL_JOINT = 1e-12        # rad or m: a joint value passed through DART
+CLAMPED = re.compile(r"joint '([^']+)' value \S+ is outside its limits \[\S+, \S+\] and is "
+                     r"clamped to (\S+)$")
+
+PROJECT_SCENES = [
+    (REPO / "scenes" / "blackbox_recovery.xml", {}),
+    (REPO / "scenes" / "sync_bench_10.xml", {}),
+    (DATA / "scenes" / "full.xml", {}),
+    (DATA / "scenes" / "macro_scene.xml.xacro", {"package_paths": [DATA]}),
+    (DATA / "robots" / "scenes" / "sync_test.xml", {}),
+]
+REFERENCE_SCENES = [     # (scene, resolver keywords): they need ../shared/reference
+    (REF / "uwsim/data/scenes/cirs.xml", {"data_paths": (REF / "uwsim",)}),
+    (REF / "uwsim/data/scenes/cirs_stereo.xml", {"data_paths": (REF / "uwsim",)}),
+    (REF / "uwsim/data/scenes/g500ARM5.xml", {"data_paths": (REF / "uwsim",)}),
+    (REF / "uwsim/data/scenes/shapesTest.xml", {"data_paths": (REF / "uwsim",)}),
+    (REF / "freefloating/scenes/g500arm5e_bbox.xml", {"data_paths": (REF / "freefloating",)}),
+    (DATA / "scenes" / "reference_macro_scene.xml.xacro", {"package_paths": [REF]}),
+]
+
+
+def test_project_scene_list_is_complete():
+    """Every scene the project ships is in PROJECT_SCENES (a new one cannot escape the check)."""
+    shipped = {p for p in (REPO / "scenes").glob("*.xml") if b"<UWSimScene" in p.read_bytes()}
+    shipped |= {p for p in DATA.rglob("*.xml*") if b"<UWSimScene" in p.read_bytes()}
+    assert shipped == {p for p, _ in PROJECT_SCENES + REFERENCE_SCENES if REPO in p.parents}
+
+
+# --- the clamp rule -----------------------------------------------------------------------------
+def _rov():
+    return load_robot(DATA / "scenes" / "robots" / "rov.urdf", Resolver(DATA / "scenes"), Diagnostics())
+
+
+def test_joint_values_clamp_and_warn():
+    spec = _rov()
+    assert [j.name for j in spec.movable_joints] == ["arm_slide", "yaw_j", "wrist", "jaw1"]
+    d = Diagnostics()
+    v = Vehicle("rov", "rov.urdf", joint_values=(0.7, -2.0, 5.0, 0.4), joint_values_line=9)
+    q = joint_values(v, spec, d, "s.xml")
+    assert q == (0.5, -1.0, math.pi, 0.4)        # prismatic 0..0.5, revolute -1..1, no limit: +-pi
+    assert len(d.warnings) == 3 and all(w.startswith("s.xml:9: warning:") for w in d.warnings)
+    d = Diagnostics()                             # with per-<joint> lines, each warning names its own
+    joint_values(replace(v, joint_lines=(10, 11, 12, 13)), spec, d, "s.xml")
+    assert [w.split(": warning")[0] for w in d.warnings] == ["s.xml:10", "s.xml:11", "s.xml:12"]
+    assert "joint 'arm_slide' value 0.7 is outside its limits [0, 0.5]" in d.warnings[0]
+    d = Diagnostics()
+    assert joint_values(Vehicle("rov", "f", joint_values=(0.1,)), spec, d) == (0.1, 0, 0, 0)
+    assert "1 jointValues for 4 movable joints" in d.warnings[0]
+    d = Diagnostics()
+    assert joint_values(Vehicle("rov", "f", joint_values=(0,) * 6), spec, d) == (0, 0, 0, 0)
+    assert "extra/missing ones are ignored" in d.warnings[0]
+    assert joint_values(Vehicle("rov", "f"), spec, d := Diagnostics()) == (0, 0, 0, 0)
+    assert d.warnings == []
+    with pytest.raises(SceneError):
+        joint_values(v, spec, Diagnostics(strict=True), "s.xml")
+
+
+def test_mimic_joints_follow_their_clamped_master():
+    spec = _rov()                                  # jaw2 mimics jaw1 (0..0.8) with multiplier -1
+    q = initial_joint_positions(Vehicle("rov", "f", joint_values=(0, 0, 0, 2.0)), spec)
+    assert q["jaw1"] == 0.8 and q["jaw2"] == -0.8
+    assert set(q) == {j.name for j in spec.joints if j.movable}
+
+
+_UNLIMITED_URDF = """<?xml version="1.0"?>
+<robot name="spinner">
+  <link name="base"><inertial><mass value="10"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><geometry><box size="0.4 0.4 0.4"/></geometry></visual></link>
+  <joint name="spin" type="revolute"><parent link="base"/><child link="arm"/>
+    <origin xyz="0 0 0.5"/><axis xyz="0 0 1"/></joint>
+  <link name="arm"><inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><origin xyz="0.5 0 0"/><geometry><box size="1 0.1 0.1"/></geometry></visual></link>
+</robot>
+"""
+_UNLIMITED_SCENE = """<?xml version="1.0"?>
+<UWSimScene>
+  <oceanState><windx>0</windx><windy>0</windy><windSpeed>0</windSpeed><depth>1000</depth>
+    <reflectionDamping>0.35</reflectionDamping><waveScale>1e-7</waveScale><isNotChoppy>1</isNotChoppy>
+    <choppyFactor>0</choppyFactor><crestFoamHeight>0</crestFoamHeight><oceanSurfaceHeight>0</oceanSurfaceHeight>
+    <fog><density>0.1</density><color><r>0</r><g>0.05</g><b>0.3</b></color></fog></oceanState>
+  <simParams><offsetp><x>1</x><y>2</y><z>3</z></offsetp><offsetr><x>M_PI</x><y>0</y><z>-M_PI_2</z></offsetr></simParams>
+  <vehicle><name>spinner</name><file>spinner.urdf</file>
+    <jointValues><joint>4</joint></jointValues>
+    <position><x>1</x><y>2</y><z>5</z></position><orientation><r>0.3</r><p>0</p><y>1</y></orientation>
+  </vehicle>
+</UWSimScene>
+"""
+
+
+def test_unlimited_revolute_joint_at_4_is_pi_everywhere(tmp_path):
+    """A revolute joint without <limit> given 4 rad: check warns "clamped to 3.14159", and
+    physics, render and sync all start it at pi (UWSim's rule)."""
+    (tmp_path / "spinner.urdf").write_text(_UNLIMITED_URDF)
+    scene_path = tmp_path / "spinner.xml"
+    scene_path.write_text(_UNLIMITED_SCENE)
+    got = _four_views(scene_path, Resolver(tmp_path), tmp_path / "out")
+    assert got["check"] == {"spinner": {"spin": pytest.approx(math.pi, abs=1e-5)}}   # %g digits
+    assert got["sync"]["spinner"]["joints"] == {"spin": math.pi}
+    assert got["physics_q"]["spinner"] == pytest.approx([math.pi], abs=TOL_JOINT)
+    arm = got["render"]["spinner"]["arm"]
+    base = got["render"]["spinner"]["base"]
+    assert np.allclose(base[:3, :3].T @ arm[:3, :3], rpy_rotation((0, 0, math.pi)), atol=TOL_ROT)
+
+
+# --- poses ------------------------------------------------------------------------------------
+def test_world_from_scene_ned_offset():
+    # offsetr (pi, 0, -pi/2): Rx(pi) Rz(-pi/2) = [[0,1,0],[1,0,0],[0,0,-1]] (NED scene -> ENU world)
+    T = world_from_scene(SimParams(offsetp=(1.0, 2.0, 3.0), offsetr=(math.pi, 0.0, -math.pi / 2)))
+    expect = np.array([[0, 1, 0, 1], [1, 0, 0, 2], [0, 0, -1, 3], [0, 0, 0, 1]], float)
+    assert np.allclose(T, expect, atol=TOL_ROT)
+    assert np.allclose(T @ [1, 0, 0, 1], [1, 3, 3, 1], atol=TOL_ROT)   # north -> +y (east-north-up)
+    assert np.allclose(world_from_scene(SimParams()), np.eye(4))
+
+
+def test_vehicles_and_objects_use_their_own_rotation_orders():
+    rpy = (0.3, 0.2, 1.0)
+    v, o = Vehicle("v", "f", position=(1, 2, 3), orientation=rpy), SceneObject("o", "m", orientation=rpy)
+    assert np.allclose(scene_pose(v)[:3, :3], rpy_rotation(rpy, "vehicle"), atol=TOL_ROT)
+    assert np.allclose(scene_pose(v)[:3, 3], (1, 2, 3))
+    assert np.allclose(scene_pose(o)[:3, :3], rpy_rotation(rpy, "urdf"), atol=TOL_ROT)
+
+
+def test_object_mesh_transform_applies_offsets_then_scale():
+    o = SceneObject("o", "m", scale=(2.0, 2.0, 2.0), offsetp=(0.1, 0.0, 0.0), offsetr=(0.0, 0.0, math.pi / 2))
+    M = object_mesh_transform(o)
+    # the mesh point at offsetp is the object's origin; x' = 2 Rz(90) (x - offsetp)
+    assert np.allclose(M @ [0.1, 0, 0, 1], [0, 0, 0, 1], atol=TOL_ROT)
+    assert np.allclose(M @ [1.1, 0, 0, 1], [0, 2, 0, 1], atol=TOL_ROT)
+
+
+# --- physics, render, sync and check agree ------------------------------------------------------
+def _four_views(scene_path: Path, resolver, outdir: Path) -> dict:
+    """What check warns it clamps, sync's spawn.json entities, the physics joint positions and
+    link poses, and the renderer's initial link poses, for one scene."""
+    from uwscene.physics_dart import PhysicsWorld
+    from uwscene.render_osmesa import Renderer
+    from uwscene.sync import sync
+    diag = Diagnostics()
+    scene, robots = check_scene(scene_path, resolver, diag)
+    clamped: dict = {}
+    for w in diag.warnings:
+        m = CLAMPED.search(w)
+        if m:
+            veh = re.search(r"vehicle '([^']+)'", w).group(1)
+            clamped.setdefault(veh, {})[m.group(1)] = float(m.group(2))
+    sync(scene_path, outdir, resolver, Diagnostics())
+    spawn = {e["name"]: e for e in json.loads((outdir / "spawn.json").read_text())["entities"]}
+    pw = PhysicsWorld(scene, robots, diag=Diagnostics(), resolver=resolver)
+    physics_q = {v.name: list(pw.entity_state(v.name).q) for v in scene.vehicles}
+    with Renderer(scene, robots, resolver=resolver, width=32, height=24, diag=Diagnostics()) as r:
+        render = r.initial_link_poses()
+    return {"scene": scene, "robots": robots, "check": clamped, "sync": spawn,
+            "physics_q": physics_q, "physics": pw.link_poses(), "render": render}
+
+
+def _assert_agree(scene_path: Path, resolver, outdir: Path) -> None:
+    got = _four_views(scene_path, resolver, outdir)
+    scene, robots = got["scene"], got["robots"]
+    placed = initial_link_poses(scene, robots)
+    drawn = initial_link_poses(scene, robots, scaled=True)
+    for v in scene.vehicles:
+        spec = robots[v.name]
+        q = joint_values(v, spec)
+        names = [j.name for j in spec.movable_joints]
+        # physics starts the movable joints where sync says and check's clamps say
+        assert got["physics_q"][v.name] == pytest.approx(q, abs=TOL_JOINT), v.name
+        assert got["sync"][v.name]["joints"] == dict(zip(names, q)), v.name
+        for joint, c in got["check"].get(v.name, {}).items():
+            assert got["sync"][v.name]["joints"][joint] == pytest.approx(c, rel=1e-5), (v.name, joint)
+        # sync's scene-frame pose is placement's
+        ent = got["sync"][v.name]
+        assert np.allclose(ent["position"], scene_pose(v)[:3, 3])
+        assert np.allclose(ent["quaternion_xyzw"], matrix_quaternion(scene_pose(v)[:3, :3]), atol=TOL_ROT)
+        # link poses: physics (DART's FK, unscaled) and render (scaleFactor drawn) from one rule
+        rel = link_transforms(spec, dict(zip(names, q)))
+        root = world_pose(scene, v)
+        for link, T in rel.items():
+            assert np.allclose(got["physics"][v.name][link], root @ T, atol=TOL_POSE), (v.name, link)
+            assert np.allclose(got["physics"][v.name][link], placed[v.name][link], atol=TOL_POSE)
+            assert np.allclose(got["render"][v.name][link], drawn[v.name][link], atol=TOL_ROT)
+            if np.allclose(v.scale, 1.0):
+                assert np.allclose(got["render"][v.name][link], got["physics"][v.name][link], atol=TOL_POSE)
+    for o in scene.objects:
+        if o.name in got["sync"] and "sdf" in got["sync"][o.name]:
+            assert np.allclose(got["sync"][o.name]["quaternion_xyzw"],
+                               matrix_quaternion(scene_pose(o)[:3, :3]), atol=TOL_ROT)
+
+
+@pytest.mark.parametrize("path,kw", PROJECT_SCENES, ids=lambda x: x.name if isinstance(x, Path) else "")
+def test_project_scenes_agree(path, kw, tmp_path):
+    _assert_agree(path, Resolver(path.parent, **kw), tmp_path / "out")
+
+
+@pytest.mark.parametrize("path,kw", REFERENCE_SCENES, ids=lambda x: x.name if isinstance(x, Path) else "")
+def test_reference_scenes_agree(path, kw, tmp_path):
+    if not REF.is_dir():
+        pytest.skip("../shared/reference is absent")
+    _assert_agree(path, Resolver(path.parent, **kw), tmp_path / "out")

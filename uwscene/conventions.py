@@ -1,0 +1,45 @@
+"""Names every layer shares: axes, setpoint keys, modes, loops, controllers, gravity, exit codes.
+
+Layer 0: plain Python, imports nothing from the package, so the parser, the controller, the
+recorder and the CLI agree on one spelling of each (design.md "Scenario XML", "Command line").
+"""
+from __future__ import annotations
+
+from enum import IntEnum
+
+AXES: tuple[str, ...] = ("x", "y", "z", "roll", "pitch", "yaw")   # body axes, in this order
+VELOCITY_KEYS: tuple[str, ...] = ("u", "v", "w", "p", "q", "r")      # body frame, one per axis
+EFFORT_KEYS: tuple[str, ...] = ("fx", "fy", "fz", "tx", "ty", "tz")  # body frame, one per axis
+SETPOINT_KEYS: dict[str, tuple[str, ...]] = {   # a body mode's setpoint names, one per axis
+    "position": AXES,
+    "velocity": VELOCITY_KEYS,
+    "effort": EFFORT_KEYS,
+}
+
+# Two vocabularies, so that neither accepts the other's extra word by accident:
+CONTROLLER_BODY_MODES: tuple[str, ...] = ("position", "velocity", "effort", "thruster")
+"""The controller's body modes; "thruster" is direct efforts per thruster (<thrusters> command)."""
+SCENARIO_BODY_MODES: tuple[str, ...] = ("position", "velocity", "effort", "depth")
+"""The scenario's `<body mode=>` values; "depth" is freefloating's alias, expanded by the parser."""
+JOINT_MODES: tuple[str, ...] = ("position", "velocity", "effort")
+LOOPS: tuple[str, ...] = ("position", "velocity")          # the PID loops a gain belongs to
+CONTROLLERS: tuple[str, ...] = ("parallel", "cascaded")
+ALLOCATION_MODES: tuple[str, ...] = ("scale", "saturate")  # eq. (5) scaling, eq. (4) saturation
+
+G_STD = 9.81                                  # m/s^2, freefloating's and UWSim's standard gravity
+DEFAULT_GRAVITY: tuple[float, float, float] = (0.0, 0.0, -G_STD)   # world frame, z up
+
+
+def gravity_vector(gravity) -> tuple[float, float, float]:
+    """World gravity (m/s^2): simParams' `gravity` unless it is absent (None) or all zero."""
+    if gravity is not None and any(gravity):
+        return tuple(float(g) for g in gravity)
+    return DEFAULT_GRAVITY
+
+
+class ExitCode(IntEnum):
+    """`uwscene` exit codes (design.md "Command line")."""
+    OK = 0
+    BAD_INPUT = 2       # usage, scene, scenario, URDF, gains, unwritable output
+    SIMULATION = 3      # NaN or divergence
+    INTERRUPTED = 130   # Ctrl-C (128 + SIGINT)
