@@ -18,10 +18,10 @@ import pytest
 
 from uwscene.errors import Diagnostics, SceneError
 from uwscene.frames import matrix_quaternion, rpy_rotation
-from uwscene.placement import (initial_joint_positions, initial_link_poses, joint_values,
-                               object_mesh_transform, scene_pose, world_from_scene, world_pose)
+from uwscene.placement import (initial_joint_positions, initial_link_poses, object_mesh_transform,
+                               scene_pose, world_from_scene, world_pose)
 from uwscene.resolve import Resolver
-from uwscene.robot import link_transforms, load_robot
+from uwscene.robot import joint_values, link_transforms, load_robot
 from uwscene.scene import SceneObject, SimParams, Vehicle, check_scene
 
 REPO = Path(__file__).resolve().parents[1]

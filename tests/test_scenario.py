@@ -85,6 +85,9 @@ BAD = [
     ('<scenario scene="s.xml">\n<at time="1">\n<fly/></at></scenario>', 3, "valid: body, joints, thrusters"),
     ('<scenario scene="s.xml">\n<at time="1">\n<body vehicle="g" mode="hover" x="1"/></at></scenario>', 3,
      "valid: position, velocity, effort, depth"),
+    # the controller's "thruster" mode is a <thrusters> command, not a <body mode=>
+    ('<scenario scene="s.xml">\n<at time="1">\n<body vehicle="g" mode="thruster"/></at></scenario>', 3,
+     "valid: position, velocity, effort, depth"),
     ('<scenario scene="s.xml">\n<at time="1">\n<body vehicle="g" mode="velocity" x="1"/></at></scenario>', 3,
      "no attribute 'x'"),
     ('<scenario scene="s.xml">\n<at time="1">\n<body vehicle="g" mode="position" axes="x q" x="1"/></at></scenario>',

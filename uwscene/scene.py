@@ -1535,7 +1535,6 @@ def check_scene(path: str | Path, resolver=None, diag: Diagnostics | None = None
     Raises SceneError on the first error. Imports neither dartpy, OpenGL, yourdfpy nor trimesh.
     """
     from . import robot as robot_mod
-    from .placement import joint_values
     diag = diag if diag is not None else Diagnostics()
     scene = parse_scene(path, resolver, diag)
     if resolver is None:
@@ -1554,7 +1553,7 @@ def check_scene(path: str | Path, resolver=None, diag: Diagnostics | None = None
             raise SceneError(e.file, e.line, f"{e.message} (robot of vehicle '{v.name}', named "
                              f"at {file}:{v.file_line})") from None
         robots[v.name] = spec
-        joint_values(v, spec, diag, file)   # warns about clamped, missing and extra values
+        robot_mod.joint_values(v, spec, diag, file)   # warns about clamped, missing, extra values
         links = _link_names(spec)
         for s in v.sensors():
             if s.relative_to not in links:
