@@ -4,7 +4,6 @@ running; new parameters restart it at the new mean)."""
 from __future__ import annotations
 
 import re
-import shutil
 from dataclasses import replace
 from pathlib import Path
 

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -22,8 +21,8 @@ from pathlib import Path
 import numpy as np
 from lxml import etree
 
-from .errors import SceneError
-from .frames import axis_rotation, homogeneous, matrix_quaternion, matrix_rpy, rpy_rotation  # noqa: F401 (re-exported)
+from .errors import Diagnostics, SceneError
+from .frames import axis_angle_into, homogeneous, rpy_rotation
 from .xmlutil import (children, find_child, fmt_float, parse_float, parse_xml_file,
                       parse_xml_string, require, text_of)
 
@@ -906,9 +905,8 @@ def write_urdf(spec: RobotSpec, *, lean: bool = False, absolute_paths: bool = Fa
 
 
 # -- kinematics -------------------------------------------------------------------------------
-# Plain-numpy rotations: `uwscene sync` must start fast, and importing scipy.spatial costs
-# 0.3 s unloaded (0.9 s on a busy machine), most of sync's 1 s budget. Checked against scipy in
-# tests/test_robot.py. (scene.py's scipy-based helpers compute the same; see the report.)
+# frames' plain-numpy rotations: `uwscene sync` must start fast, and importing scipy.spatial
+# costs 0.3 s unloaded (0.9 s on a busy machine), most of sync's 1 s budget.
 @functools.lru_cache(maxsize=4096)
 def origin_matrix(origin: Origin) -> np.ndarray:
     """(4,4) homogeneous transform of a URDF origin (R = Rz(y) Ry(p) Rx(r)); read-only array."""
@@ -923,8 +921,7 @@ def joint_motion(joint: JointSpec, q: float) -> np.ndarray:
     if joint.type in ("revolute", "continuous"):
         a = np.asarray(joint.axis, dtype=float)
         a = a / np.linalg.norm(a)
-        K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
-        T[:3, :3] = np.eye(3) + math.sin(q) * K + (1.0 - math.cos(q)) * (K @ K)
+        axis_angle_into(float(a[0]), float(a[1]), float(a[2]), float(q), T[:3, :3])
     elif joint.type == "prismatic":
         a = np.asarray(joint.axis, dtype=float)
         T[:3, 3] = q * a / np.linalg.norm(a)
@@ -944,6 +941,45 @@ def resolve_joint_positions(spec: RobotSpec, joint_positions: dict[str, float] |
             m = j.mimic
             q[j.name] = m.multiplier * q[m.joint] + m.offset
     return q
+
+
+def joint_limits(joint) -> tuple[float, float]:
+    """(lower, upper) UWSim clamps a joint value to: the URDF <limit> (urdfdom reads it for
+    continuous joints too), or +-pi when the joint has none (or a degenerate one)."""
+    lo, hi = joint.lower, joint.upper
+    if lo is None or hi is None or lo >= hi:
+        return (-np.pi, np.pi)
+    return (float(lo), float(hi))
+
+
+# jointValues: UWSim's rule, the one check, physics, render and sync apply (design.md "Scene and
+# sync rules"; uwscene.placement composes it with the mimic rule into the spawn state)
+def joint_values(vehicle, spec: RobotSpec, diag: Diagnostics | None = None,
+                 file: str | Path | None = None) -> tuple[float, ...]:
+    """A scene Vehicle's jointValues as UWSim applies them: one position per
+    `spec.movable_joints` (rad or m), clamped to the joint's limits (+-pi without limits), 0 when
+    missing (then clamped), extras ignored. Each clamp, missing or extra value is a warning on
+    `diag` (an error under --strict); diag None: no warnings."""
+    diag = diag if diag is not None else Diagnostics()
+    movable = spec.movable_joints
+    given = vehicle.joint_values
+    line = vehicle.joint_values_line or vehicle.line
+    if given and len(given) != len(movable):
+        what = "ignored" if len(given) > len(movable) else "set to 0"
+        diag.warn(file, line, f"vehicle '{vehicle.name}': {len(given)} jointValues for "
+                  f"{len(movable)} movable joints {[j.name for j in movable]}; the extra/missing "
+                  f"ones are {what}")
+    out = []
+    for i, j in enumerate(movable):
+        q = float(given[i]) if i < len(given) else 0.0
+        lo, hi = joint_limits(j)
+        c = min(max(q, lo), hi)
+        if c != q and i < len(given):
+            at = vehicle.joint_lines[i] if i < len(vehicle.joint_lines) else line
+            diag.warn(file, at, f"vehicle '{vehicle.name}': joint '{j.name}' value {q:g} is "
+                      f"outside its limits [{lo:g}, {hi:g}] and is clamped to {c:g}")
+        out.append(c)
+    return tuple(out)
 
 
 def link_transforms(spec: RobotSpec,
