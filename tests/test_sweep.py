@@ -210,7 +210,9 @@ def test_sigint_keeps_finished_runs_and_exits_130(tmp_path):
                           "--backend", "local", "--seeds", "0:50"],
                          cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + SIGNAL_WAIT_S
-    while not list(tmp_path.glob(".i.tmp-*/run_001/run.json")) and time.monotonic() < deadline:
+    # run_002's folder appears once run_001 is wholly done (records written AND its result taken):
+    # interrupting right after run_001's run.json would race with that bookkeeping
+    while not list(tmp_path.glob(".i.tmp-*/run_002")) and time.monotonic() < deadline:
         time.sleep(0.05)
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=SIGNAL_WAIT_S)

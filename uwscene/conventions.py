@@ -1,7 +1,7 @@
 """Names every layer shares: axes, setpoint keys, modes, loops, controllers, gravity, exit codes.
 
 Layer 0: plain Python, imports nothing from the package, so the parser, the controller, the
-recorder and the CLI agree on one spelling of each (design.md "Scenario XML", "Command line").
+recorder and the CLI agree on one spelling of each (docs/cli.md).
 """
 from __future__ import annotations
 
