@@ -5,14 +5,17 @@ control, 30 Hz logs to CSV + MCAP, no frames) against its baselines, in one proc
   so `loop_over_dart` is what hydro, control, timeline and records add to it;
 - the same run without records (`record_ms_per_row` is the difference per log row);
 - the same run with the terrain's visual mesh (19,602 triangles) as its collision mesh instead of
-  scenes/seabed/seabed_collision.obj (`rtf_visual_mesh`).
+  scenes/seabed/seabed_collision.obj (`rtf_visual_mesh`);
+- what a user waits for (`process_rtf`): the whole `uwscene run SCENARIO -o OUT` process, imports,
+  scene and world build, numba's cache load, the loop, close and plots included: simulated
+  seconds / process wall seconds (`process_s`).
 
 Goal (issue 6): the whole run, control and logging included, at >= 12x real time.
 Medians over REPEATS runs; within each repeat the variants run one after the other, so a change
 of load on this shared machine hits all of them alike. CPU time (process_time) is the steadier
 measure when other jobs share the cores. Prints, as its last line:
   bench_run: rtf=... rtf_cpu=... rtf_no_records=... rtf_visual_mesh=... dart_rtf=...
-  loop_over_dart=... record_ms_per_row=...
+  loop_over_dart=... record_ms_per_row=... process_rtf=... process_s=...
 """
 from __future__ import annotations
 
@@ -25,8 +28,9 @@ from dataclasses import replace
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
 
+from common import timed_process, uwscene_command  # noqa: E402  (puts this checkout on the path)
 from uwscene.scenario import Simulation, load_run_inputs  # noqa: E402
 
 SCENARIO = ROOT / "scenes" / "blackbox_recovery.scenario.xml"
@@ -75,13 +79,24 @@ def run(records: bool, visual_mesh: bool = False, duration: float | None = None)
     return out
 
 
+def run_process(duration: float | None) -> float:
+    """Wall seconds of one whole `uwscene run` process of the demo, no frames."""
+    with tempfile.TemporaryDirectory() as d:
+        cmd = uwscene_command() + ["run", str(SCENARIO), "-o", str(Path(d) / "out")]
+        if duration is not None:
+            cmd += ["--duration", repr(duration)]
+        return timed_process(cmd, "bench_run")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=REPEATS)
     ap.add_argument("--duration", type=float, default=None, help="simulated seconds (default: the scenario's)")
     args = ap.parse_args()
     runs: dict[str, list[dict]] = {"full": [], "norec": [], "visual": []}
+    process: list[float] = []
     for _ in range(args.repeats):
+        process.append(run_process(args.duration))
         runs["full"].append(run(True, duration=args.duration))
         runs["norec"].append(run(False, duration=args.duration))
         runs["visual"].append(run(True, visual_mesh=True, duration=args.duration))
@@ -96,11 +111,14 @@ def main() -> None:
           f"{rows} rows; {w_dart:.3f} s of it in DART's world.step")
     print(f"no records  : {w_norec:.3f} s wall")
     print(f"visual mesh : {w_vis:.3f} s wall ({med('visual', 'dart'):.3f} s in DART's world.step)")
+    w_proc = statistics.median(process)
+    print(f"uwscene run : {w_proc:.3f} s wall, the whole process (all: {', '.join(f'{x:.2f}' for x in process)})")
     print(f"run.json real_time_factor (full runs): {[round(r['run_json_rtf'], 2) for r in runs['full']]}")
     print(f"bench_run: rtf={sim_s / w_full:.2f} rtf_cpu={sim_s / med('full', 'cpu'):.2f} "
           f"rtf_no_records={sim_s / w_norec:.2f} rtf_visual_mesh={sim_s / w_vis:.2f} "
           f"dart_rtf={sim_s / w_dart:.2f} loop_over_dart={w_full / w_dart:.2f} "
-          f"record_ms_per_row={(w_full - w_norec) / max(rows, 1) * 1e3:.3f}")
+          f"record_ms_per_row={(w_full - w_norec) / max(rows, 1) * 1e3:.3f} "
+          f"process_rtf={sim_s / w_proc:.2f} process_s={w_proc:.2f}")
 
 
 if __name__ == "__main__":

@@ -6,8 +6,15 @@ Each run loads the scene and robots, steps and writes its records, so a run's co
 `uwscene run` cost; ideal speedup = WORKERS on an otherwise idle machine with >= WORKERS cores.
 The local Ray cluster is started once (ray_init_s, not in ray_s); the first Ray sweep is timed
 separately (ray_cold_s: fresh worker processes import dartpy and load numba's cache) and
-ray_s / sequential_s are medians over REPEATS sweeps, interleaved. Prints, as its last line:
+ray_s / sequential_s are medians over REPEATS sweeps, interleaved.
+
+Then what a user of `uwscene sweep` waits for (`cli_speedup`): the whole CLI process, imports, Ray
+start-up and cold workers included, for RUNS runs of the full demo (the scenario's 40 s; a shorter
+`--cli-duration` is for checking the benchmark only), `--backend local` (`local_cli_s`) against
+`--workers WORKERS` on a fresh local Ray cluster (`ray_cli_s`), medians of CLI_REPEATS
+interleaved pairs. Prints, as its last line:
   bench_sweep: sequential_s=... ray_s=... speedup=... ray_cold_s=... ray_init_s=... runs=... workers=...
+  duration_s=... local_cli_s=... ray_cli_s=... cli_speedup=... cli_runs=... cli_duration_s=...
 """
 from __future__ import annotations
 
@@ -20,8 +27,9 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
 
+from common import timed_process, uwscene_command  # noqa: E402  (puts this checkout on the path)
 from uwscene.sweep import _start_ray, sweep  # noqa: E402
 
 SCENARIO = ROOT / "scenes" / "blackbox_recovery.scenario.xml"
@@ -29,6 +37,7 @@ RUNS = 4
 SIM_SECONDS = 5.0
 WORKERS = 2
 REPEATS = 3
+CLI_REPEATS = 3
 # four runs that differ: two currents x two seeds (the seed changes nothing with a constant
 # current, which is fine: every run does the full work)
 GRID = {"seed": [0, 1], "current": [(0.0, 0.1, 0.0), (0.1, 0.0, 0.0)]}
@@ -43,11 +52,31 @@ def timed_sweep(backend: str, workers: int, duration: float) -> float:
     return wall
 
 
+def timed_cli(backend: str, workers: int, duration: float | None) -> float:
+    """Wall seconds of one whole `uwscene sweep` process over GRID (RUNS runs)."""
+    seeds = ",".join(str(x) for x in GRID["seed"])
+    currents = [",".join(repr(c) for c in cur) for cur in GRID["current"]]
+    with tempfile.TemporaryDirectory() as d:
+        cmd = uwscene_command() + ["sweep", str(SCENARIO), "-o", str(Path(d) / "sw"), "--seeds", seeds,
+                                   "--current", *currents, "--backend", backend]
+        if backend == "ray":
+            cmd += ["--workers", str(workers)]
+        if duration is not None:
+            cmd += ["--duration", repr(duration)]
+        wall = timed_process(cmd, "bench_sweep")
+        n = len(list((Path(d) / "sw").glob("run_*")))
+    assert n == RUNS, f"uwscene sweep wrote {n} runs, not {RUNS}"
+    return wall
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=REPEATS)
     ap.add_argument("--duration", type=float, default=SIM_SECONDS)
     ap.add_argument("--workers", type=int, default=WORKERS)
+    ap.add_argument("--cli-repeats", type=int, default=CLI_REPEATS)
+    ap.add_argument("--cli-duration", type=float, default=None,
+                    help="simulated s of each CLI run (default: the scenario's, as the goal says)")
     a = ap.parse_args()
     os.environ.pop("RAY_ADDRESS", None)          # always a fresh local cluster of `workers` CPUs
     t = time.perf_counter()
@@ -62,13 +91,29 @@ def main() -> None:
             par.append(timed_sweep("ray", a.workers, a.duration))
     finally:
         ray.shutdown()
+    loc_cli, ray_cli = [], []
+    for _ in range(a.cli_repeats):               # after the shutdown: each CLI sweep starts its own cluster
+        loc_cli.append(timed_cli("local", 1, a.cli_duration))
+        ray_cli.append(timed_cli("ray", a.workers, a.cli_duration))
+    lc, rc = statistics.median(loc_cli), statistics.median(ray_cli)
+    cli_dur = a.cli_duration if a.cli_duration is not None else _scenario_duration()
     s, p = statistics.median(seq), statistics.median(par)
     print(f"sequential : {s:.2f} s for {RUNS} runs of {a.duration:g} s (all: {', '.join(f'{x:.2f}' for x in seq)})")
     print(f"ray x{a.workers}     : {p:.2f} s (all: {', '.join(f'{x:.2f}' for x in par)}); "
           f"cold {cold:.2f} s; ray.init {init_s:.2f} s")
+    print(f"uwscene sweep, {RUNS} runs of {cli_dur:g} s, whole process: --backend local {lc:.2f} s "
+          f"(all: {', '.join(f'{x:.2f}' for x in loc_cli)}); --workers {a.workers} {rc:.2f} s "
+          f"(all: {', '.join(f'{x:.2f}' for x in ray_cli)})")
     print(f"load average: {', '.join(f'{x:.2f}' for x in os.getloadavg())} on {os.cpu_count()} CPUs")
     print(f"bench_sweep: sequential_s={s:.2f} ray_s={p:.2f} speedup={s / p:.2f} ray_cold_s={cold:.2f} "
-          f"ray_init_s={init_s:.2f} runs={RUNS} workers={a.workers}")
+          f"ray_init_s={init_s:.2f} runs={RUNS} workers={a.workers} duration_s={a.duration:g} "
+          f"local_cli_s={lc:.2f} ray_cli_s={rc:.2f} cli_speedup={lc / rc:.2f} cli_runs={RUNS} "
+          f"cli_duration_s={cli_dur:g}")
+
+
+def _scenario_duration() -> float:
+    from uwscene.scenario import parse_scenario
+    return parse_scenario(SCENARIO).duration
 
 
 if __name__ == "__main__":
