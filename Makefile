@@ -28,8 +28,10 @@ demo: setup
 test: setup
 	$(VPY) -m pytest -n 2 tests
 
+# every benchmarks/bench_*.py, its output teed to benchmarks/out/; then its figures, machine, load and
+# versions into benchmarks/results.json, RESULTS.md's generated block and the README's Speed table
 bench: setup
-	@for b in benchmarks/bench_*.py; do echo "== $$b"; $(VPY) $$b || exit 1; done
+	$(VPY) benchmarks/report.py run
 
 golden: setup
 	$(VPY) -m pytest tests/test_render.py --regen-golden -q

@@ -62,8 +62,13 @@ def blackbox():
 
 
 @pytest.fixture(scope="module")
-def statics():
-    return _load_module(ROBOTS / "statics.py", "uwscene_robot_statics").compute()
+def statics_module():
+    return _load_module(ROBOTS / "statics.py", "uwscene_robot_statics")
+
+
+@pytest.fixture(scope="module")
+def statics(statics_module):
+    return statics_module.compute()
 
 
 # ---------------------------------------------------------------------------- g500 vehicle
@@ -224,6 +229,90 @@ def test_statics_of_the_recovery(statics):
     assert 0.2 < s["recovery_bar_across_cup"] < 0.8
     assert s["hull_above_handle"] > 0.0
     assert s["catch_hook_level"] == pytest.approx(0.0, abs=TOL_EXACT)
+
+
+def test_statics_md_section_7_is_what_statics_py_prints_now(statics_module, statics):
+    text = (ROBOTS / "STATICS.md").read_text()
+    printed = statics_module.report(statics)
+    assert statics_module.with_report(text, printed) == text, \
+        "robots/STATICS.md is stale: run `python robots/statics.py --write` and update the quotes"
+    assert len(printed.splitlines()) == len(statics)
+
+
+# Figures quoted in prose, as (template over compute()'s keys plus DERIVED, file); each must be
+# found in its file (whitespace collapsed, U+2212 minus read as '-') with the figure rounded as
+# quoted, so a robot change that moves a figure names the sentence to update.
+STATICS_QUOTES = [
+    "| BG | **{bg:.2f} m** |",
+    "the whole g500_arm ({vehicle_mass:.1f} kg) has the same",
+    "| restoring stiffness k = B·BG | 990.8 N · {bg:.2f} m = **{keel_stiffness:.1f} N m/rad** |",
+    "| roll: I_xx, period, damping ratio | {component_inertia[0]:.1f} kg m², 2π√(I/k) = **{roll_period:.2f} s**, "
+    "ζ = 20/(2√(kI)) = **{roll_damping_ratio:.2f}** |",
+    "| pitch: I_yy, period, damping ratio | {component_inertia[1]:.1f} kg m², {pitch_period:.2f} s, "
+    "{pitch_damping_ratio:.2f} |",
+    "I = ({component_inertia[0]:.1f}, {component_inertia[1]:.1f}, {component_inertia[2]:.1f}) kg m²",
+    "the vertical thrusters push down by the net buoyancy: {hover_vertical_thrust:.2f} N",
+    "= 10 · 9.81 · 0.305 = **{box_wet_weight:.1f} N**",
+    "hung at the bar it is a pendulum of period {box_pendulum_period:.1f} s",
+    "60 N + net buoyancy 9.81 N = {lift_capacity:.1f} N > {box_wet_weight:.1f} N: margin {lift_margin:.1f} N",
+    "Holding the box still needs f3 + f4 = {box_wet_weight:.1f} − 9.81 = {hold_thrust:.1f} N",
+    "the box hangs at about x = {hang_point[0]:.2f} m ahead of the base origin",
+    "f3 = {carry_thrust[0]:.1f} N ({carry_load_pct[0]:.0f} %), f4 = {carry_thrust[1]:.1f} N ({carry_load_pct[1]:.0f} %)",
+    "{box_wet_weight:.1f} N × {hang_point[0]:.3f} m = {pitch_moment:.1f} N m at {pitch_moment:.1f} / "
+    "{keel_stiffness:.1f} rad = **{pitch_no_thruster_deg:.1f}°**",
+    "| Shoulder | **{effort_limits[Shoulder]:.0f} N m** | {torque_recovery[Shoulder]:.1f} N m | "
+    "{torque_catch[Shoulder]:.1f} N m |",
+    "| Elbow | **{effort_limits[Elbow]:.0f} N m** | {torque_recovery[Elbow]:.1f} N m | {torque_catch[Elbow]:.1f} N m |",
+    "at least {torque_min_on_the_way[Shoulder]:.1f} and {torque_min_on_the_way[Elbow]:.1f} N m are needed",
+    "hook bottom {hook_below_base:.3f} m below the base origin",
+    "| approach setpoint (iteration 70) | ({approach[0]:.2f}, {approach[1]:.2f}, {approach[2]:.2f}) |",
+    "| idle hook at the approach | {idle_hook_into_seabed:.3f} m into the seabed",
+    "| idle hook beside the box | {idle_hook_clear_of_box:.2f} m clear of its side",
+    "| hook above the lid / tip under the bar | {recovery_hook_above_lid:.3f} m / {recovery_tip_below_bar:.3f} m",
+    "| bar across the cup | at {recovery_bar_across_cup:.2f} of its width from the shank |",
+    "| hull bottom above the handle top | {hull_above_handle:.3f} m at the approach depth |",
+]
+README_QUOTES = [
+    "compensation 1.01, so {vehicle_net_up:.2f} N net up",
+    "centre of buoyancy {bg:.2f} m above the centre of gravity",
+    "passively stable with a {roll_period:.2f} s period and damping ratio {roll_damping_ratio:.2f}",
+    "a wet weight of {box_wet_weight:.1f} N",
+    "the net buoyancy give {lift_capacity:.1f} N: enough to carry it ({hold_thrust:.1f} N needed)",
+    "Hung {hang_point[0]:.2f} m ahead of the base, its moment would pitch the vehicle {pitch_no_thruster_deg:.1f}° "
+    "on the keel alone",
+    "effort limits {effort_limits[Slew]:.0f} / {effort_limits[Shoulder]:.0f} / {effort_limits[Elbow]:.0f} N m",
+    "needs at least {torque_min_on_the_way[Shoulder]:.1f} N m at the shoulder and "
+    "{torque_min_on_the_way[Elbow]:.1f} N m at the elbow",
+    "the hook hangs {hook_below_base:.2f} m below the base; at the approach depth it would be "
+    "{idle_hook_into_seabed:.2f} m into the seabed",
+]
+
+
+def _prose(path: Path) -> str:
+    return " ".join(path.read_text().replace("\u2212", "-").split())
+
+
+@pytest.mark.parametrize("path, quotes", [(ROBOTS / "STATICS.md", STATICS_QUOTES), (REPO / "README.md", README_QUOTES)],
+                         ids=["STATICS.md", "README.md"])
+def test_quoted_statics_figures_are_statics_py_figures(statics, path, quotes):
+    s = statics
+    derived = {"lift_capacity": s["vertical_capacity"] + s["vehicle_net_up"],
+               "hold_thrust": s["box_wet_weight"] - s["vehicle_net_up"],
+               "pitch_moment": s["box_wet_weight"] * s["hang_point"][0],
+               "hook_below_base": -s["idle_hook_low"]}
+    text = _prose(path)
+    missing = [q for q in (" ".join(t.format_map({**s, **derived}).replace("\u2212", "-").split()) for t in quotes)
+               if q not in text]
+    assert not missing, f"{path.name} does not quote statics.py's figures as: {missing}"
+
+
+def test_sweep_example_claim_is_its_recorded_run():
+    """The README's sentence on examples/sweep_current.py against docs/sweep_current.txt."""
+    rows = [ln.split() for ln in (REPO / "docs" / "sweep_current.txt").read_text().splitlines()[1:]
+            if ln.split() and ln.split()[0][0].isdigit()]
+    lifted = {float(r[0]): (r[1], r[-1]) for r in rows}
+    assert lifted == {0.0: ("ok", "yes"), 0.1: ("ok", "yes"), 0.2: ("ok", "yes"), 0.3: ("ok", "no")}
+    assert "(`docs/sweep_current.txt`) the box is lifted up to 0.2 m/s and lost at 0.3 m/s" in _prose(REPO / "README.md")
 
 
 # ---------------------------------------------------------------------------- meshes
