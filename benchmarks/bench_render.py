@@ -30,16 +30,16 @@ from pathlib import Path
 
 os.environ["PYOPENGL_PLATFORM"] = "osmesa"
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
 
 import numpy as np  # noqa: E402
+from common import PYRENDER_DIR  # noqa: E402  (puts this checkout on the path)
 
 from uwscene.render_osmesa import Renderer  # noqa: E402
 
 FRAMES = 40
 REPEATS = 5
 PYRENDER_PACKAGES = ["pyrender==0.1.45", "freetype-py", "imageio", "pyglet"]
-PYRENDER_DIR = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "uwscene-bench" / "pyrender-0.1.45"
 SCENARIO = ROOT / "scenes" / "blackbox_recovery.scenario.xml"
 CAMERA_RATE = 10.0     # Hz: the scene's VirtualCameraToROSImage rate, which `run --frames` follows
 

@@ -10,6 +10,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
+# bench_render's baseline lives here, outside the environment (it pins an old PyOpenGL)
+PYRENDER_DIR = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "uwscene-bench" / "pyrender-0.1.45"
 
 
 def uwscene_command() -> list[str]:

@@ -32,6 +32,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 BENCH_DIR = ROOT / "benchmarks"
+if str(BENCH_DIR) not in sys.path:
+    sys.path.insert(0, str(BENCH_DIR))
 RESULTS_JSON = BENCH_DIR / "results.json"
 RESULTS_MD = BENCH_DIR / "RESULTS.md"
 README = ROOT / "README.md"
@@ -184,12 +186,12 @@ def _git_commit() -> str:
 
 def environment() -> dict:
     """The machine and software a run measures on."""
+    from common import PYRENDER_DIR
     versions = {}
     for p in PACKAGES:
-        try:
-            versions[p] = importlib.metadata.version(p)
-        except importlib.metadata.PackageNotFoundError:
-            versions[p] = "not installed"
+        found = [d.version for d in importlib.metadata.distributions(name=p)] or \
+                [d.version for d in importlib.metadata.distributions(name=p, path=[str(PYRENDER_DIR)])]
+        versions[p] = found[0] if found else "not installed"
     return {"cpu": _cpu_model(), "cores": os.cpu_count(), "os": _os_name(),
             "python": platform.python_version(), "gl": _gl_version(), "versions": versions}
 
@@ -197,6 +199,7 @@ def environment() -> dict:
 def _child_env() -> dict:
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join([str(ROOT), *filter(None, [env.get("PYTHONPATH")])])
+    env["PYTHONUNBUFFERED"] = "1"       # the tee shows progress as it comes
     return env
 
 
@@ -265,8 +268,7 @@ def render_block(results: dict) -> str:
     """RESULTS.md's generated block: machine, versions, per-benchmark date and load, last lines."""
     env, entries = results["environment"], results["benchmarks"]
     vers = ", ".join(f"{k} {v}" for k, v in env["versions"].items())
-    lines = ["### Current figures", "",
-             f"- Machine: {env['cpu']}, {env['cores']} cores, {env['os']}; GL: {env['gl']}.",
+    lines = [f"- Machine: {env['cpu']}, {env['cores']} cores, {env['os']}; GL: {env['gl']}.",
              f"- Python {env['python']}; {vers}.",
              f"- Commit {results.get('commit', 'unknown')}; dates {_dates(entries)}.", "",
              "| benchmark | started | load before (1/5/15 min) | load after | wall s |",
@@ -353,7 +355,8 @@ def run_benchmark(path: Path, log: Path) -> dict:
 
 
 def run(names: list[str], results_json: Path = RESULTS_JSON) -> dict:
-    paths = sorted(BENCH_DIR.glob("bench_*.py"))
+    rank = {b: k for k, b in enumerate(dict.fromkeys(r.bench for r in ROWS))}   # the table's order
+    paths = sorted(BENCH_DIR.glob("bench_*.py"), key=lambda p: (rank.get(p.stem, len(rank)), p.stem))
     known = {p.stem: p for p in paths}
     unknown = [n for n in names if n not in known]
     if unknown:
