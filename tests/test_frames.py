@@ -64,7 +64,7 @@ def test_urdf_rotation_order():
 
 
 def test_roll_pi_flips_yaw_between_orders():
-    # notes section 5: with roll = pi, the vehicle order equals URDF order with yaw negated
+    # docs/frames.md section 3: with roll = pi, the vehicle order equals URDF order with yaw negated
     y = 0.7
     assert np.allclose(rpy_rotation((math.pi, 0, y), "vehicle"), rpy_rotation((math.pi, 0, -y)), atol=TOL)
 

@@ -38,7 +38,7 @@ def gravity_vector(gravity) -> tuple[float, float, float]:
 
 
 class ExitCode(IntEnum):
-    """`uwscene` exit codes (design.md "Command line")."""
+    """`uwscene` exit codes (docs/cli.md, section 2)."""
     OK = 0
     BAD_INPUT = 2       # usage, scene, scenario, URDF, gains, unwritable output
     SIMULATION = 3      # NaN or divergence

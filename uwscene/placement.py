@@ -4,9 +4,9 @@ One home for the placement rules that physics, the renderer, sync and check shar
 no DART or OpenGL). Frames: the scene ("localized world") frame maps into the OSG/DART world by
 `world_from_scene` (simParams offsetp/offsetr, the vehicle rotation order); a vehicle's
 `orientation` uses UWSim's vehicle order Rx Ry Rz, an object's the URDF order Rz Ry Rx
-(notes/uwsim-scene-format.md section 5).
+(docs/frames.md, section 3).
 
-Joint positions follow UWSim (design.md "Scene and sync rules"): `robot.joint_values` is the one
+Joint positions follow UWSim (docs/scene_format.md, section 4): `robot.joint_values` is the one
 jointValues rule (fill order, clamp, warnings; it sits in layer 2 so that check_scene in scene.py
 uses it without an upward import), `robot.resolve_joint_positions` the one mimic rule; this
 module composes them into the spawn state.

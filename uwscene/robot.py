@@ -952,8 +952,8 @@ def joint_limits(joint) -> tuple[float, float]:
     return (float(lo), float(hi))
 
 
-# jointValues: UWSim's rule, the one check, physics, render and sync apply (design.md "Scene and
-# sync rules"; uwscene.placement composes it with the mimic rule into the spawn state)
+# jointValues: UWSim's rule, the one check, physics, render and sync apply (docs/scene_format.md,
+# section 4; uwscene.placement composes it with the mimic rule into the spawn state)
 def joint_values(vehicle, spec: RobotSpec, diag: Diagnostics | None = None,
                  file: str | Path | None = None) -> tuple[float, ...]:
     """A scene Vehicle's jointValues as UWSim applies them: one position per
