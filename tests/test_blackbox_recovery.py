@@ -2,6 +2,7 @@
 scenes/blackbox_recovery.scenario.xml: the phenomena the paper reports, checked on the log."""
 from __future__ import annotations
 
+import hashlib
 import math
 
 import numpy as np
@@ -34,7 +35,30 @@ def run(tmp_path_factory):
         sim.run()
         robot = sim.robots["g500"]
         layout = sim.layouts[0]
-    return read_log(out / "log.csv"), robot, layout
+    log = read_log(out / "log.csv")
+    log_sha256[0] = hashlib.sha256((out / "log.csv").read_bytes()).hexdigest()
+    return log, robot, layout
+
+
+log_sha256 = [None]   # the module run's log.csv digest (the fixture fills it)
+
+# The demo's log.csv, byte for byte, per CPU target: numba compiles for the host CPU and numpy
+# dispatches its SIMD kernels by CPU, so the bits are pinned where they were made. A deliberate
+# change of physics, control or output format updates the digest and says so in its commit.
+DEMO_LOG_SHA256 = {
+    # (llvmlite host CPU, numba, numpy): digest       made on an AMD EPYC VM, 2026-12-18
+    ("znver1", "0.68.1", "2.4.6"): "15c60a7ce7cd75e495592333f21a79c2c847b9dbd21194ef6e1b7e10c81e1a8a",
+}
+
+
+def test_demo_log_csv_is_byte_identical(run):
+    import llvmlite.binding as llvm
+    import numba
+    key = (llvm.get_host_cpu_name(), numba.__version__, np.__version__)
+    if key not in DEMO_LOG_SHA256:
+        pytest.skip(f"no recorded demo digest for CPU target {key} (recorded: {sorted(DEMO_LOG_SHA256)}); "
+                    f"this machine gives {log_sha256[0]}")
+    assert log_sha256[0] == DEMO_LOG_SHA256[key], (key, log_sha256[0])
 
 
 def rows(log, lo, hi=math.inf):
