@@ -25,7 +25,8 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from uwscene.errors import Diagnostics  # noqa: E402
-from uwscene.pid import LoopGains, VehicleController, load_gains  # noqa: E402
+from uwscene.gains import LoopGains, load_gains  # noqa: E402
+from uwscene.pid import VehicleController  # noqa: E402
 
 TICKS = 2000
 REPEATS = 7

@@ -13,7 +13,8 @@ import pytest
 
 from uwscene import physics_dart
 from uwscene.errors import Diagnostics
-from uwscene.pid import VehicleController, load_gains
+from uwscene.gains import load_gains
+from uwscene.pid import VehicleController
 from uwscene.resolve import Resolver
 from uwscene.robot import load_robot
 from uwscene.scene import Scene, Vehicle

@@ -1,4 +1,4 @@
-"""The low-level PID controller: gains YAML, errors, modes, anti-windup, bumpless switching."""
+"""The low-level PID controller: modes, anti-windup, bumpless switching (the gains YAML: test_gains)."""
 from __future__ import annotations
 
 import math
@@ -11,7 +11,8 @@ from scipy.spatial.transform import Rotation
 from test_allocation import REPO, UMAX, stand_in_g500
 from uwscene.errors import Diagnostics, SceneError
 from uwscene.frames import rpy_to_quat
-from uwscene.pid import Gains, VehicleController, load_gains, terminal_velocity
+from uwscene.gains import Gains, load_gains
+from uwscene.pid import VehicleController, terminal_velocity
 from uwscene.robot import Inertial, JointSpec, LinkSpec, Origin, RobotSpec, ThrusterSpec
 
 REFERENCE = Path(__file__).resolve().parents[2] / "shared" / "reference" / "freefloating" / "config"
@@ -86,64 +87,6 @@ def test_uncontrollable_roll_does_not_leak_into_pitch_and_yaw(tmp_path):
     out = tick(ctrl, quat=rpy_to_quat(0.35, 0.1, 0.3))
     ref = (Rotation.from_euler("ZYX", (0.3, 0.1, 0.35)).inv() * Rotation.from_euler("ZYX", (0.5, 0.1, 0.35)))
     np.testing.assert_allclose(out.position_error[[4, 5]], ref.as_rotvec()[[1, 2]], atol=TOL_ROT)
-
-
-# ------------------------------------------------------------------------------------ gains YAML
-def test_project_gains_load():
-    diag = Diagnostics()
-    g = load_gains([BODY_YAML], stand_in_g500(), diag)
-    assert set(g.body) == {"x", "y", "z", "pitch", "yaw"}
-    assert g.body["z"].position.p > 0 and g.body_cascaded is False
-    assert diag.warnings == []
-
-
-def test_reference_gains_files_load_with_warnings_for_missing_names():
-    if not REFERENCE.is_dir():
-        pytest.skip("../shared/reference is absent")
-    diag = Diagnostics()
-    g = load_gains([REFERENCE / "g500_control.yaml", REFERENCE / "arm5e_control.yaml"], stand_in_uvms(), diag)
-    assert g.body["yaw"].position.d == 100 and g.joints["Slew"].position.p == 10
-    assert set(g.joints) == set(ARM_JOINTS)
-    assert g.joints_cascaded is False
-    assert len(diag.warnings) == 1 and "JawOpening2" in diag.warnings[0]
-    assert "arm5e_control.yaml:" in diag.warnings[0]
-    with pytest.raises(SceneError, match="JawOpening2"):       # strict: the warning is an error
-        load_gains([REFERENCE / "arm5e_control.yaml"], stand_in_uvms(), Diagnostics(strict=True))
-
-
-def test_later_file_overrides_earlier(tmp_path):
-    g = gains_for(stand_in_g500(), SIMPLE, "controllers:\n  z:\n    position: {p: 7}\n", tmp_path=tmp_path)
-    assert (g.body["z"].position.p, g.body["z"].position.i) == (7, 0)
-    assert g.body["z"].velocity.p == 150
-
-
-@pytest.mark.parametrize("text,line,what", [
-    ("controllers:\n  x:\n    position: {p: 1, i: 2\n", 4, "malformed YAML"),
-    ("controllers:\n  x:\n    position:\n      i: 1\n", 4, "missing p"),
-    ("controllers:\n  x:\n    velocity: {p: 1}\n    position: {p: 3, i: -1}\n", 4, "negative"),
-    ("controllers:\n  z:\n    position: {p: fast}\n", 3, "must be a number"),
-    ("controllers:\n  z:\n    postion: {p: 1}\n", 3, "unknown key 'postion'"),
-    ("controllers:\n  config:\n    body: {dynamic_reconfigure: maybe}\n", 3, "True or False"),
-    ("gains:\n  z: {}\n", 1, "controllers"),
-    ("controllers:\n  z:\n\tposition: {p: 1}\n", 3, "malformed YAML"),
-])
-def test_gains_errors_have_file_and_line(tmp_path, text, line, what):
-    path = write(tmp_path, text)
-    with pytest.raises(SceneError) as exc:
-        load_gains([path], stand_in_g500(), Diagnostics())
-    assert exc.value.file == str(path) and exc.value.line == line, str(exc.value)
-    assert what in str(exc.value)
-
-
-def test_missing_gains_file_is_an_error(tmp_path):
-    with pytest.raises(SceneError, match="cannot read"):
-        load_gains([tmp_path / "nope.yaml"], stand_in_g500(), Diagnostics())
-
-
-def test_gains_for_an_uncontrollable_axis_warn(tmp_path):
-    diag = Diagnostics()
-    load_gains([write(tmp_path, "controllers:\n  roll:\n    position: {p: 1}\n")], stand_in_g500(), diag)
-    assert len(diag.warnings) == 1 and ":2: warning: axis 'roll' is not controllable" in diag.warnings[0]
 
 
 # ------------------------------------------------------------------------------------ commands

@@ -490,7 +490,8 @@ def _step_of(t: float, rate: float) -> int:
 
 
 def _build_controllers(scenario: Scenario, robots: dict, diag: Diagnostics) -> dict:
-    from uwscene.pid import VehicleController, load_gains
+    from uwscene.gains import load_gains
+    from uwscene.pid import VehicleController
     out = {}
     for vc in scenario.vehicles:
         robot = robots[vc.name]
