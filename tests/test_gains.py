@@ -1,12 +1,16 @@
 """Gains YAML (uwscene.gains): merging in order, FILE:LINE errors, warnings for names the robot lacks."""
 from __future__ import annotations
 
+from dataclasses import FrozenInstanceError
+from pathlib import Path
+
 import pytest
 
 from test_allocation import stand_in_g500
 from test_pid import ARM_JOINTS, BODY_YAML, REFERENCE, SIMPLE, gains_for, stand_in_uvms, write
 from uwscene.errors import Diagnostics, SceneError
-from uwscene.gains import load_gains
+from uwscene.gains import LoopGains, load_gains
+from uwscene.pid import VehicleController
 
 def test_project_gains_load():
     diag = Diagnostics()
@@ -34,6 +38,22 @@ def test_later_file_overrides_earlier(tmp_path):
     g = gains_for(stand_in_g500(), SIMPLE, "controllers:\n  z:\n    position: {p: 7}\n", tmp_path=tmp_path)
     assert (g.body["z"].position.p, g.body["z"].position.i) == (7, 0)
     assert g.body["z"].velocity.p == 150
+    assert (Path(g.body["z"].file).name, g.body["z"].line) == ("g1.yaml", 3)   # the later block's place
+    assert Path(g.body["x"].file).name == "g0.yaml" and g.files[1].endswith("g1.yaml")
+
+
+def test_gains_are_frozen_and_a_retune_leaves_them_alone(tmp_path):
+    robot = stand_in_g500()
+    g = gains_for(robot, SIMPLE, tmp_path=tmp_path)
+    with pytest.raises(FrozenInstanceError):
+        g.body["z"].position.p = 1.0
+    with pytest.raises(FrozenInstanceError):
+        g.body_cascaded = True
+    ctrl = VehicleController(robot, g)
+    ctrl.set_gains("z", "position", p=400.0, i=1.0)            # the controller's own table changes
+    assert ctrl.pid_state("z").position_gains == LoopGains(400.0, 1.0, 100.0)
+    assert g.body["z"].position == LoopGains(100.0, 5.0, 100.0)
+    assert VehicleController(robot, g).pid_state("z").position_gains == LoopGains(100.0, 5.0, 100.0)
 
 
 @pytest.mark.parametrize("text,line,what", [

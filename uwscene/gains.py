@@ -9,7 +9,7 @@ Errors name FILE:LINE (PyYAML's node marks); names the robot lacks are warnings.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Iterable
 
@@ -24,7 +24,7 @@ _CONFIG_KEYS = ("dynamic_reconfigure", "cascaded_position")
 
 
 # ----------------------------------------------------------------------------------------- gains
-@dataclass
+@dataclass(frozen=True)
 class LoopGains:
     """One PID's gains: output = p e + ki sum(e dt) - d dv_measured/dt."""
     p: float
@@ -32,7 +32,7 @@ class LoopGains:
     d: float = 0.0
 
 
-@dataclass
+@dataclass(frozen=True)
 class ChannelGains:
     """Gains of one body axis or joint: either loop may be absent; `max_velocity` (body only)."""
     position: LoopGains | None = None
@@ -42,9 +42,10 @@ class ChannelGains:
     line: int = 0
 
 
-@dataclass
+@dataclass(frozen=True)
 class Gains:
-    """Merged gains. `*_cascaded` is the YAML `config/{body,joints}/cascaded_position` (None: absent)."""
+    """Merged gains. `*_cascaded` is the YAML `config/{body,joints}/cascaded_position` (None: absent).
+    `body` and `joints` are built once by `load_gains` and never changed afterwards."""
     body: dict[str, ChannelGains] = field(default_factory=dict)
     joints: dict[str, ChannelGains] = field(default_factory=dict)
     body_cascaded: bool | None = None
@@ -132,21 +133,22 @@ def _parse_loop(doc: _YamlDoc, node, what: str) -> LoopGains:
 
 
 def _parse_channel(doc: _YamlDoc, node, name: str, old: ChannelGains | None, body: bool) -> ChannelGains:
-    ch = ChannelGains(old.position if old else None, old.velocity if old else None,
-                      old.max_velocity if old else None, doc.path, doc.line(node))
+    """The block of `name` on top of `old` (an earlier block of the same name, or None): the keys
+    given replace old's, the others keep old's values; file and line become this block's."""
+    given: dict[str, object] = {}
     valid = LOOPS + (("max_velocity",) if body else ())
     for key, knode, vnode in doc.mapping(node, f"controllers/{name}"):
         if key in LOOPS:
-            setattr(ch, key, _parse_loop(doc, vnode, f"controllers/{name}/{key}"))
+            given[key] = _parse_loop(doc, vnode, f"controllers/{name}/{key}")
         elif key == "max_velocity" and body:
             x = doc.number(vnode, f"controllers/{name}/max_velocity")
             if x <= 0:
                 raise SceneError(doc.path, doc.line(vnode), f"controllers/{name}/max_velocity must be > 0")
-            ch.max_velocity = x
+            given[key] = x
         else:
             raise SceneError(doc.path, doc.line(knode), f"controllers/{name}: unknown key '{key}' "
                              f"(expected {', '.join(valid)})")
-    return ch
+    return replace(old if old is not None else ChannelGains(), **given, file=doc.path, line=doc.line(node))
 
 
 def load_gains(paths: Iterable[str | Path], robot: RobotSpec, diag: Diagnostics | None = None) -> Gains:
@@ -160,7 +162,10 @@ def load_gains(paths: Iterable[str | Path], robot: RobotSpec, diag: Diagnostics 
     diag = diag if diag is not None else Diagnostics()
     alloc = Allocator(robot)
     joint_names = [j.name for j in robot.movable_joints]
-    gains = Gains()
+    # built up file by file, then frozen into one Gains
+    body: dict[str, ChannelGains] = {}
+    joints: dict[str, ChannelGains] = {}
+    cascaded: dict[str, bool] = {}
     files = []
     for path in paths:
         doc = _YamlDoc(Path(path))
@@ -185,20 +190,19 @@ def load_gains(paths: Iterable[str | Path], robot: RobotSpec, diag: Diagnostics 
                                              f"key '{key}' (expected {', '.join(_CONFIG_KEYS)})")
                         flag = doc.flag(kv, f"controllers/config/{group}/{key}")
                         if key == "cascaded_position":
-                            setattr(gains, f"{group}_cascaded", flag)
+                            cascaded[group] = flag
             elif name in AXES:
-                ch = _parse_channel(doc, vnode, name, gains.body.get(name), body=True)
+                ch = _parse_channel(doc, vnode, name, body.get(name), body=True)
                 if alloc.controllable[AXES.index(name)]:
-                    gains.body[name] = ch
+                    body[name] = ch
                 else:
                     diag.warn(doc.path, doc.line(knode), f"axis '{name}' is not controllable on robot "
                               f"'{robot.name}' (controllable: {', '.join(alloc.axes) or 'none'}): gains ignored")
             elif name in joint_names:
-                gains.joints[name] = _parse_channel(doc, vnode, name, gains.joints.get(name), body=False)
+                joints[name] = _parse_channel(doc, vnode, name, joints.get(name), body=False)
             else:
                 # still validated, so a typo in a gains block of an absent joint is caught
                 _parse_channel(doc, vnode, name, None, body=False)
                 diag.warn(doc.path, doc.line(knode), f"robot '{robot.name}' has no axis or movable joint "
                           f"'{name}' (axes: {', '.join(AXES)}; joints: {', '.join(joint_names) or 'none'}): ignored")
-    gains.files = tuple(files)
-    return gains
+    return Gains(body, joints, cascaded.get("body"), cascaded.get("joints"), tuple(files))
