@@ -39,7 +39,7 @@ def load_world():
     if scene_file.is_file():
         from uwscene.errors import Diagnostics
         from uwscene.resolve import Resolver
-        from uwscene.scene import check_scene
+        from uwscene.check import check_scene
         scene, robots = check_scene(scene_file, Resolver(scene_file.parent), Diagnostics())
         cams = [c.name for v in scene.vehicles for c in v.virtual_cameras]
         cam = "eye_in_hand" if "eye_in_hand" in cams else (cams[0] if cams else "main")

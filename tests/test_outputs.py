@@ -201,7 +201,7 @@ def test_disk_full_mid_run_keeps_staging(full, tmp_path, monkeypatch, capsys):
 def _scene():
     from uwscene.errors import Diagnostics
     from uwscene.resolve import Resolver
-    from uwscene.scene import check_scene
+    from uwscene.check import check_scene
     res = Resolver(SCENE.parent)
     return (*check_scene(SCENE, res, Diagnostics()), res)
 

@@ -16,13 +16,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from uwscene.check import check_scene
 from uwscene.errors import Diagnostics, SceneError
 from uwscene.frames import matrix_quaternion, rpy_rotation
-from uwscene.placement import (initial_joint_positions, initial_link_poses, object_mesh_transform,
-                               scene_pose, world_from_scene, world_pose)
+from uwscene.placement import (initial_joint_positions, initial_link_poses, joint_values, joint_limits,
+                               object_mesh_transform, scene_pose, world_from_scene, world_pose)
 from uwscene.resolve import Resolver
-from uwscene.robot import joint_values, link_transforms, load_robot
-from uwscene.scene import SceneObject, SimParams, Vehicle, check_scene
+from uwscene.robot import JointSpec, link_transforms, load_robot
+from uwscene.scene import SceneObject, SimParams, Vehicle
 
 REPO = Path(__file__).resolve().parents[1]
 DATA = REPO / "tests" / "data"
@@ -84,6 +85,16 @@ def test_joint_values_clamp_and_warn():
     assert d.warnings == []
     with pytest.raises(SceneError):
         joint_values(v, spec, Diagnostics(strict=True), "s.xml")
+
+
+def test_joint_limits_are_the_urdf_limit_or_pi():
+    def joint(kind, lo, hi):
+        return JointSpec("j", kind, "a", "b", lower=lo, upper=hi)
+    assert joint_limits(joint("revolute", -1.0, 2.0)) == (-1.0, 2.0)
+    assert joint_limits(joint("continuous", -0.5, 0.5)) == (-0.5, 0.5)    # urdfdom reads it too
+    assert joint_limits(joint("prismatic", 0.0, 0.3)) == (0.0, 0.3)
+    for lo, hi in ((None, None), (None, 1.0), (1.0, 1.0), (2.0, -2.0)):    # none or degenerate
+        assert joint_limits(joint("revolute", lo, hi)) == (-math.pi, math.pi)
 
 
 def test_mimic_joints_follow_their_clamped_master():

@@ -17,7 +17,8 @@ import pytest
 from uwscene.allocation import Allocator
 from uwscene.errors import Diagnostics
 from uwscene.robot import link_transforms, load_robot, thruster_matrix
-from uwscene.scene import check_scene, parse_scene
+from uwscene.check import check_scene
+from uwscene.scene import parse_scene
 
 REPO = Path(__file__).resolve().parents[1]
 ROBOTS = REPO / "robots"

@@ -341,7 +341,7 @@ def test_reference_eye_in_hand_pose():
         pytest.skip("../shared/reference is absent")
     from uwscene.errors import Diagnostics
     from uwscene.resolve import Resolver
-    from uwscene.scene import check_scene
+    from uwscene.check import check_scene
     diag = Diagnostics()
     resolver = Resolver(scene_path.parent, data_paths=(REFERENCE / "freefloating",))
     scene, robots = check_scene(scene_path, resolver, diag)
@@ -526,7 +526,7 @@ def _render_project(case: str, hide: dict | None = None, regen: bool | None = No
     from dataclasses import replace
     from uwscene.errors import Diagnostics
     from uwscene.resolve import Resolver
-    from uwscene.scene import check_scene
+    from uwscene.check import check_scene
     camera, size = PROJECT_CASES[case]
     scene, robots = check_scene(PROJECT_SCENE, Resolver(PROJECT_SCENE.parent), Diagnostics())
     for entity, links in (hide or {}).items():
@@ -692,7 +692,7 @@ def test_frustum_culling_leaves_the_image_unchanged(monkeypatch):
     import uwscene.render_osmesa as ro
     from uwscene.errors import Diagnostics
     from uwscene.resolve import Resolver
-    from uwscene.scene import check_scene
+    from uwscene.check import check_scene
     scene, robots = check_scene(PROJECT_SCENE, Resolver(PROJECT_SCENE.parent), Diagnostics())
 
     def render_all() -> tuple[dict, list[int], int]:
@@ -721,7 +721,7 @@ def test_draw_plan_follows_the_poses():
     """The reused draw plan is rebuilt when a link moves: A, B, A gives A's image twice and B's once."""
     from uwscene.errors import Diagnostics
     from uwscene.resolve import Resolver
-    from uwscene.scene import check_scene
+    from uwscene.check import check_scene
     scene, robots = check_scene(PROJECT_SCENE, Resolver(PROJECT_SCENE.parent), Diagnostics())
     with Renderer(scene, robots, width=160, height=120, particles=False, seed=0) as r:
         a = r.initial_link_poses()

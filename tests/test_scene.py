@@ -16,11 +16,12 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from lxml import etree
 
+from uwscene.check import check_scene
 from uwscene.errors import Diagnostics, SceneError
 from uwscene.resolve import Resolver
 from uwscene.scene import (ELEMENT_ORDER, CameraImageInterface, OceanState,
                            Scene, SensorTopicInterface, SimulatedDeviceROS, VehicleTopicInterface,
-                           check_scene, parse_scene, scene_to_xml, write_scene)
+                           parse_scene, scene_to_xml, write_scene)
 
 DATA = Path(__file__).parent / "data" / "scenes"
 FULL = DATA / "full.xml"
@@ -30,13 +31,13 @@ REF_DTD = REF / "uwsim" / "data" / "scenes" / "UWSimScene.dtd"
 TOL = 1e-12
 
 
-def _res(**kw) -> Resolver:
+def data_resolver(**kw) -> Resolver:
     return Resolver(DATA, env={"HOME": str(DATA / "no_home")}, **kw)
 
 
 def _parse(path=FULL, **kw) -> tuple[Scene, Diagnostics]:
     d = Diagnostics(strict=kw.pop("strict", False))
-    return parse_scene(path, kw.pop("resolver", None) or _res(**kw), d), d
+    return parse_scene(path, kw.pop("resolver", None) or data_resolver(**kw), d), d
 
 
 def test_full_scene_every_element():
@@ -166,7 +167,7 @@ def test_xacro_scene_reference_macro_library():
     if not (REF / "uwsim" / "data" / "scenes" / "common.xacro").exists():
         pytest.skip("../shared/reference absent (common.xacro)")
     s, robots = check_scene(DATA / "reference_macro_scene.xml.xacro",
-                            _res(package_paths=[REF]), d := Diagnostics())
+                            data_resolver(package_paths=[REF]), d := Diagnostics())
     assert d.warnings == []
     assert s.ocean == OceanState()                       # default_oceanState == the std values
     assert s.sim.offsetr == pytest.approx((math.pi, 0, -math.pi / 2), abs=1e-8)
@@ -203,19 +204,19 @@ def test_xacro_scene_error_after_expansion_says_so(tmp_path):
 
 # --- warnings and bad input ----------------------------------------------------------------------
 
-def _scene_text(body: str, vehicle: bool = True) -> str:
+def scene_text(body: str, vehicle: bool = True) -> str:
     v = (f"<vehicle><name>rov</name><file>{ROV}</file></vehicle>" if vehicle else "")
     return f'<?xml version="1.0"?>\n<UWSimScene>\n{body}\n{v}\n</UWSimScene>\n'
 
 
-def _write(tmp_path, text: str, name="s.xml") -> Path:
+def write_file(tmp_path, text: str, name="s.xml") -> Path:
     f = tmp_path / name
     f.write_text(text)
     return f
 
 
 def test_unknown_and_misordered_elements_warn(tmp_path):
-    f = _write(tmp_path, _scene_text("<simParams>\n<eye_in_hand>1</eye_in_hand>\n<resh>10</resh>\n"
+    f = write_file(tmp_path, scene_text("<simParams>\n<eye_in_hand>1</eye_in_hand>\n<resh>10</resh>\n"
                                      "<resw>20</resw>\n</simParams>\n<camera foo='1'/>\n<bogus/>"))
     s, d = _parse(f)
     assert s.sim.resw == 20 and s.sim.resh == 10
@@ -234,7 +235,7 @@ def test_missing_mesh_is_a_warning_and_duplicates(tmp_path):
     obj = ("<object><name>a</name><file>objects/nothere.osg</file>"
            "<position><x>0</x><y>0</y><z>0</z></position>"
            "<orientation><r>0</r><p>0</p><y>0</y></orientation></object>")
-    f = _write(tmp_path, _scene_text("", vehicle=True).replace("</UWSimScene>", obj + "\n" + obj + "\n</UWSimScene>"))
+    f = write_file(tmp_path, scene_text("", vehicle=True).replace("</UWSimScene>", obj + "\n" + obj + "\n</UWSimScene>"))
     s, d = _parse(f)
     assert s.objects[0].path is None
     assert any("mesh 'objects/nothere.osg' not found" in w for w in d.warnings)
@@ -282,7 +283,7 @@ BAD = [  # (body, line of the fault, words of the message)
 
 @pytest.mark.parametrize("body,line,words", BAD, ids=[w for _, _, w in BAD])
 def test_bad_input(tmp_path, body, line, words):
-    f = _write(tmp_path, _scene_text(body))
+    f = write_file(tmp_path, scene_text(body))
     with pytest.raises(SceneError) as ei:
         _parse(f)
     e = ei.value
@@ -298,7 +299,7 @@ def test_bad_input(tmp_path, body, line, words):
      "<UWSimScene>&x;</UWSimScene>", 3, "entity"),
 ])
 def test_bad_documents(tmp_path, text, line, words):
-    f = _write(tmp_path, text)
+    f = write_file(tmp_path, text)
     with pytest.raises(SceneError) as ei:
         _parse(f)
     assert ei.value.line == line and words in ei.value.message
@@ -306,7 +307,7 @@ def test_bad_documents(tmp_path, text, line, words):
 
 def test_entity_bomb_refused_fast(tmp_path):
     ents = "".join(f'<!ENTITY e{i} "{("&e%d;" % (i - 1)) * 10}">' for i in range(1, 12))
-    f = _write(tmp_path, f'<?xml version="1.0"?>\n<!DOCTYPE UWSimScene [<!ENTITY e0 "ha">{ents}]>\n'
+    f = write_file(tmp_path, f'<?xml version="1.0"?>\n<!DOCTYPE UWSimScene [<!ENTITY e0 "ha">{ents}]>\n'
                          "<UWSimScene><vehicle><name>&e11;</name></vehicle></UWSimScene>")
     t0 = time.perf_counter()
     with pytest.raises(SceneError):
@@ -323,46 +324,6 @@ def test_write_is_atomic_and_leaves_nothing_on_failure(tmp_path):
     assert list(tmp_path.iterdir()) == []
     write_scene(s, out)
     assert [p.name for p in tmp_path.iterdir()] == ["x.xml"]
-
-
-# --- joint values and scene checks (need uwscene.robot) ------------------------------------------
-
-def _robot(path=ROV):
-    from uwscene.robot import load_robot
-    return load_robot(path, _res(), Diagnostics())
-
-
-def test_check_scene_full():
-    d = Diagnostics()
-    s, robots = check_scene(FULL, _res(), d)
-    assert set(robots) == {"rov", "buoy"} and d.warnings == []
-    assert robots["rov"].name == "rov" and robots["buoy"].name == "buoy"
-
-
-def test_check_scene_reference_warnings(tmp_path):
-    text = FULL.read_text()
-    text = text.replace("<relativeTo>turret</relativeTo>", "<relativeTo>tower</relativeTo>")
-    text = text.replace("rov/base_link", "rov/nolink").replace(
-        "<vehicleName>buoy</vehicleName></ROSTwistToPAT>", "<vehicleName>ghost</vehicleName></ROSTwistToPAT>")
-    text = text.replace("<joint>0.2</joint>", "<joint>9</joint>")
-    f = _write(tmp_path, text)          # robots/, objects/ found through the data path
-    d = Diagnostics()
-    check_scene(f, Resolver(tmp_path, data_paths=[DATA], env={"HOME": str(tmp_path)}), d)
-    w = "\n".join(d.warnings)
-    assert "relative to unknown link 'tower', UWSim drops it" in w
-    assert "objectToTrack 'rov/nolink'" in w
-    assert "ROSTwistToPAT: unknown vehicleName 'ghost'" in w
-    assert "joint 'arm_slide' value 9 is outside its limits" in w and len(d.warnings) == 4
-
-
-def test_check_scene_robot_error_names_robot_and_scene_line(tmp_path):
-    bad = _write(tmp_path, '<?xml version="1.0"?>\n<robot xmlns:xacro="http://www.ros.org/wiki/xacro" '
-                 'name="b">\n<link name="${nope}"/>\n</robot>', "bad.xacro")
-    f = _write(tmp_path, _scene_text(f"<vehicle><name>b</name>\n<file>{bad}</file></vehicle>"))
-    with pytest.raises(SceneError) as ei:
-        check_scene(f, Resolver(tmp_path), Diagnostics())
-    assert ei.value.file == str(bad) and "xacro failed" in ei.value.message
-    assert f"named at {f}:4" in ei.value.message
 
 
 # --- property test: mutations of a valid scene raise nothing but SceneError ----------------------
@@ -408,7 +369,7 @@ def _mutated(draw) -> str:
 def test_mutated_scenes_raise_only_scene_error(tmp_path, text):
     f = tmp_path / "m.xml"
     f.write_text(text)
-    res = _res()
+    res = data_resolver()
     try:
         s = parse_scene(f, res, Diagnostics())
     except SceneError as e:
@@ -488,7 +449,7 @@ def test_network_dtd_in_scene_never_fetched(tmp_path):
     srv.bind(("127.0.0.1", 0))
     srv.listen(1)
     srv.settimeout(0.2)
-    f = _write(tmp_path, f'<?xml version="1.0"?>\n<!DOCTYPE UWSimScene SYSTEM "http://127.0.0.1:'
+    f = write_file(tmp_path, f'<?xml version="1.0"?>\n<!DOCTYPE UWSimScene SYSTEM "http://127.0.0.1:'
                          f'{srv.getsockname()[1]}/UWSimScene.dtd">\n<UWSimScene/>')
     try:
         assert _parse(f)[0] == Scene(path=f)
@@ -518,7 +479,7 @@ COMMS = f"""<?xml version="1.0"?>
 
 
 def test_unmodelled_networking_elements_kept_in_dtd_order(tmp_path):
-    s, d = _parse(_write(tmp_path, COMMS))   # its two channels are out of DTD order on purpose
+    s, d = _parse(write_file(tmp_path, COMMS))   # its two channels are out of DTD order on purpose
     assert len(d.warnings) == 1 and "<CustomCommsChannel> is out of order" in d.warnings[0]
     assert [r.tag for r in s.raw] == ["nedOrigin", "CustomCommsChannel", "AcousticCommsChannel"]
     assert [r.tag for r in s.vehicles[0].raw] == ["fdm", "vr", "CustomCommsDevice"]

@@ -17,7 +17,7 @@ from scipy.spatial.transform import Rotation
 from uwscene.errors import Diagnostics
 from uwscene.resolve import Resolver
 from uwscene.robot import Mimic, RobotSpec, load_robot
-from uwscene.scene import check_scene
+from uwscene.check import check_scene
 from uwscene.sync import sync
 
 ROOT = Path(__file__).resolve().parents[1]

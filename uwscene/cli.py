@@ -146,7 +146,7 @@ def make_resolver(args: argparse.Namespace):
 
 def check_command(args: argparse.Namespace, resolver, diag: Diagnostics) -> int:
     """`uwscene check SCENE`: parse, load the robots, check joints and references."""
-    from .scene import check_scene
+    from .check import check_scene
     scene, robots = check_scene(args.scene, resolver, diag)
     skipped = [v.name for v in scene.vehicles if v.name not in robots]
     note = f", robots not checked: {skipped}" if skipped else ""

@@ -4,12 +4,12 @@ One home for the placement rules that physics, the renderer, sync and check shar
 no DART or OpenGL). Frames: the scene ("localized world") frame maps into the OSG/DART world by
 `world_from_scene` (simParams offsetp/offsetr, the vehicle rotation order); a vehicle's
 `orientation` uses UWSim's vehicle order Rx Ry Rz, an object's the URDF order Rz Ry Rx
-(notes/uwsim-scene-format.md section 5).
+(docs/frames.md, section 3).
 
-Joint positions follow UWSim (design.md "Scene and sync rules"): `robot.joint_values` is the one
-jointValues rule (fill order, clamp, warnings; it sits in layer 2 so that check_scene in scene.py
-uses it without an upward import), `robot.resolve_joint_positions` the one mimic rule; this
-module composes them into the spawn state.
+Joint positions follow UWSim (docs/scene_format.md, section 4): `joint_values` here is the one
+jointValues rule (fill order, clamp to the limits or +-pi, warnings), `robot.resolve_joint_positions`
+the one mimic rule, and `initial_joint_positions` composes them into the spawn state that physics,
+render, sync and check (uwscene.check) all use.
 """
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ import numpy as np
 
 from .errors import Diagnostics
 from .frames import homogeneous, rpy_rotation
-from .robot import RobotSpec, joint_values, link_transforms, resolve_joint_positions
+from .robot import RobotSpec, link_transforms, resolve_joint_positions
 from .scene import Vehicle
 
 
@@ -58,6 +58,45 @@ def object_mesh_transform(obj) -> np.ndarray:
     M[:3, :3] = np.diag(obj.scale) @ offset_rotation(obj)
     M[:3, 3] = -(M[:3, :3] @ np.asarray(obj.offsetp, float))
     return M
+
+
+def joint_limits(joint) -> tuple[float, float]:
+    """(lower, upper) UWSim clamps a joint value to: the URDF <limit> (urdfdom reads it for
+    continuous joints too), or +-pi when the joint has none (or a degenerate one)."""
+    lo, hi = joint.lower, joint.upper
+    if lo is None or hi is None or lo >= hi:
+        return (-np.pi, np.pi)
+    return (float(lo), float(hi))
+
+
+# jointValues: UWSim's rule, the one check, physics, render and sync apply (docs/scene_format.md,
+# section 4); initial_joint_positions composes it with the mimic rule into the spawn state
+def joint_values(vehicle, spec: RobotSpec, diag: Diagnostics | None = None,
+                 file: str | Path | None = None) -> tuple[float, ...]:
+    """A scene Vehicle's jointValues as UWSim applies them: one position per
+    `spec.movable_joints` (rad or m), clamped to the joint's limits (+-pi without limits), 0 when
+    missing (then clamped), extras ignored. Each clamp, missing or extra value is a warning on
+    `diag` (an error under --strict); diag None: no warnings."""
+    diag = diag if diag is not None else Diagnostics()
+    movable = spec.movable_joints
+    given = vehicle.joint_values
+    line = vehicle.joint_values_line or vehicle.line
+    if given and len(given) != len(movable):
+        what = "ignored" if len(given) > len(movable) else "set to 0"
+        diag.warn(file, line, f"vehicle '{vehicle.name}': {len(given)} jointValues for "
+                  f"{len(movable)} movable joints {[j.name for j in movable]}; the extra/missing "
+                  f"ones are {what}")
+    out = []
+    for i, j in enumerate(movable):
+        q = float(given[i]) if i < len(given) else 0.0
+        lo, hi = joint_limits(j)
+        c = min(max(q, lo), hi)
+        if c != q and i < len(given):
+            at = vehicle.joint_lines[i] if i < len(vehicle.joint_lines) else line
+            diag.warn(file, at, f"vehicle '{vehicle.name}': joint '{j.name}' value {q:g} is "
+                      f"outside its limits [{lo:g}, {hi:g}] and is clamped to {c:g}")
+        out.append(c)
+    return tuple(out)
 
 
 def initial_joint_positions(vehicle, spec: RobotSpec, diag: Diagnostics | None = None,

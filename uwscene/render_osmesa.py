@@ -1234,7 +1234,7 @@ def render_command(args, resolver, diag) -> int:
     import os
     import cv2
     from .outdir import make_parent
-    from .scene import check_scene
+    from .check import check_scene
     scene, robots = check_scene(args.scene, resolver, diag)
     out = Path(args.output)
     if out.suffix.lower() not in (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".ppm", ".pgm"):

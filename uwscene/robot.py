@@ -943,45 +943,6 @@ def resolve_joint_positions(spec: RobotSpec, joint_positions: dict[str, float] |
     return q
 
 
-def joint_limits(joint) -> tuple[float, float]:
-    """(lower, upper) UWSim clamps a joint value to: the URDF <limit> (urdfdom reads it for
-    continuous joints too), or +-pi when the joint has none (or a degenerate one)."""
-    lo, hi = joint.lower, joint.upper
-    if lo is None or hi is None or lo >= hi:
-        return (-np.pi, np.pi)
-    return (float(lo), float(hi))
-
-
-# jointValues: UWSim's rule, the one check, physics, render and sync apply (design.md "Scene and
-# sync rules"; uwscene.placement composes it with the mimic rule into the spawn state)
-def joint_values(vehicle, spec: RobotSpec, diag: Diagnostics | None = None,
-                 file: str | Path | None = None) -> tuple[float, ...]:
-    """A scene Vehicle's jointValues as UWSim applies them: one position per
-    `spec.movable_joints` (rad or m), clamped to the joint's limits (+-pi without limits), 0 when
-    missing (then clamped), extras ignored. Each clamp, missing or extra value is a warning on
-    `diag` (an error under --strict); diag None: no warnings."""
-    diag = diag if diag is not None else Diagnostics()
-    movable = spec.movable_joints
-    given = vehicle.joint_values
-    line = vehicle.joint_values_line or vehicle.line
-    if given and len(given) != len(movable):
-        what = "ignored" if len(given) > len(movable) else "set to 0"
-        diag.warn(file, line, f"vehicle '{vehicle.name}': {len(given)} jointValues for "
-                  f"{len(movable)} movable joints {[j.name for j in movable]}; the extra/missing "
-                  f"ones are {what}")
-    out = []
-    for i, j in enumerate(movable):
-        q = float(given[i]) if i < len(given) else 0.0
-        lo, hi = joint_limits(j)
-        c = min(max(q, lo), hi)
-        if c != q and i < len(given):
-            at = vehicle.joint_lines[i] if i < len(vehicle.joint_lines) else line
-            diag.warn(file, at, f"vehicle '{vehicle.name}': joint '{j.name}' value {q:g} is "
-                      f"outside its limits [{lo:g}, {hi:g}] and is clamped to {c:g}")
-        out.append(c)
-    return tuple(out)
-
-
 def link_transforms(spec: RobotSpec,
                     joint_positions: dict[str, float] | None = None) -> dict[str, np.ndarray]:
     """Each link frame in the robot root frame: {link: (4,4)} at the given joint positions

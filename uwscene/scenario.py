@@ -457,7 +457,7 @@ def load_run_inputs(path: str | Path, resolver=None, diag: Diagnostics | None = 
     """FILE (scenario or scene) -> (Scenario, Scene, {vehicle: RobotSpec}, Resolver of the scene's
     folder). `duration` (s) overrides the scenario's. Raises SceneError."""
     from uwscene.resolve import Resolver
-    from uwscene.scene import check_scene
+    from uwscene.check import check_scene
 
     path = Path(path)
     diag = diag if diag is not None else Diagnostics()

@@ -38,9 +38,10 @@ from .conventions import gravity_vector
 from .errors import Diagnostics, SceneError, writing
 from .frames import matrix_quaternion, matrix_rpy
 from .outdir import install, make_staging
-from .placement import entity_rotation, offset_rotation, scene_pose, world_from_scene
-from .robot import RobotSpec, joint_values, parse_robot_xml, resolve_asset, write_urdf
-from .scene import check_scene, write_scene
+from .check import check_scene
+from .placement import entity_rotation, joint_values, offset_rotation, scene_pose, world_from_scene
+from .robot import RobotSpec, parse_robot_xml, resolve_asset, write_urdf
+from .scene import write_scene
 from .xmlutil import fmt_float, parse_xml_file, parse_xml_string
 
 # file kinds Gazebo (and trimesh) load; UWSim's .osg/.ive are not among them
