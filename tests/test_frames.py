@@ -128,3 +128,28 @@ def test_compiled_kernels_are_frames_functions():
         kernels.axis_angle(0.6, 0.0, 0.8, rpy[0], a)
         frames.axis_angle_into(0.6, 0.0, 0.8, rpy[0], b)
         assert np.allclose(a, b, atol=TOL_COMPILED)
+
+
+def test_pose_loops_match_scipy_and_their_plain_twins():
+    """kernels.quats_from_matrices / relative_poses (frames' loops, compiled) against scipy, and
+    bit for bit against frames' plain loops (Shepperd's method has no trigonometry)."""
+    rots = Rotation.random(200, random_state=1)
+    special = Rotation.from_rotvec([[math.pi, 0, 0], [0, math.pi, 0], [0, 0, math.pi], [0, 0, 0],
+                                    [math.pi / math.sqrt(2), math.pi / math.sqrt(2), 0]])
+    for r in (rots, special):
+        q = kernels.quats_from_matrices(r.as_matrix())
+        assert np.allclose(np.abs(np.sum(q * r.as_quat(), axis=1)), 1.0, atol=TOL_ROT)
+        assert np.all(q[:, 3] >= 0)
+        plain = np.empty_like(q)
+        frames.quaternions_into(r.as_matrix(), plain)
+        assert np.array_equal(q, plain)
+    a = homogeneous(rpy_rotation([0.3, -0.2, 1.0]), [1, 2, 3])
+    b = homogeneous(rpy_rotation([1.0, 0.1, -2.0]), [-1, 0.5, 2])
+    parents, children = np.stack([a, np.eye(4)]), np.stack([b, b])
+    got = kernels.relative_poses(parents, children)
+    for row, ref in zip(got, (np.linalg.solve(a, b), b)):
+        assert np.allclose(row[:3], ref[:3, 3], atol=TOL_ROT)
+        assert np.allclose(Rotation.from_quat(row[3:]).as_matrix(), ref[:3, :3], atol=TOL_ROT) and row[6] >= 0
+    plain = np.empty_like(got)
+    frames.relative_poses_into(parents, children, plain)
+    assert np.array_equal(got, plain)

@@ -96,6 +96,11 @@ def test_pure_modules_import_no_engine_gui_or_cli():
     assert argparse_users == ["cli"], argparse_users
 
 
+def test_only_plots_imports_matplotlib():
+    users = sorted(m for m, (_, ext) in _graph().items() if "matplotlib" in ext)
+    assert users == ["plots"], users
+
+
 def test_only_physics_dart_imports_dartpy_and_only_the_renderer_imports_opengl():
     graph = _graph()
     dart = sorted(m for m, (_, ext) in graph.items() if "dartpy" in ext)

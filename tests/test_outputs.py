@@ -1,6 +1,6 @@
 """Outputs that cannot be written: one stderr line `uwscene CMD: error: cannot write PATH: REASON`,
-exit 2, OUTDIR left as it was (uwscene.errors.OutputError, the writers in outdir/record/sync/
-sweep/render_osmesa). Also the GL size limits of `uwscene render`."""
+exit 2, OUTDIR left as it was (uwscene.errors.OutputError, the writers in outdir/record/
+mcap_ros2/sync/sweep/render_osmesa). Also the GL size limits of `uwscene render`."""
 from __future__ import annotations
 
 import errno
@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 
-from uwscene import cli, record
+from uwscene import cli, mcap_ros2, record
 
 ROOT = Path(__file__).parents[1]
 SCENE = ROOT / "scenes" / "blackbox_recovery.xml"
@@ -157,18 +157,13 @@ class _FullAfterBytes:
 @pytest.mark.parametrize("full", ["csv", "mcap"])
 def test_disk_full_mid_run_keeps_staging(full, tmp_path, monkeypatch, capsys):
     rows_before_full, mcap_free = 20, 20_000
-    real_open = record._open_output
-
-    def open_on_full_disk(path, mode):
-        f = real_open(path, mode)
-        if full == "csv" and mode == "w":
-            return _FullAfterRows(f, rows_before_full)
-        if full == "mcap" and mode == "wb":
-            return _FullAfterBytes(f, mcap_free)
-        return f
-
-    monkeypatch.setattr(record, "_open_output", open_on_full_disk)
-    monkeypatch.setattr(record, "MCAP_CHUNK_SIZE", SMALL_CHUNK)
+    if full == "csv":
+        real_csv = record.open_csv
+        monkeypatch.setattr(record, "open_csv", lambda path: _FullAfterRows(real_csv(path), rows_before_full))
+    else:
+        real_mcap = mcap_ros2.open_mcap
+        monkeypatch.setattr(mcap_ros2, "open_mcap", lambda path: _FullAfterBytes(real_mcap(path), mcap_free))
+    monkeypatch.setattr(mcap_ros2, "MCAP_CHUNK_SIZE", SMALL_CHUNK)
     out = tmp_path / "out"
     out.mkdir()
     (out / "marker.txt").write_text("old run")

@@ -1,5 +1,6 @@
-"""record.py on synthetic samples: CSV layout and precision, MCAP decodes with mcap-ros2-support
-and carries the same samples, /tf gives the CSV poses, plots, frames, run.json."""
+"""The records on synthetic samples: record.py's CSV layout and precision and run.json; log.mcap
+(mcap_ros2.py) decodes with mcap-ros2-support and carries the same samples, /tf gives the CSV
+poses; plots.py's figures; video.py's frames."""
 from __future__ import annotations
 
 import json
@@ -11,8 +12,11 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from scipy.spatial.transform import Rotation
 
-from uwscene.record import (RUN_JSON_KEYS, EntityLayout, EntitySample, FrameWriter, Recorder, Sample,
-                            csv_columns, msgdef, quat_from_rpy, read_log, write_plots, write_run_json)
+from uwscene.mcap_ros2 import msgdef
+from uwscene.plots import write_plots
+from uwscene.record import (RUN_JSON_KEYS, EntityLayout, EntitySample, Recorder, Sample, csv_columns, read_log,
+                            write_run_json)
+from uwscene.video import FrameWriter
 
 TOL_POSE = 1e-12          # CSV and MCAP carry the same doubles; /tf goes through a quaternion
 TOL_TF = 1e-9
@@ -215,12 +219,6 @@ def test_camera_messages_decode(tmp_path):
     assert topics["/g500/grey/image_raw"][0][2].encoding == "mono8"
 
 
-def test_quat_from_rpy_matches_scipy():
-    for rpy in ([0.1, -0.4, 2.0], [math.pi, 0.2, -1.0]):
-        ref = Rotation.from_euler("xyz", rpy).as_quat()
-        assert abs(abs(np.dot(quat_from_rpy(rpy), ref)) - 1.0) < TOL_TF
-
-
 def test_plots_are_written(tmp_path):
     out = record(tmp_path / "r", make_samples())
     files = write_plots(out / "log.csv", out / "plots", [ARM, BOX], key_iterations=(0, 20))
@@ -254,21 +252,3 @@ def test_run_json_keys(tmp_path):
     on_disk = json.loads((tmp_path / "run.json").read_text())
     assert tuple(on_disk) == RUN_JSON_KEYS and on_disk == data
     assert on_disk["real_time_factor"] == pytest.approx(10.0)
-
-
-def test_quaternions_from_matrices_match_scipy():
-    from uwscene.record import quats_from_matrices, relative_poses
-    rots = Rotation.random(200, random_state=1)
-    special = Rotation.from_rotvec([[math.pi, 0, 0], [0, math.pi, 0], [0, 0, math.pi], [0, 0, 0],
-                                    [math.pi / math.sqrt(2), math.pi / math.sqrt(2), 0]])
-    for r in (rots, special):
-        q = quats_from_matrices(r.as_matrix())
-        ref = r.as_quat()
-        assert np.allclose(np.abs(np.sum(q * ref, axis=1)), 1.0, atol=TOL_TF)
-        assert np.all(q[:, 3] >= 0)
-    a, b = _pose([1, 2, 3], [0.3, -0.2, 1.0]), _pose([-1, 0.5, 2], [1.0, 0.1, -2.0])
-    rel = np.linalg.solve(a, b)
-    got = relative_poses(np.stack([a, np.eye(4)]), np.stack([b, b]))
-    for row, ref in zip(got, (rel, b)):
-        assert np.allclose(row[:3], ref[:3, 3], atol=TOL_TF)
-        assert np.allclose(Rotation.from_quat(row[3:]).as_matrix(), ref[:3, :3], atol=TOL_TF) and row[6] >= 0

@@ -6,7 +6,8 @@ cameras); "vehicle" R = Rx(r) Ry(p) Rz(y) (UWSim vehicles and simParams offsetr:
 docs/frames.md, section 3). Quaternions are (x, y, z, w).
 
 The scalar functions (`shepperd_into`, `matrix_rpy`, `axis_angle_into`, `quat_to_rpy`,
-`rpy_to_quat`, `orientation_error`, `rotate_inverse`) are plain math on floats and arrays, so
+`rpy_to_quat`, `orientation_error`, `rotate_inverse`) and the array loops over them
+(`quaternions_into`, `relative_poses_into`) are plain math on floats and arrays, so
 `uwscene.kernels` compiles these same functions once for the 1 kHz loop; here they serve the
 Python callers (and importing this module does not load numba).
 """
@@ -68,6 +69,28 @@ def shepperd_into(m, out) -> None:
     if w < 0.0:
         n = -n
     out[0], out[1], out[2], out[3] = x / n, y / n, z / n, w / n
+
+
+def quaternions_into(m, out) -> None:
+    """out (n,4) = the quaternions (x, y, z, w), w >= 0, of the rotations m (n,3,3)
+    (`shepperd_into` of each; compiled as kernels.quaternions_into)."""
+    for i in range(m.shape[0]):
+        shepperd_into(m[i], out[i])
+
+
+def relative_poses_into(parents, children, out) -> None:
+    """out (n,7) = translation and quaternion (x, y, z, w) of parents[i]^-1 children[i], for
+    rigid (n,4,4) transforms (the transpose inverts the rotation; compiled as
+    kernels.relative_poses_into)."""
+    r = np.empty((3, 3))
+    for i in range(parents.shape[0]):
+        P, C = parents[i], children[i]
+        for a in range(3):
+            out[i, a] = (P[0, a] * (C[0, 3] - P[0, 3]) + P[1, a] * (C[1, 3] - P[1, 3])
+                         + P[2, a] * (C[2, 3] - P[2, 3]))
+            for b in range(3):
+                r[a, b] = P[0, a] * C[0, b] + P[1, a] * C[1, b] + P[2, a] * C[2, b]
+        shepperd_into(r, out[i, 3:7])
 
 
 def matrix_quaternion(R: np.ndarray) -> tuple[float, float, float, float]:

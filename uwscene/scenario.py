@@ -648,7 +648,7 @@ class Simulation:
             robot_description=robot.urdf_xml)
 
     def _open_frames(self, resolver) -> None:
-        from uwscene.record import FrameWriter
+        from uwscene.video import FrameWriter
         from uwscene.render_osmesa import Renderer  # lazy: a run without --frames never imports GL
         self._renderer = Renderer(self.scene, self.robots, resolver=resolver, seed=self.scenario.seed,
                                   diag=self.diag)
@@ -896,7 +896,8 @@ class Simulation:
                     with suppress(OutputError):
                         w.close()
             elif self.recorder is not None:
-                from uwscene.record import write_plots, write_run_json
+                from uwscene.plots import write_plots
+                from uwscene.record import write_run_json
                 self.recorder.close()
                 for fw in self._frame_writers.values():
                     fw.close()
