@@ -249,7 +249,7 @@ _EYE4 = np.eye(4)
 # --------------------------------------------------------------------------------------------
 # Writing log.mcap (disk full: cut back to the last complete chunk)
 # --------------------------------------------------------------------------------------------
-MCAP_CHUNK_SIZE = 1 << 20   # uncompressed bytes per MCAP chunk (mcap's default)
+MCAP_CHUNK_SIZE = 1 << 20   # uncompressed bytes per MCAP chunk (mcap's default); a hook, as open_mcap
 
 
 def open_mcap(path: Path):
