@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 from lxml import etree
 
-from .errors import Diagnostics, SceneError
+from .errors import SceneError
 from .frames import axis_angle_into, homogeneous, rpy_rotation
 from .xmlutil import (children, find_child, fmt_float, parse_float, parse_xml_file,
                       parse_xml_string, require, text_of)
