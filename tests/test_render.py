@@ -8,8 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from uwscene.camera import look_at
 from uwscene.errors import SceneError
-from uwscene.render_osmesa import Renderer, look_at, render_command
+from uwscene.render_osmesa import Renderer, render_command
 from uwscene.robot import Geometry, LinkSpec, Material, Origin, RobotSpec
 from uwscene.scene import (CameraParameters, Fog, OceanState, Scene, SceneObject, SimParams, Vehicle,
                            VirtualCamera, VirtualRangeImage)

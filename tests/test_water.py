@@ -98,7 +98,7 @@ def test_jerlov_limits():
 
 
 def test_clip_z_and_uint8():
-    from uwscene.render_osmesa import perspective
+    from uwscene.camera import perspective
     P = perspective(50.0, 4 / 3, 0.18, 2000.0)
     z = clip_z(np.array([-0.18, -2000.0]), P)
     w = np.array([0.18, 2000.0])

@@ -41,13 +41,13 @@ from uwscene import kernels as _kernels
 from uwscene.conventions import gravity_vector
 from uwscene.errors import Diagnostics, SceneError, SimulationError, mesh_load_errors
 from uwscene.frames import rpy_rotation
+from uwscene.meshes import OSG_SUFFIXES, loadable_twin
 from uwscene.placement import initial_joint_positions, object_mesh_transform, world_from_scene, world_pose
 from uwscene.robot import Geometry, Hydro, JointSpec, RobotSpec
 
 FRICTION = 0.8          # Coulomb coefficient of every collision shape (seabed, hulls, box)
 DIVERGE_POS_M = 1e4
 DIVERGE_VEL_MS = 1e3
-OSG_FORMATS = (".ive", ".osg", ".osgb", ".osgt")
 
 _FREE, _REV, _PRISM, _WELD = 0, 1, 2, 3
 
@@ -538,6 +538,7 @@ class PhysicsWorld:
             return dart.dynamics.CylinderShape(float(g.radius), float(g.length))
         if g.kind == "mesh":
             path = Path(g.filename or "")
+            path = loadable_twin(path) or path     # an .osg/.ive collides as its twin
             if not path.is_file():
                 self.diag.warn(file, 0, f"collision mesh '{g.filename_as_written or g.filename}' "
                                "not found: link has no collision shape")
@@ -719,7 +720,8 @@ class PhysicsWorld:
             self.diag.warn(self.scene.path, obj.line, f"object '{obj.name}': mesh '{obj.file}' "
                            "not found: no collision body")
             return dof0
-        if src.suffix.lower() in OSG_FORMATS:
+        src = loadable_twin(src) or src     # an .osg/.ive collides as its twin
+        if src.suffix.lower() in OSG_SUFFIXES:
             self.diag.warn(self.scene.path, obj.line, f"object '{obj.name}': OSG mesh "
                            f"'{src.name}' cannot be read for physics (use .obj .stl .dae .ply "
                            ".glb): no collision body")

@@ -12,18 +12,23 @@ GL resources belong to the Renderer (meshes cached by content hash), never to da
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 import hashlib
 import math
+import re
 import struct
 import zlib
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
 from . import render_backend_osmesa as _backend  # sets PYOPENGL_PLATFORM before OpenGL loads
+from .camera import CameraInfo, CameraSpec, scene_cameras
 from .errors import Diagnostics, SceneError, mesh_load_errors, writing
-from .frames import rpy_rotation
+from .frames import homogeneous, rpy_rotation
+from .meshes import MeshData, load_mesh_file, loadable_twin, primitive_mesh
 from .placement import initial_link_poses, object_mesh_transform, world_pose
 from .water import (AMBIENT, DIFFUSE, INSCATTER_DEPTH_K, SPECULAR, SPECULAR_EXPONENT,
                     SUN_DIRECTION, WATER_MODELS, WaterModel)
@@ -42,11 +47,6 @@ from OpenGL.raw.GL.VERSION.GL_2_0 import glUniformMatrix4fv as _raw_uniform_m4  
 from OpenGL.raw.GL.VERSION.GL_3_0 import glBindVertexArray as _raw_bind_vao  # noqa: E402
 from OpenGL.raw.GL.VERSION.GL_3_0 import glUniform1ui as _raw_uniform_1ui  # noqa: E402
 
-#: UWSim virtual camera near/far without `parameters` (docs/image_formation.md, section 6).
-VCAM_NEAR, VCAM_FAR = 0.18, 2000.0
-#: Main camera near/far when the scene gives none: UWSim sets (1, 10) and lets OSG fit the far
-#: plane to the scene's bounds every frame; we keep its near plane and a far plane beyond any scene.
-MAIN_NEAR, MAIN_FAR = 1.0, 10000.0
 #: osgOcean SiltEffect at UWSim's intensity (docs/image_formation.md, section 4).
 SILT_INTENSITY = 0.07
 SILT_SIZE_M = 0.02 + 0.03 * SILT_INTENSITY
@@ -55,425 +55,49 @@ SILT_DENSITY_PER_M3 = 8.2 * SILT_INTENSITY
 #: Side of the particle cube that travels with the eye (m): osgOcean's near transition (25 m)
 #: bounds where silt is drawn as sprites; beyond it fog hides them anyway.
 SILT_BOX_M = 25.0
-PRIMITIVE_SECTIONS = 32
 #: Every draw is frustum-culled by its bounding sphere; meshes of more than 2x this many
 #: triangles are also split into tiles of about this size, culled one by one.
 CHUNK_FACES = 256
 DEFAULT_RGBA = (0.7, 0.7, 0.7, 1.0)
-MESH_SUFFIXES = (".obj", ".stl", ".dae", ".ply", ".glb", ".gltf", ".off")
-
-
-# ----------------------------------------------------------------------------------- poses
-def _transform(r: np.ndarray | None = None, t=(0.0, 0.0, 0.0), scale=(1.0, 1.0, 1.0)) -> np.ndarray:
-    m = np.eye(4)
-    m[:3, :3] = (np.eye(3) if r is None else r) @ np.diag(scale)
-    m[:3, 3] = t
-    return m
-
-
-# ----------------------------------------------------------------------------------- cameras
-@dataclass(frozen=True)
-class CameraInfo:
-    """sensor_msgs/CameraInfo as UWSim fills it, for an image with a TOP-LEFT pixel origin.
-
-    K (3,3) = [fx 0 cx; 0 fy cy; 0 0 1]; D (4,) zeros (UWSim publishes no distortion); R (3,3)
-    identity; P (3,4) = [fx 0 cx Tx; 0 fy cy 0; 0 0 1 0] with Tx = -fx * baseline. With
-    `parameters`, cx = x0 and cy = height - y0, because UWSim's y0 counts from the BOTTOM row and
-    the image is flipped to a top-left origin. frame_id: the camera's frameId, else its name.
-    """
-    width: int
-    height: int
-    K: np.ndarray
-    D: np.ndarray
-    R: np.ndarray
-    P: np.ndarray
-    frame_id: str
-    distortion_model: str = "plumb_bob"
-
-
-@dataclass(frozen=True)
-class _Camera:
-    name: str
-    kind: str                 # "virtual" | "range" | "main"
-    entity: str | None        # vehicle carrying it (virtual/range)
-    link: str | None
-    local: np.ndarray         # (4,4) camera frame in the link frame (or in the world for "main")
-    width: int
-    height: int
-    projection: np.ndarray    # (4,4) GL projection, bottom-left image origin
-    fx: float
-    fy: float
-    cx: float                 # top-left origin
-    cy: float
-    baseline: float = 0.0
-    grayscale: bool = False
-    std: float = 0.0
-    frame_id: str = ""
-    particles_in_depth: bool = False
-    track_offset: np.ndarray | None = None   # main camera tracking a link: eye - lookAt (world)
-    line: int = 0             # of its element in the scene file
-    resized: bool = False     # width/height given by the caller (--width/--height), not the scene
-
-
-def perspective(fovy_deg: float, aspect: float, near: float, far: float) -> np.ndarray:
-    """(4,4) OpenGL perspective (gluPerspective)."""
-    f = 1.0 / math.tan(math.radians(fovy_deg) / 2.0)
-    return np.array([[f / aspect, 0, 0, 0], [0, f, 0, 0],
-                     [0, 0, (far + near) / (near - far), 2 * far * near / (near - far)],
-                     [0, 0, -1, 0]], dtype=float)
-
-
-def parameters_projection(p, w: int, h: int) -> np.ndarray:
-    """(4,4) projection from UWSim `parameters` (fx fy x0 y0 f n k) exactly as VirtualCamera builds it."""
-    f, n = p.f, p.n
-    return np.array([[2 * p.fx / w, 2 * p.k / w, 1 - 2 * p.x0 / w, 0],
-                     [0, 2 * p.fy / h, 1 - 2 * p.y0 / h, 0],
-                     [0, 0, (f + n) / (n - f), 2 * f * n / (n - f)],
-                     [0, 0, -1, 0]], dtype=float)
-
-
-def look_at(eye, center, up=(0.0, 0.0, 1.0)) -> np.ndarray:
-    """(4,4) camera-to-world pose looking from eye at center (-Z forward, +Y up)."""
-    eye, center = np.asarray(eye, float), np.asarray(center, float)
-    fwd = center - eye
-    fwd /= np.linalg.norm(fwd)
-    up = np.asarray(up, float)
-    if abs(fwd @ up) > 0.999:
-        up = np.array([0.0, 1.0, 0.0])
-    right = np.cross(fwd, up)
-    right /= np.linalg.norm(right)
-    m = np.eye(4)
-    m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = right, np.cross(right, fwd), -fwd, eye
-    return m
-
-
-def _virtual_camera(vehicle, cam, kind: str, width, height) -> _Camera:
-    w0, h0 = int(cam.resw), int(cam.resh)
-    w, h = int(width or w0), int(height or h0)
-    p = cam.parameters
-    if p is None:
-        proj = perspective(cam.fovy, w / h, VCAM_NEAR, VCAM_FAR)
-        fy = (h / 2.0) / math.tan(math.radians(cam.fovy) / 2.0)
-        fx, cx, cy = fy, w / 2.0, h / 2.0
-    else:
-        sx, sy = w / w0, h / h0  # an override keeps the field of view: intrinsics scale with size
-        p = type(p)(fx=p.fx * sx, fy=p.fy * sy, x0=p.x0 * sx, y0=p.y0 * sy, f=p.f, n=p.n, k=p.k * sx)
-        proj = parameters_projection(p, w, h)
-        fx, fy, cx, cy = p.fx, p.fy, p.x0, h - p.y0
-    local = _transform(rpy_rotation(cam.orientation), cam.position)
-    return _Camera(name=cam.name, kind=kind, entity=vehicle.name, link=cam.relative_to, local=local,
-                   width=w, height=h, projection=proj, fx=fx, fy=fy, cx=cx, cy=cy,
-                   baseline=float(getattr(cam, "baseline", 0.0)),
-                   grayscale=bool(getattr(cam, "grayscale", 0)),
-                   std=float(getattr(cam, "std", 0.0)) if kind == "virtual" else 0.0,
-                   frame_id=cam.frame_id or cam.name,
-                   particles_in_depth=bool(getattr(cam, "underwater_particles", False)),
-                   line=int(getattr(cam, "line", 0) or 0), resized=bool(width or height))
-
-
-def _main_camera(scene, robots: dict, width, height) -> _Camera:
-    """The scene's <camera>. With freeMotion 0 and an objectToTrack "vehicle[/link]" that exists,
-    UWSim uses osgGA's NodeTrackerManipulator in NODE_CENTER mode with (position, lookAt) as its
-    home: the view keeps the home orientation and distance |position - lookAt| and centres on the
-    tracked link's origin, so the eye is that origin + (position - lookAt). Otherwise the view
-    stays at its home pose (the trackball UWSim falls back to)."""
-    c = scene.camera
-    w, h = int(width or scene.sim.resw), int(height or scene.sim.resh)
-    near = c.near if c.near is not None else MAIN_NEAR
-    far = c.far if c.far is not None else MAIN_FAR
-    proj = perspective(c.fov, c.aspect_ratio, near, far)
-    fy = (h / 2.0) * proj[1, 1]
-    fx = (w / 2.0) * proj[0, 0]
-    entity = link = offset = None
-    if not c.free_motion and c.object_to_track:
-        veh, _, lk = c.object_to_track.partition("/")
-        spec = robots.get(veh)
-        if spec is not None and (not lk or lk in {x.name for x in spec.links}):
-            entity, link = veh, (lk or spec.root)
-            offset = np.asarray(c.position, float) - np.asarray(c.look_at, float)
-    return _Camera(name="main", kind="main", entity=entity, link=link,
-                   local=look_at(c.position, c.look_at), width=w, height=h, projection=proj,
-                   fx=fx, fy=fy, cx=w / 2.0, cy=h / 2.0, frame_id="main", track_offset=offset,
-                   line=int(getattr(c, "line", 0) or 0), resized=bool(width or height))
-
-
-# ----------------------------------------------------------------------------------- meshes
-@dataclass
-class _MeshData:
-    """CPU geometry: positions (n,3), normals (n,3), uv (n,2), colors (n,4) float, indices (m,3)."""
-    positions: np.ndarray
-    normals: np.ndarray
-    uv: np.ndarray
-    colors: np.ndarray
-    indices: np.ndarray
-    has_vertex_colors: bool = False
-    image: np.ndarray | None = None   # (H,W,4) uint8, row 0 = top
-    base_rgba: tuple | None = None    # the mesh file's own material colour
-
-    def key(self) -> str:
-        h = hashlib.sha1()
-        for a in (self.positions, self.normals, self.uv, self.colors, self.indices):
-            h.update(np.ascontiguousarray(a).tobytes())
-        return h.hexdigest()
-
-
-def _from_trimesh(m, flat: bool = False) -> _MeshData:
-    if flat:
-        m = m.copy()
-        m.unmerge_vertices()
-    n = len(m.vertices)
-    uv = np.zeros((n, 2), np.float32)
-    colors = np.ones((n, 4), np.float32)
-    has_vc, image, base = False, None, None
-    vis = getattr(m, "visual", None)
-    if vis is not None and vis.kind == "texture":
-        mat = getattr(vis, "material", None)
-        if vis.uv is not None and len(vis.uv) == n:
-            uv = np.asarray(vis.uv, np.float32)
-            img = getattr(mat, "image", None) or getattr(mat, "baseColorTexture", None)
-            if img is not None:
-                image = np.asarray(img.convert("RGBA"), dtype=np.uint8)
-        col = getattr(mat, "diffuse", None)
-        if col is None:
-            col = getattr(mat, "baseColorFactor", None)
-        if col is not None:
-            base = tuple(float(x) / 255.0 for x in np.asarray(col).ravel()[:4])
-    elif vis is not None and vis.kind in ("vertex", "face"):
-        colors = np.asarray(vis.vertex_colors, np.float32)[:, :4] / 255.0
-        has_vc = True
-    normals = np.asarray(m.vertex_normals, np.float32) if n else np.zeros((0, 3), np.float32)
-    return _MeshData(np.asarray(m.vertices, np.float32), normals, uv, colors,
-                     np.asarray(m.faces, np.uint32), has_vc, image, base)
-
-
-def primitive_mesh(geom) -> _MeshData:
-    """A URDF box / cylinder / sphere as flat-shaded triangles in its own frame."""
-    import trimesh
-    if geom.kind == "box":
-        return _from_trimesh(trimesh.creation.box(extents=geom.size), flat=True)
-    if geom.kind == "cylinder":
-        return _from_trimesh(trimesh.creation.cylinder(radius=geom.radius, height=geom.length,
-                                                       sections=PRIMITIVE_SECTIONS), flat=True)
-    if geom.kind == "sphere":
-        return _from_trimesh(trimesh.creation.icosphere(subdivisions=2, radius=geom.radius))
-    raise ValueError(f"not a primitive: {geom.kind}")
-
-
-def load_mesh_file(path: Path) -> list[_MeshData]:
-    """Every sub-mesh of a mesh file (trimesh + pycollada), in the file's frame. Raises ValueError."""
-    import trimesh
-    loaded = trimesh.load(str(path))
-    if isinstance(loaded, trimesh.Scene):
-        meshes = loaded.dump() if hasattr(loaded, "dump") else list(loaded.geometry.values())
-        if isinstance(meshes, trimesh.Trimesh):
-            meshes = [meshes]
-    else:
-        meshes = [loaded]
-    out = [_from_trimesh(m) for m in meshes if isinstance(m, trimesh.Trimesh) and len(m.faces)]
-    if not out:
-        raise ValueError("no triangles")
-    return out
 
 
 # ----------------------------------------------------------------------------------- shaders
-# The water terms that depend on distance and depth only are evaluated per vertex and
-# interpolated, as osgOcean's computeScattering does; fog stays per fragment (gl_FogFragCoord).
-# c = lit * v_ext + v_insc:  uwsim v_ext = lightRate exp(-2 att d), v_insc = diffuse (1 - ext e^-kd h);
-# jerlov v_ext = lightRate e^-c h e^-c d, v_insc = B (1 - e^-c d); none v_ext = lightRate, v_insc = 0.
-_WATER_VERTEX = """
-uniform vec3 u_eye;
-uniform int u_water;             // 0 uwsim, 1 jerlov, 2 none (disableShaders)
-uniform float u_light_rate;
-uniform vec3 u_diffuse;
-uniform vec3 u_att;
-uniform float u_surface_z;
-uniform vec3 u_absorb;
-uniform vec3 u_scatter;
-uniform vec3 u_background;
-out vec3 v_ext; out vec3 v_insc;
-void water_terms(vec3 p) {
-    float d = length(p - u_eye);
-    float h = max(u_surface_z - p.z, 0.0);
-    if (u_water == 0) {
-        vec3 ext = exp(-2.0 * u_att * d);
-        v_ext = u_light_rate * ext;
-        v_insc = u_diffuse * (1.0 - ext * exp(-%(kd)s * h));
-    } else if (u_water == 1) {
-        vec3 cc = u_absorb + u_scatter;
-        vec3 t = exp(-cc * d);
-        v_ext = u_light_rate * exp(-cc * h) * t;
-        v_insc = u_background * (1.0 - t);
-    } else {
-        v_ext = vec3(u_light_rate);
-        v_insc = vec3(0.0);
-    }
-}
-""" % {"kd": f"{INSCATTER_DEPTH_K:.6f}"}
-
-_VERT = """#version 330 core
-layout(location=0) in vec3 a_pos;
-layout(location=1) in vec3 a_normal;
-layout(location=2) in vec2 a_uv;
-layout(location=3) in vec4 a_color;
-uniform mat4 u_model;
-uniform mat3 u_normal_mat;
-uniform mat4 u_view;
-uniform mat4 u_proj;
-out vec3 v_world; out vec3 v_normal; out vec2 v_uv; out vec4 v_color; out float v_clipz; out float v_eyez;
-""" + _WATER_VERTEX + """
-void main() {
-    vec4 w = u_model * vec4(a_pos, 1.0);
-    vec4 e = u_view * w;
-    gl_Position = u_proj * e;
-    v_world = w.xyz; v_normal = u_normal_mat * a_normal; v_uv = a_uv; v_color = a_color;
-    v_clipz = gl_Position.z; v_eyez = e.z;
-    water_terms(w.xyz);
-}
-"""
-
-_PARTICLE_VERT = """#version 330 core
-layout(location=0) in vec3 a_unit;          // seeded uniform in [0,1)^3
-uniform mat4 u_view;
-uniform mat4 u_proj;
-uniform vec3 u_drift;                       // current * time (m, world)
-uniform float u_box;
-uniform float u_size;                       // particle diameter (m)
-uniform float u_px_per_m;                   // pixels per metre at unit depth
-out vec3 v_world; out vec3 v_normal; out vec2 v_uv; out vec4 v_color; out float v_clipz; out float v_eyez;
-out float v_alpha;
-""" + _WATER_VERTEX + """
-void main() {
-    // world-fixed periodic lattice of particles, wrapped into the cube around the eye: parallax
-    // is exact and the cube never empties when the camera moves
-    vec3 lo = u_eye - 0.5 * u_box;
-    vec3 w = lo + mod(a_unit * u_box + u_drift - lo, u_box);
-    vec4 e = u_view * vec4(w, 1.0);
-    gl_Position = u_proj * e;
-    float px = u_size * u_px_per_m / max(-e.z, 1e-3);
-    gl_PointSize = max(px, 1.0);
-    v_alpha = (w.z > u_surface_z) ? 0.0 : min(px * px, 1.0);   // sub-pixel: coverage as alpha
-    v_world = w; v_normal = vec3(0.0, 0.0, 1.0); v_uv = vec2(0.0); v_color = vec4(1.0);
-    v_clipz = gl_Position.z; v_eyez = e.z;
-    water_terms(w);
-}
-"""
-
-_BG_VERT = """#version 330 core
-out vec3 v_world; out vec3 v_normal; out vec2 v_uv; out vec4 v_color; out float v_clipz; out float v_eyez;
-out vec3 v_ext; out vec3 v_insc;
-void main() {
-    v_ext = vec3(0.0); v_insc = vec3(0.0);
-    vec2 p = vec2(float((gl_VertexID & 1) * 4 - 1), float((gl_VertexID & 2) * 2 - 1));
-    gl_Position = vec4(p, 1.0, 1.0);        // on the far plane: drawn only where nothing was hit
-    v_world = vec3(0.0); v_normal = vec3(0.0); v_uv = vec2(0.0); v_color = vec4(1.0);
-    v_clipz = 0.0; v_eyez = 0.0;
-}
-"""
-
-_FRAG = """#version 330 core
-#define MODE %(mode)d            // 0 surface, 1 particle, 2 background, 3 depth
-in vec3 v_world; in vec3 v_normal; in vec2 v_uv; in vec4 v_color; in float v_clipz; in float v_eyez;
-in vec3 v_ext; in vec3 v_insc;
-#if MODE == 1
-in float v_alpha;
-#endif
-#if MODE == 3
-out float frag_depth;
-#else
-out vec4 frag;
-#endif
-uniform vec4 u_rgba;
-uniform int u_use_vcolor;
-uniform int u_has_tex;
-uniform sampler2D u_tex;
-uniform vec3 u_eye;
-uniform int u_water;             // 0 uwsim, 1 jerlov, 2 none (disableShaders)
-uniform float u_fog_density;
-uniform vec3 u_fog_color;
-uniform vec3 u_background;
-uniform float u_noise_std;
-uniform uint u_seed;
-uniform int u_gray;
-uniform float u_particle_grey;
-
-const vec3 SUN = vec3(%(sun)s);
-
-uint pcg(uint v) {
-    uint s = v * 747796405u + 2891336453u;
-    uint w = ((s >> ((s >> 28u) + 4u)) ^ s) * 277803737u;
-    return (w >> 22u) ^ w;
-}
-vec3 gauss3() {                   // Box-Muller on a per-pixel, per-frame hash
-    // each 32-bit hash gives two 16-bit uniforms in (0,1): tails reach 4.7 sigma, plenty here
-    uint h1 = pcg(pcg(uint(gl_FragCoord.x) + 8192u * uint(gl_FragCoord.y)) ^ u_seed);
-    uint h2 = pcg(h1);
-    vec4 u = (vec4(uvec4(h1 & 0xFFFFu, h1 >> 16u, h2 & 0xFFFFu, h2 >> 16u)) + 0.5) * (1.0 / 65536.0);
-    vec2 r = sqrt(-2.0 * log(u.xz));
-    vec2 a = 6.28318530718 * u.yw;
-    return vec3(r.x * cos(a.x), r.x * sin(a.x), r.y * cos(a.y));
+# uwscene/shaders/*.glsl, read when a Renderer starts. The mesh and particle vertex shaders
+# include water_vertex.glsl: the water terms that depend on distance and depth only, evaluated
+# per vertex and interpolated as osgOcean's computeScattering does; fog stays per fragment
+# (gl_FogFragCoord). c = lit * v_ext + v_insc:
+#   uwsim  v_ext = lightRate exp(-2 att d), v_insc = diffuse (1 - ext e^-kd h);
+#   jerlov v_ext = lightRate e^-c h e^-c d, v_insc = B (1 - e^-c d);
+#   none   v_ext = lightRate, v_insc = 0.
+_INCLUDE = re.compile(r'^#include "([\w.]+)"\n', re.M)
+#: program -> (vertex shader, fragment shader, the fragment shader's MODE)
+PROGRAMS = {
+    "surface": ("mesh_vertex.glsl", "fragment.glsl", 0),
+    "particle": ("particle_vertex.glsl", "fragment.glsl", 1),
+    "background": ("background_vertex.glsl", "fragment.glsl", 2),
+    "depth": ("mesh_vertex.glsl", "fragment.glsl", 3),
+    "depth_particle": ("particle_vertex.glsl", "depth_particle_fragment.glsl", 0),
 }
 
-vec3 lighting(vec3 albedo, vec3 n, vec3 p) {
-    float ndl = dot(n, SUN);
-    vec3 c = albedo * (%(amb)s + %(dif)s * max(ndl, 0.0));
-    if (ndl > 0.0) {
-        vec3 e = normalize(u_eye - p);
-        vec3 r = reflect(-SUN, n);
-        c += %(spec)s * pow(max(dot(r, e), 0.0), %(spec_exp)s);
-    }
-    return c;
-}
 
-vec3 water(vec3 lit, float clipz) {
-    vec3 c = lit * v_ext + v_insc;
-    if (u_water != 0) return c;
-    float f = exp(-(u_fog_density * clipz) * (u_fog_density * clipz));
-    return mix(u_fog_color, c, f);
-}
-
-vec4 finish(vec3 c, float alpha) {
-    if (u_gray == 1) c = vec3(dot(c, vec3(0.299, 0.587, 0.114)));
-    if (u_noise_std > 0.0) {
-        vec3 g = gauss3();
-        c += u_noise_std * ((u_gray == 1) ? vec3(g.x) : g);
-    }
-    return vec4(c, alpha);
-}
-
-void main() {
-#if MODE == 3
-    frag_depth = -v_eyez;
-#elif MODE == 2
-    frag = finish(u_background, 1.0);
-#elif MODE == 1
-    vec2 q = gl_PointCoord * 2.0 - 1.0;
-    if (dot(q, q) > 1.0 && v_alpha >= 1.0) discard;
-    if (v_alpha <= 0.0) discard;
-    frag = finish(water(vec3(u_particle_grey), v_clipz), v_alpha);
-#else
-    vec4 a = (u_use_vcolor == 1) ? v_color : u_rgba;
-    if (u_has_tex == 1) a *= texture(u_tex, v_uv);
-    vec3 n = normalize(v_normal);
-    frag = finish(water(lighting(a.rgb, n, v_world), v_clipz), 1.0);
-#endif
-}
-"""
-
-_DEPTH_PARTICLE_FRAG = """#version 330 core
-in float v_eyez; in float v_alpha;
-out float frag_depth;
-void main() {
-    vec2 q = gl_PointCoord * 2.0 - 1.0;
-    if (v_alpha <= 0.0 || dot(q, q) > 1.0) discard;
-    frag_depth = -v_eyez;
-}
-"""
+def _shader_file(name: str) -> str:
+    """shaders/NAME with each `#include "X"` line replaced by shaders/X (recursively)."""
+    text = (resources.files("uwscene") / "shaders" / name).read_text(encoding="utf-8")
+    return _INCLUDE.sub(lambda m: _shader_file(m.group(1)), text)
 
 
-def _frag_source(mode: int) -> str:
-    return _FRAG % {"mode": mode, "sun": ", ".join(f"{x:.9f}" for x in SUN_DIRECTION),
-                    "amb": f"{AMBIENT:.9f}", "dif": f"{DIFFUSE:.9f}", "spec": f"{SPECULAR:.9f}",
-                    "spec_exp": f"{SPECULAR_EXPONENT:.3f}", "kd": f"{INSCATTER_DEPTH_K:.6f}"}
+def shader_source(name: str, mode: int = 0) -> str:
+    """GLSL text of shaders/NAME, includes expanded and its `%(field)` slots filled: MODE and
+    the lighting and water constants of uwscene.water (a literal % is written %%)."""
+    return _shader_file(name) % {
+        "mode": mode, "sun": ", ".join(f"{x:.9f}" for x in SUN_DIRECTION),
+        "amb": f"{AMBIENT:.9f}", "dif": f"{DIFFUSE:.9f}", "spec": f"{SPECULAR:.9f}",
+        "spec_exp": f"{SPECULAR_EXPONENT:.3f}", "kd": f"{INSCATTER_DEPTH_K:.6f}"}
+
+
+def program_sources() -> dict[str, tuple[str, str]]:
+    """program -> (vertex, fragment) GLSL text, as the Renderer compiles them (see PROGRAMS)."""
+    return {k: (shader_source(v), shader_source(f, mode)) for k, (v, f, mode) in PROGRAMS.items()}
 
 
 def _compile(vert: str, frag: str) -> int:
@@ -592,7 +216,7 @@ class _Draw:
     rgba: tuple
     use_vertex_colors: bool
     object_name: str | None = None
-    mesh: _MeshData | None = None   # CPU copy, for exporting the drawn geometry (draw_list)
+    mesh: MeshData | None = None   # CPU copy, for exporting the drawn geometry (draw_list)
     fixed: np.ndarray | None = None  # (4,4) world of a static object's mesh
 
 
@@ -693,9 +317,9 @@ class Renderer:
         self.particles = bool(particles) and self.water.kind != "none"
         self.seed = int(seed)
         self._closed = True
-        self._cameras = self._build_cameras(width, height)
+        self._cameras = scene_cameras(scene, self.robots, width, height, self.diag)
         self._meshes: dict[str, _GpuMesh] = {}
-        self._file_cache: dict[str, list[_MeshData]] = {}
+        self._file_cache: dict[str, list[MeshData]] = {}
         self._targets: dict[tuple[int, int], _Target] = {}
         self._initial_poses: dict | None = None
         self._backend = _backend.OSMesaBackend()
@@ -709,29 +333,13 @@ class Renderer:
             raise
 
     # ---- set-up
-    def _build_cameras(self, width, height) -> dict[str, _Camera]:
-        cams: dict[str, _Camera] = {}
-        if self.scene.camera is not None:
-            cams["main"] = _main_camera(self.scene, self.robots, width, height)
-        for v in self.scene.vehicles:
-            spec = self.robots.get(v.name)
-            links = {lk.name for lk in spec.links} if spec is not None else set()
-            for kind, group in (("virtual", v.virtual_cameras), ("range", v.range_images)):
-                for cam in group:
-                    if cam.relative_to not in links:
-                        self.diag.warn(self.scene.path, cam.line,
-                                       f"camera '{cam.name}': vehicle '{v.name}' has no link "
-                                       f"'{cam.relative_to}' (the camera is dropped, as UWSim does)")
-                        continue
-                    cams[cam.name] = _virtual_camera(v, cam, kind, width, height)
-        return cams
-
     def _init_gl(self) -> None:
-        self._prog = _Program(_VERT, _frag_source(0))
-        self._prog_particle = _Program(_PARTICLE_VERT, _frag_source(1))
-        self._prog_bg = _Program(_BG_VERT, _frag_source(2))
-        self._prog_depth = _Program(_VERT, _frag_source(3))
-        self._prog_depth_particle = _Program(_PARTICLE_VERT, _DEPTH_PARTICLE_FRAG)
+        src = program_sources()
+        self._prog = _Program(*src["surface"])
+        self._prog_particle = _Program(*src["particle"])
+        self._prog_bg = _Program(*src["background"])
+        self._prog_depth = _Program(*src["depth"])
+        self._prog_depth_particle = _Program(*src["depth_particle"])
         self._empty_vao = GL.glGenVertexArrays(1)
         GL.glEnable(GL.GL_DEPTH_TEST)
         GL.glEnable(GL.GL_PROGRAM_POINT_SIZE)
@@ -750,7 +358,7 @@ class Renderer:
         GL.glVertexAttribPointer(0, 3, GL.GL_FLOAT, GL.GL_FALSE, 12, ctypes.c_void_p(0))
         GL.glBindVertexArray(0)
 
-    def _upload(self, md: _MeshData) -> _GpuMesh:
+    def _upload(self, md: MeshData) -> _GpuMesh:
         key = md.key() + ("" if md.image is None else hashlib.sha1(md.image.tobytes()).hexdigest())
         if key in self._meshes:
             return self._meshes[key]
@@ -803,13 +411,11 @@ class Renderer:
             img = cv2.cvtColor(img, cv2.COLOR_BGRA2RGBA)
         return img
 
-    def _mesh_file(self, path: Path, where, line: int) -> list[_MeshData]:
+    def _mesh_file(self, path: Path, where, line: int) -> list[MeshData]:
+        path = loadable_twin(path) or path   # an .osg/.ive is drawn from its twin
         key = str(path)
         if key not in self._file_cache:
             try:
-                if path.suffix.lower() not in MESH_SUFFIXES:
-                    raise ValueError(f"format {path.suffix} is not supported (supported: "
-                                     f"{' '.join(MESH_SUFFIXES)})")
                 self._file_cache[key] = load_mesh_file(path)
             except mesh_load_errors() as exc:  # a missing/unreadable mesh is a warning
                 self.diag.warn(where, line, f"mesh '{path}' not drawn: {exc}")
@@ -817,7 +423,7 @@ class Renderer:
         return self._file_cache[key]
 
     def _geometry_draws(self, g, entity: str, link: str, where) -> list[_Draw]:
-        origin = _transform(rpy_rotation(g.origin.rpy), g.origin.xyz)
+        origin = homogeneous(rpy_rotation(g.origin.rpy), g.origin.xyz)
         mat = g.material
         rgba = tuple(mat.rgba) if (mat is not None and mat.rgba is not None) else None
         image = self._texture_image(mat.texture) if mat is not None else None
@@ -828,15 +434,14 @@ class Renderer:
                                          f"'{g.filename_as_written or g.filename}' not found (not drawn)")
                 return []
             parts = self._mesh_file(path, where, 0)
-            local = origin @ _transform(None, (0, 0, 0), g.scale)
+            local = origin @ np.diag((*g.scale, 1.0))
         else:
             parts = [primitive_mesh(g)]
             local = origin
         out = []
         for md in parts:
             if image is not None and md.image is None:
-                md = _MeshData(md.positions, md.normals, md.uv, md.colors, md.indices,
-                               md.has_vertex_colors, image, md.base_rgba)
+                md = dataclasses.replace(md, image=image)
             gm = self._upload(md)
             use_vc = gm.has_vertex_colors and rgba is None
             color = rgba or gm.base_rgba or (DEFAULT_RGBA if gm.texture == 0 else (1.0, 1.0, 1.0, 1.0))
@@ -902,7 +507,7 @@ class Renderer:
     def camera_names(self) -> tuple[str, ...]:
         return tuple(self._cameras)
 
-    def _camera(self, name: str) -> _Camera:
+    def _camera(self, name: str) -> CameraSpec:
         if name not in self._cameras:
             valid = ", ".join(self._cameras) or "none (the scene defines no camera)"
             raise SceneError(self.scene.path, 0, f"unknown camera '{name}' (valid: {valid})")
@@ -915,18 +520,13 @@ class Renderer:
         return self._initial_poses
 
     def camera_pose(self, camera: str, link_poses: dict | None = None) -> np.ndarray:
-        """(4,4) camera frame in the OSG world (-Z forward, +Y up; optical frame = this @ Rx(pi))."""
+        """(4,4) camera frame in the OSG world (-Z forward, +Y up; optical frame = this @ Rx(pi));
+        link_poses as for render (its entity left out: its initial state)."""
         cam = self._camera(camera)
-        if cam.kind == "main" and cam.entity is None:
-            return cam.local.copy()
+        if cam.entity is None:
+            return cam.pose()
         poses = link_poses if link_poses is not None else {}
-        lp = poses.get(cam.entity) or self.initial_link_poses()[cam.entity]
-        link = np.asarray(lp[cam.link], dtype=float)
-        if cam.kind == "main":   # tracking (NODE_CENTER): follows the link origin, keeps its rotation
-            m = cam.local.copy()
-            m[:3, 3] = link[:3, 3] + cam.track_offset
-            return m
-        return link @ cam.local
+        return cam.pose(poses.get(cam.entity) or self.initial_link_poses()[cam.entity])
 
     def draw_list(self, link_poses: dict | None = None) -> list[tuple]:
         """What is drawn: [(positions (n,3), normals (n,3), indices (m,3), world (4,4), rgba (4,))].
@@ -946,14 +546,9 @@ class Renderer:
 
     def camera_info(self, camera: str) -> CameraInfo:
         """CameraInfo of a camera; see CameraInfo for the conventions (cy = h - y0 after the flip)."""
-        c = self._camera(camera)
-        K = np.array([[c.fx, 0.0, c.cx], [0.0, c.fy, c.cy], [0.0, 0.0, 1.0]])
-        P = np.zeros((3, 4))
-        P[:, :3] = K
-        P[0, 3] = -c.fx * c.baseline
-        return CameraInfo(c.width, c.height, K, np.zeros(4), np.eye(3), P, c.frame_id)
+        return self._camera(camera).info()
 
-    def _target(self, cam: _Camera) -> _Target:
+    def _target(self, cam: CameraSpec) -> _Target:
         """The framebuffer for `cam`'s size; SceneError (one line naming the limit) when the size
         is beyond what GL allows, checked before allocating, or GL cannot allocate it."""
         w, h = cam.width, cam.height
@@ -988,7 +583,7 @@ class Renderer:
             return None
         return np.asarray(lp[d.link], float) @ d.local
 
-    def _begin(self, cam: _Camera, link_poses):
+    def _begin(self, cam: CameraSpec, link_poses):
         if self._closed:
             raise RuntimeError("the renderer is closed")
         self._backend.make_current()
@@ -1074,7 +669,7 @@ class Renderer:
             for offset, count in ranges:
                 _raw_draw_elements(GL.GL_TRIANGLES, count, GL.GL_UNSIGNED_INT, ctypes.c_void_p(offset))
 
-    def _water_uniforms(self, prog: _Program, cam: _Camera, eye: np.ndarray, seed: int) -> None:
+    def _water_uniforms(self, prog: _Program, cam: CameraSpec, eye: np.ndarray, seed: int) -> None:
         w = self.water
         prog.vec3("u_eye", eye)
         prog.vec3("u_background", w.background(float(eye[2])))
@@ -1094,7 +689,7 @@ class Renderer:
         prog.f("u_noise_std", cam.std)
         prog.i("u_gray", 1 if cam.grayscale else 0)
 
-    def _particle_uniforms(self, prog: _Program, cam: _Camera, view, proj, eye, time, current):
+    def _particle_uniforms(self, prog: _Program, cam: CameraSpec, view, proj, eye, time, current):
         prog.mat4("u_view", view)
         prog.vec3("u_eye", eye)
         prog.vec3("u_drift", np.asarray(current, float) * float(time))

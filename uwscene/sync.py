@@ -37,14 +37,13 @@ from lxml import etree
 from .conventions import gravity_vector
 from .errors import Diagnostics, SceneError, writing
 from .frames import matrix_quaternion, matrix_rpy
+from .meshes import TWIN_SUFFIXES, loadable_twin
 from .outdir import install, make_staging
 from .placement import entity_rotation, offset_rotation, scene_pose, world_from_scene
 from .robot import RobotSpec, joint_values, parse_robot_xml, resolve_asset, write_urdf
 from .scene import check_scene, write_scene
 from .xmlutil import fmt_float, parse_xml_file, parse_xml_string
 
-# file kinds Gazebo (and trimesh) load; UWSim's .osg/.ive are not among them
-MESH_EXTENSIONS = (".dae", ".stl", ".obj", ".ply")
 SDF_FRICTION_MU = 100.0      # freefloating's uwsim_scene_to_gazebo_spawner.py values
 SDF_FRICTION_MU2 = 50.0
 _SUBST_ARG = re.compile(r"\$\(arg\s+([^)\s]+)\s*\)")
@@ -226,19 +225,14 @@ def lean_urdf(full: bytes, src: Path, resolver, name: str) -> bytes:
 
 # -- objects ----------------------------------------------------------------------------------
 def loadable_mesh(obj, resolver, scene_file) -> Path | None:
-    """A mesh file Gazebo can load for a scene object: its own file when it has a mesh
-    extension, else a file with the same stem and one of MESH_EXTENSIONS beside it."""
-    p = Path(obj.path) if obj.path is not None else None
-    if p is not None and p.suffix.lower() in MESH_EXTENSIONS and p.is_file():
-        return p.resolve()
+    """A mesh file Gazebo can load for a scene object (meshes.loadable_twin, the twin rule):
+    its own file when it has a TWIN_SUFFIXES extension, else its twin beside it or one the
+    resolver finds for the written name with a twin's extension."""
     written = Path(obj.file.strip())
-    for ext in MESH_EXTENSIONS:
-        if p is not None and p.with_suffix(ext).is_file():
-            return p.with_suffix(ext).resolve()
-        c = resolver.resolve(str(written.with_suffix(ext)), file=scene_file, line=obj.file_line)
-        if c is not None and Path(c).is_file():
-            return Path(c).resolve()
-    return None
+    found = loadable_twin(Path(obj.path) if obj.path is not None else None, TWIN_SUFFIXES,
+                          lambda ext: resolver.resolve(str(written.with_suffix(ext)), file=scene_file,
+                                                       line=obj.file_line))
+    return None if found is None else found.resolve()
 
 
 def _sub(parent, tag: str, text: str | None = None, **attrs):
@@ -275,8 +269,7 @@ def object_sdf(obj, mesh: Path, diag, scene_file) -> bytes:
     offset_t = -scale * (Roff @ np.asarray(obj.offsetp, dtype=float))
     pose = _fmt3(offset_t) + " " + _fmt3(gazebo_rpy(Roff))
     shape = getattr(phys, "collision_shape_path", None) if phys is not None else None
-    collision_mesh = (Path(shape) if shape is not None and Path(shape).suffix.lower() in
-                      MESH_EXTENSIONS and Path(shape).is_file() else mesh)
+    collision_mesh = (loadable_twin(Path(shape), TWIN_SUFFIXES) if shape is not None else None) or mesh
     for tag, m in (("collision", collision_mesh), ("visual", mesh)):
         g = _sub(link, tag, name=tag)
         _sub(g, "pose", pose)
@@ -360,7 +353,7 @@ def build_outputs(scene_path: Path, outdir: Path, resolver, diag) -> tuple[dict[
         mesh = loadable_mesh(o, resolver, scene_path)
         if mesh is None:
             diag.warn(scene_path, o.file_line or o.line, f"object '{o.name}': no loadable mesh "
-                      f"for '{o.file.strip()}' (expected a {'/'.join(MESH_EXTENSIONS)} file, or one "
+                      f"for '{o.file.strip()}' (expected a {'/'.join(TWIN_SUFFIXES)} file, or one "
                       "with the same stem beside it); no SDF written, not spawned")
             ent["mesh"] = str(o.path) if o.path is not None else o.file.strip()
         else:
