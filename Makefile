@@ -24,7 +24,7 @@ $(STAMP): pyproject.toml constraints.txt
 lock:
 	rm -rf .venv-lock && $(PY) -m venv .venv-lock
 	.venv-lock/bin/python -m pip install -q '.[dev]'
-	{ sed -n '1,3p' constraints.txt; .venv-lock/bin/python -m pip freeze --exclude-editable | grep -iv '^uwscene'; } > constraints.txt.new
+	{ sed -n '1,3p' constraints.txt; .venv-lock/bin/python -m pip freeze --all --exclude-editable | grep -iv '^uwscene\|^pip==\|^setuptools=='; } > constraints.txt.new
 	mv constraints.txt.new constraints.txt && rm -rf .venv-lock build uwscene.egg-info
 	@echo "constraints.txt refreshed: review 'git diff constraints.txt', then make setup && make test"
 

@@ -35,6 +35,21 @@ GOLDEN_MAX_OFF_PX = 5          # ...and at most this many pixels may be off
 GOLDEN_MEAN_ABS = 0.1          # mean abs diff over all channel values (a faint global shift)
 GOLDEN_GL = GOLDEN / "gl_versions.json"   # the GL_VERSION / GL_RENDERER each golden was made with
 GREY = (0.5, 0.5, 0.5, 1.0)
+
+# sha256 of each program's (vertex, fragment) text as compiled, made from the GLSL that lived in
+# render_osmesa.py before it moved to uwscene/shaders/: a shader edit changes these on purpose
+PROGRAM_SHA256 = {
+    "surface": ("436407ba367cfebdc4d35af7635b68f890f8933d4a2f8653888bed301019f1a8",
+                "23560dde87a2aba32d2f86a25ffca406799a855779347ef7ee7d7d4830428739"),
+    "particle": ("7e4ec1ac095bcb2f142dc5dd371897bc74c0274b66aecae6640cf36b64d22bcb",
+                 "741c1cfe28ad1472c5c6b04a8fbe9da7a9bf0f39763b99dbe8c50877aa740521"),
+    "background": ("ff565a2a0fef2d8ca68616f1363aac96cef2e072102e54ae617ce07608493955",
+                   "995706457f36a15b4c5ab6098fd40865abf29420a50f7c1b428641bc95d63244"),
+    "depth": ("436407ba367cfebdc4d35af7635b68f890f8933d4a2f8653888bed301019f1a8",
+              "e90d37588a028550550a2782c709cf026d5bf95c43e3c3def0e5d7bef5e13203"),
+    "depth_particle": ("7e4ec1ac095bcb2f142dc5dd371897bc74c0274b66aecae6640cf36b64d22bcb",
+                       "15d5164df609b166e5d8a0ae3b0165454721c12fe5497eab77b25551a73e632d"),
+}
 EYE_Z = -10.0
 
 
@@ -288,6 +303,19 @@ def test_texture_orientation(tmp_path):
         img = r.render("cam").astype(float)
     top, bottom = img[50, 80], img[70, 80]
     assert top[0] > 3 * top[2] and bottom[2] > 3 * bottom[0]
+
+
+def test_program_sources_are_the_shaders_bytes():
+    """The programs built from shaders/*.glsl (includes expanded, constants filled) are, byte
+    for byte, the text the goldens were made with."""
+    import hashlib
+    from uwscene.render_osmesa import PROGRAMS, program_sources
+    sources = program_sources()
+    assert set(sources) == set(PROGRAMS) == set(PROGRAM_SHA256)
+    for name, texts in sources.items():
+        assert "#include" not in texts[0] and "%(" not in texts[1], name
+        got = tuple(hashlib.sha256(t.encode()).hexdigest() for t in texts)
+        assert got == PROGRAM_SHA256[name], name
 
 
 def test_close_twice_and_errors():
