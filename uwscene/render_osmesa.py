@@ -8,6 +8,7 @@ with a top-left origin (the projection is flipped vertically, so no copy is need
 The water stage is the GLSL twin of `uwscene.water` (same formulas and order of operations; the
 distance/depth terms per vertex as osgOcean evaluates them, lighting and fog per pixel).
 GL resources belong to the Renderer (meshes cached by content hash), never to data objects.
+Cameras come from `uwscene.camera`, geometry from `uwscene.meshes`, GLSL from uwscene/shaders/.
 """
 from __future__ import annotations
 
