@@ -27,7 +27,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from uwscene.scenario import Simulation, load_run_inputs  # noqa: E402
+from uwscene.simulation import Simulation, load_run_inputs  # noqa: E402
 
 SCENARIO = ROOT / "scenes" / "blackbox_recovery.scenario.xml"
 REPEATS = 5

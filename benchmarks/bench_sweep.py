@@ -22,7 +22,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from uwscene.sweep import _start_ray, sweep  # noqa: E402
+from uwscene.sweep import start_ray, sweep  # noqa: E402
 
 SCENARIO = ROOT / "scenes" / "blackbox_recovery.scenario.xml"
 RUNS = 4
@@ -51,7 +51,7 @@ def main() -> None:
     a = ap.parse_args()
     os.environ.pop("RAY_ADDRESS", None)          # always a fresh local cluster of `workers` CPUs
     t = time.perf_counter()
-    ray, _ = _start_ray(a.workers)
+    ray, _ = start_ray(a.workers)
     init_s = time.perf_counter() - t
     try:
         cold = timed_sweep("ray", a.workers, a.duration)

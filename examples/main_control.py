@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from uwscene.scenario import Simulation
+from uwscene.simulation import Simulation
 
 HERE = Path(__file__).resolve().parent
 # (x, y, z, yaw) in the scene frame: around the black box at (5, 7, -13.3), 2 m above it

@@ -11,13 +11,16 @@ from pathlib import Path
 import pytest
 
 import uwscene
-from uwscene import errors, render_osmesa, robot, scenario, scene, sweep, sync
+from uwscene import errors, render_osmesa, robot, scenario, scene, simulation, sweep, sync
 
 REPO = Path(__file__).resolve().parents[1]
 HEAVY = ("dartpy", "OpenGL", "trimesh", "yourdfpy", "scipy")
 
 EXPECTED = {
-    "Simulation": scenario.Simulation,
+    "Simulation": simulation.Simulation,
+    "run": simulation.run,
+    "RunOptions": simulation.RunOptions,
+    "RunSummary": simulation.RunSummary,
     "parse_scenario": scenario.parse_scenario,
     "parse_scene": scene.parse_scene,
     "write_scene": scene.write_scene,
@@ -25,6 +28,7 @@ EXPECTED = {
     "sync_scene": sync.sync,
     "run_sweep": sweep.sweep,
     "Renderer": render_osmesa.Renderer,
+    "render_image": render_osmesa.render_image,
     "SceneError": errors.SceneError,
     "SimulationError": errors.SimulationError,
     "Diagnostics": errors.Diagnostics,

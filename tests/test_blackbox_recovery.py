@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from uwscene.record import read_log
-from uwscene.scenario import Simulation
+from uwscene.simulation import Simulation
 
 # iterations (log rows at 30 Hz) of the paper's key steps
 IT_APPROACH, IT_SEABED_FROM, IT_NEW_JOINTS, IT_UP, IT_CARRIED = 70, 250, 520, 820, 840

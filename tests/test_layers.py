@@ -102,3 +102,26 @@ def test_only_physics_dart_imports_dartpy_and_only_the_renderer_imports_opengl()
     gl = sorted(m for m, (_, ext) in graph.items() if "OpenGL" in ext)
     assert dart == ["physics_dart"]
     assert set(gl) <= RENDERER and gl, gl
+
+
+def _namespace_reads(path: Path) -> list[str]:
+    """`args.X` reads and `getattr(args, ...)` calls in `path` (argparse's Namespace by its usual
+    name), and parameters annotated `Namespace`, as 'line: code'."""
+    tree = ast.parse(path.read_text(), str(path))
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id == "args":
+            found.append(node)
+        elif isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in ("getattr", "hasattr") \
+                and node.args and isinstance(node.args[0], ast.Name) and node.args[0].id == "args":
+            found.append(node)
+        elif isinstance(node, ast.arg) and node.annotation is not None and "Namespace" in ast.unparse(node.annotation):
+            found.append(node)
+    return [f"{path.name}:{n.lineno}: {ast.unparse(n)}" for n in found]
+
+
+def test_only_cli_reads_argparse_namespaces():
+    """Domain modules expose typed functions; the argument names live in cli.py alone."""
+    bad = [hit for p in sorted(PKG.glob("*.py")) if p.stem != "cli" for hit in _namespace_reads(p)]
+    assert not bad, "\n".join(bad)
+    assert _namespace_reads(PKG / "cli.py"), "the check no longer sees cli.py's own argument reads"

@@ -197,6 +197,31 @@ def test_disk_full_mid_run_keeps_staging(full, tmp_path, monkeypatch, capsys):
         assert (staging / "log.mcap").stat().st_size <= mcap_free
 
 
+def test_disk_full_mid_run_summary_names_the_staging_folder(tmp_path, monkeypatch):
+    """simulation.run, under `uwscene run` above: the disk-full outcome is a RunSummary whose
+    `kept` is the staging folder and whose `error` is the line the CLI prints."""
+    from uwscene.conventions import ExitCode
+    from uwscene.errors import Diagnostics
+    from uwscene.simulation import RunOptions, run
+    rows_before_full = 20
+    real_open = record._open_output
+
+    def open_on_full_disk(path, mode):
+        f = real_open(path, mode)
+        return _FullAfterRows(f, rows_before_full) if mode == "w" else f
+
+    monkeypatch.setattr(record, "_open_output", open_on_full_disk)
+    out = tmp_path / "out"
+    s = run(SCENARIO, out, RunOptions(duration=1.0, progress=False), diag=Diagnostics())
+    [staging] = tmp_path.glob(".out.tmp-*")
+    assert (s.exit_code, s.outdir, s.kept) == (ExitCode.BAD_INPUT, None, staging)
+    assert s.error.startswith(f"cannot write {staging / 'log.csv'}: {os.strerror(errno.ENOSPC)}; "
+                              f"the run stopped at t={s.sim_time:.3f} s")
+    assert s.error.endswith(f"what it wrote is kept in {staging} ({out} is left as it was)")
+    assert not out.exists() and 0 < s.steps < 1000
+    assert len((staging / "log.csv").read_text().splitlines()) == rows_before_full + 1   # + the header
+
+
 # ---------------------------------------------------------------------------- render sizes
 def _scene():
     from uwscene.errors import Diagnostics

@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 
 from uwscene.record import read_log
-from uwscene.scenario import CurrentModel, CurrentSpec, Simulation, load_run_inputs
+from uwscene.scenario import CurrentModel, CurrentSpec
+from uwscene.simulation import Simulation, load_run_inputs
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"

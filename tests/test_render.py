@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from uwscene.errors import SceneError
-from uwscene.render_osmesa import Renderer, look_at, render_command
+from uwscene.render_osmesa import Renderer, look_at, render_image
 from uwscene.robot import Geometry, LinkSpec, Material, Origin, RobotSpec
 from uwscene.scene import (CameraParameters, Fog, OceanState, Scene, SceneObject, SimParams, Vehicle,
                            VirtualCamera, VirtualRangeImage)
@@ -588,25 +588,29 @@ def test_clear_vs_turbid_contrast():
     assert out["clear"].std() > 1.5 * out["turbid"].std()
 
 
-# ----------------------------------------------------------------------------- CLI
-def test_render_command_bad_camera_and_output(tmp_path):
-    scene_file = PROJECT_SCENE
-    import argparse
+# ----------------------------------------------------------------------------- render_image
+def test_render_image_writes_what_it_rendered(tmp_path):
+    """render_image (what `uwscene render` calls): an unknown camera fails before anything is
+    written; the PNG holds exactly the returned pixels and the .npy the camera's depth."""
+    import cv2
     from uwscene.errors import Diagnostics
     from uwscene.resolve import Resolver
-    args = argparse.Namespace(scene=str(scene_file), camera="nope", output=str(tmp_path / "o.png"),
-                              depth=str(tmp_path / "d.npy"), width=None, height=None)
+    from uwscene.scene import check_scene
+    out, dpath = tmp_path / "o.png", tmp_path / "d.npy"
     with pytest.raises(SceneError, match="valid: main"):
-        render_command(args, Resolver(scene_file.parent), Diagnostics())
-    assert not (tmp_path / "o.png").exists()
-    args.camera = "main"
-    args.width, args.height = 160, 120
-    assert render_command(args, Resolver(scene_file.parent), Diagnostics()) == 0
-    import cv2
-    img = cv2.imread(str(tmp_path / "o.png"))
-    assert img.shape == (120, 160, 3)
-    depth = np.load(tmp_path / "d.npy")
-    assert depth.shape == (120, 160) and depth.dtype == np.float32 and np.isfinite(depth).any()
+        render_image(PROJECT_SCENE, "nope", out, depth=dpath)
+    assert list(tmp_path.iterdir()) == []
+    img = render_image(PROJECT_SCENE, "main", out, depth=dpath, width=160, height=120)
+    assert img.shape == (120, 160, 3) and img.dtype == np.uint8
+    np.testing.assert_array_equal(cv2.imread(str(out))[..., ::-1], img)    # PNG is lossless
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.npy", "o.png"]   # no temp files left
+    scene, robots = check_scene(PROJECT_SCENE, Resolver(PROJECT_SCENE.parent), Diagnostics())
+    with Renderer(scene, robots, width=160, height=120) as r:
+        np.testing.assert_array_equal(r.render("main"), img)
+        depth = r.render_depth("main")
+    saved = np.load(dpath)
+    assert saved.dtype == np.float32 and np.isfinite(saved).any()
+    np.testing.assert_array_equal(saved, depth)
 
 
 def _run_py(code: str, env_extra: dict):

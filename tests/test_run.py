@@ -17,7 +17,8 @@ from mcap_ros2.decoder import DecoderFactory
 
 from uwscene.errors import Diagnostics, SceneError
 from uwscene.record import RUN_JSON_KEYS, read_log
-from uwscene.scenario import Simulation
+from uwscene.conventions import ExitCode
+from uwscene.simulation import RunOptions, RunSummary, Simulation, run
 
 ROOT = Path(__file__).resolve().parents[1]
 PROJECT_SCENE = ROOT / "scenes" / "blackbox_recovery.xml"
@@ -275,6 +276,63 @@ def test_divergence_exits_3_and_keeps_the_log(tmp_path, SCENE):
         assert make_reader(f).get_summary() is not None
 
 
+# ------------------------------------------------------------------- run(): the typed `uwscene run`
+RUN_S = 0.2                 # s of every run() below; 200 steps at the scenario's 1 kHz
+RUN_SEED = 5
+RUN_CURRENT = (0.1, 0.0, -0.05)
+
+
+def test_run_summary_matches_run_json_and_options_match_the_api(tmp_path, SCENE):
+    """run() with RunOptions writes what Simulation.from_file with the same overrides writes,
+    byte for byte, and its summary holds run.json's figures."""
+    sc = scenario(tmp_path, scene=SCENE)
+    out = tmp_path / "o"
+    s = run(sc, out, RunOptions(duration=RUN_S, seed=RUN_SEED, current=RUN_CURRENT, progress=False),
+            diag=Diagnostics())
+    assert isinstance(s, RunSummary) and s.exit_code == ExitCode.OK
+    info = json.loads((out / "run.json").read_text())
+    assert (s.outdir, s.kept, s.error) == (out, None, None)
+    assert (s.steps, s.sim_time, s.wall_time, s.interrupted) == \
+        (info["steps"], info["sim_time"], info["wall_time"], info["interrupted"])
+    assert (s.steps, info["seed"]) == (round(RUN_S * 1000), RUN_SEED)
+    with Simulation.from_file(sc, tmp_path / "api", duration=RUN_S, seed=RUN_SEED, current=RUN_CURRENT) as sim:
+        sim.run()
+    assert (out / "log.csv").read_bytes() == (tmp_path / "api" / "log.csv").read_bytes()
+
+
+def test_run_summary_of_a_diverging_run(tmp_path, SCENE):
+    out = tmp_path / "d"
+    s = run(SCENE, out, RunOptions(duration=1.0, current=(1e5, 0.0, 0.0), progress=False), diag=Diagnostics())
+    info = json.loads((out / "run.json").read_text())
+    assert s.exit_code == ExitCode.SIMULATION and s.outdir == out
+    assert s.error == info["error"] and s.error.startswith("simulation error: state diverged")
+    assert (s.steps, s.sim_time) == (info["steps"], info["sim_time"]) and 0 < s.steps < 1000
+
+
+@pytest.mark.parametrize("bad", [dict(duration=0), dict(duration=-1.0), dict(duration=math.inf),
+                                 dict(duration=math.nan), dict(duration=True), dict(seed=-1),
+                                 dict(seed=1.5), dict(seed=True), dict(current=(0.0, 0.0)),
+                                 dict(current=(0.0, math.nan, 0.0)), dict(current="0,0,0")])
+def test_run_options_refuse_bad_values(bad):
+    with pytest.raises(ValueError, match=next(iter(bad))):
+        RunOptions(**bad)
+
+
+def test_run_options_are_frozen_and_applied_in_one_place(tmp_path, SCENE):
+    from dataclasses import FrozenInstanceError
+
+    from uwscene.scenario import CurrentSpec, parse_scenario
+    o = RunOptions(duration=2, current=[0, 1, 2], seed=4)
+    assert (o.duration, o.current, o.seed) == (2.0, (0.0, 1.0, 2.0), 4)   # normalized types
+    with pytest.raises(FrozenInstanceError):
+        o.seed = 1
+    sc = parse_scenario(scenario(tmp_path, scene=SCENE))
+    assert RunOptions().apply(sc) is sc
+    new = o.apply(sc)
+    assert (new.duration, new.seed, new.current) == (2.0, 4, CurrentSpec((0.0, 1.0, 2.0)))
+    assert (new.timeline, new.vehicles, sc.duration, sc.seed) == (sc.timeline, sc.vehicles, 1.0, 3)
+
+
 class _Tty:
     def __init__(self, tty: bool):
         self.tty, self.text = tty, ""
@@ -290,7 +348,7 @@ class _Tty:
 
 
 def test_progress_bar_only_on_a_terminal():
-    from uwscene.scenario import Progress
+    from uwscene.simulation import Progress
     tty, pipe = _Tty(True), _Tty(False)
     for stream in (tty, pipe):
         p = Progress(10.0, stream=stream, min_interval=0.0)
@@ -319,7 +377,7 @@ def test_objects_with_physics_are_logged_like_entities(tmp_path):
 
 
 def test_run_without_frames_never_imports_gl(tmp_path, SCENE):
-    code = ("import sys; from uwscene.scenario import Simulation; "
+    code = ("import sys; from uwscene.simulation import Simulation; "
             f"s = Simulation.from_file({str(SCENE)!r}, {str(tmp_path / 'o')!r}, duration=0.05); s.run(); s.close(); "
             "bad = [m for m in sys.modules if m.split('.')[0] == 'OpenGL' or m.startswith('uwscene.render')]; "
             "print(bad); sys.exit(1 if bad else 0)")

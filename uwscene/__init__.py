@@ -10,7 +10,10 @@ __version__ = "0.1.0"
 
 #: public name -> (module, attribute). The one place that says where each name lives.
 _EXPORTS: dict[str, tuple[str, str]] = {
-    "Simulation": ("uwscene.scenario", "Simulation"),
+    "Simulation": ("uwscene.simulation", "Simulation"),
+    "run": ("uwscene.simulation", "run"),
+    "RunOptions": ("uwscene.simulation", "RunOptions"),
+    "RunSummary": ("uwscene.simulation", "RunSummary"),
     "parse_scenario": ("uwscene.scenario", "parse_scenario"),
     "parse_scene": ("uwscene.scene", "parse_scene"),
     "write_scene": ("uwscene.scene", "write_scene"),
@@ -18,6 +21,7 @@ _EXPORTS: dict[str, tuple[str, str]] = {
     "sync_scene": ("uwscene.sync", "sync"),
     "run_sweep": ("uwscene.sweep", "sweep"),
     "Renderer": ("uwscene.render_osmesa", "Renderer"),
+    "render_image": ("uwscene.render_osmesa", "render_image"),
     "SceneError": ("uwscene.errors", "SceneError"),
     "SimulationError": ("uwscene.errors", "SimulationError"),
     "Diagnostics": ("uwscene.errors", "Diagnostics"),

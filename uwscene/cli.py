@@ -3,8 +3,10 @@
 Exit codes: 0 ok; 2 bad input (usage, scene, scenario, URDF, gains) or an output that cannot be
 written (`uwscene CMD: error: cannot write PATH: REASON`); 3 simulation failure; 130 interrupted.
 Errors are ONE stderr line; warnings `FILE:LINE: warning: ...` as they come.
-Subcommands other than `check` live in other modules and are imported only when used, so
-`uwscene check` stays light (no dartpy, OpenGL, yourdfpy or trimesh).
+All argument handling is here: each `*_command(args, resolver, diag)` turns the parsed arguments
+into a call of a typed domain function (sync.sync, simulation.run, render_osmesa.render_image,
+sweep.sweep), whose module is imported only when that command runs, so `uwscene check` and
+`uwscene sync` stay light (no dartpy, OpenGL, yourdfpy or trimesh).
 """
 from __future__ import annotations
 
@@ -18,17 +20,26 @@ from .conventions import ExitCode
 from .errors import Diagnostics, OutputError, RendererUnavailable, SceneError, SimulationError
 
 # subcommand -> (module, function) called as function(args, resolver, diag) -> int
-_DISPATCH = {
-    "check": ("uwscene.cli", "check_command"),
-    "sync": ("uwscene.sync", "sync_command"),
-    "run": ("uwscene.scenario", "run_command"),
-    "render": ("uwscene.render_osmesa", "render_command"),
-    "sweep": ("uwscene.sweep", "sweep_command"),
-}
+_DISPATCH = {name: ("uwscene.cli", f"{name}_command") for name in ("check", "sync", "run", "render", "sweep")}
 
 
 class _UsageError(Exception):
     pass
+
+
+class _Unavailable(Exception):
+    """A command's module cannot be imported (an optional dependency is missing)."""
+
+
+def _domain(module: str):
+    """Import a command's domain module when the command runs (RendererUnavailable passes through:
+    its message names the apt package)."""
+    try:
+        return importlib.import_module(module)
+    except RendererUnavailable:
+        raise
+    except ImportError as e:
+        raise _Unavailable(str(e)) from None
 
 
 class _Parser(argparse.ArgumentParser):
@@ -55,11 +66,21 @@ def _positive(kind):
             v = kind(text)
         except ValueError:
             v = None
-        if v is None or not v > 0 or v != v:
+        if v is None or not 0 < v < float("inf"):
             raise argparse.ArgumentTypeError(f"'{text}' is not a positive {kind.__name__}")
         return v
     conv.__name__ = kind.__name__
     return conv
+
+
+def _seed(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        v = -1
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"'{text}' is not an integer >= 0")
+    return v
 
 
 def _sweep_arg(name: str):
@@ -105,7 +126,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--current", type=_vec3, default=None, metavar="X,Y,Z",
                    help="water current, world frame, m/s")
     r.add_argument("--frames", action="store_true", help="render camera frames (PNG + MP4)")
-    r.add_argument("--seed", type=int, default=None, metavar="N")
+    r.add_argument("--seed", type=_seed, default=None, metavar="N")
 
     d = sub.add_parser("render", parents=[common], help="render one camera image")
     d.add_argument("scene", type=Path, metavar="SCENE")
@@ -155,6 +176,76 @@ def check_command(args: argparse.Namespace, resolver, diag: Diagnostics) -> int:
     return ExitCode.OK
 
 
+def sync_command(args: argparse.Namespace, resolver, diag: Diagnostics) -> int:
+    """`uwscene sync SCENE|LAUNCH -o OUTDIR`; prints one summary line."""
+    res = _domain("uwscene.sync").sync(args.scene, args.output, resolver, diag)
+    print(f"uwscene sync: wrote {len(res.files)} files to {res.outdir}")
+    return ExitCode.OK
+
+
+def run_command(args: argparse.Namespace, resolver, diag: Diagnostics) -> int:
+    """`uwscene run FILE [-o OUTDIR] [--duration S] [--current X,Y,Z] [--frames] [--seed N]`.
+
+    A run that stopped early says so in one stderr line: interrupted (records in OUTDIR, exit
+    130), diverged (the SimulationError, log up to that step in OUTDIR, exit 3), or an output
+    that failed mid-run (the rows written kept in the staging folder it names, exit 2)."""
+    simulation = _domain("uwscene.simulation")
+    options = simulation.RunOptions(duration=args.duration, current=args.current, seed=args.seed,
+                                    frames=args.frames)
+    s = simulation.run(args.file, args.output, options, resolver, diag)
+    if s.exit_code == ExitCode.INTERRUPTED:
+        print(f"uwscene run: interrupted at t={s.sim_time:.3f} s; records in {s.outdir}", file=sys.stderr)
+    elif s.exit_code == ExitCode.BAD_INPUT:
+        print(_error_line(args.command, s.error), file=sys.stderr)
+    elif s.error is not None:
+        print(s.error, file=sys.stderr)
+    return s.exit_code
+
+
+def render_command(args: argparse.Namespace, resolver, diag: Diagnostics) -> int:
+    """`uwscene render SCENE --camera NAME -o IMAGE.png [--depth D.npy] [--width W --height H]`."""
+    _domain("uwscene.render_osmesa").render_image(args.scene, args.camera, args.output, depth=args.depth,
+                                                  width=args.width, height=args.height,
+                                                  resolver=resolver, diag=diag)
+    return ExitCode.OK
+
+
+def sweep_command(args: argparse.Namespace, resolver, diag: Diagnostics) -> int:
+    """`uwscene sweep SCENARIO -o OUTDIR [--seeds ...] [--current X,Y,Z ...] [--set K=v1,v2 ...]
+    [--duration S] [--workers N] [--backend ray|local]`. Exit 0 when every run succeeded, 3 when
+    some failed (all runs still recorded and installed), 2 on bad arguments or an output that
+    cannot be written (nothing written), 130 on Ctrl-C (finished runs installed)."""
+    sweep = _domain("uwscene.sweep")
+    grid: dict = {}
+    if args.seeds is not None:
+        grid[sweep.SEED_KEY] = args.seeds
+    if args.current:
+        grid[sweep.CURRENT_KEY] = args.current
+    for key, values in args.set or ():
+        if key in grid:
+            raise SceneError(None, 0, f"sweep: --set {key} given twice (give all its values at once: "
+                             f"{key}=v1,v2)")
+        grid[key] = values
+    results = sweep.sweep(args.file, grid, args.output, workers=args.workers, backend=args.backend,
+                          duration=args.duration, strict=args.strict, resolver=resolver, diag=diag)
+    failed = [r for r in results if r.status == "failed"]
+    cancelled = [r for r in results if r.status in ("cancelled", "interrupted")]
+    if failed:
+        first = failed[0]
+        print(f"uwscene sweep: {len(failed)} of {len(results)} runs failed, first {first.name}: "
+              f"{first.error}; see {Path(args.output) / 'sweep.json'}", file=sys.stderr)
+    if cancelled:
+        print(f"uwscene sweep: interrupted: {len(results) - len(cancelled)} of {len(results)} runs finished; "
+              f"records in {args.output}", file=sys.stderr)
+        return ExitCode.INTERRUPTED
+    return ExitCode.SIMULATION if failed else ExitCode.OK
+
+
+def _error_line(command: str, message) -> str:
+    """`uwscene CMD: error: MESSAGE` (an output that cannot be written, a renderer that cannot start)."""
+    return f"uwscene {command}: error: {message}"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit code (the console script and `python -m uwscene` exit with it)."""
     try:
@@ -165,26 +256,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     diag = Diagnostics(strict=args.strict, echo=True)
     try:
         module, func = _DISPATCH[args.command]
-        try:
-            command = getattr(importlib.import_module(module), func)
-        except RendererUnavailable:
-            raise
-        except (ImportError, AttributeError) as e:
-            print(f"uwscene: error: '{args.command}' is not available in this build ({e})",
-                  file=sys.stderr)
-            return ExitCode.BAD_INPUT
+        command = getattr(importlib.import_module(module), func)
         return int(command(args, make_resolver(args), diag) or ExitCode.OK)
+    except _Unavailable as e:
+        print(f"uwscene: error: '{args.command}' is not available in this build ({e})", file=sys.stderr)
+        return ExitCode.BAD_INPUT
     except SceneError as e:
         print(str(e), file=sys.stderr)
         return ExitCode.BAD_INPUT
     except OutputError as e:
-        print(f"uwscene {args.command}: error: {e}", file=sys.stderr)
+        print(_error_line(args.command, e), file=sys.stderr)
         return ExitCode.BAD_INPUT
     except SimulationError as e:
         print(str(e), file=sys.stderr)
         return ExitCode.SIMULATION
     except RendererUnavailable as e:  # e.g. libOSMesa missing: one line naming the apt package
-        print(f"uwscene {args.command}: error: {' '.join(str(e).split())}", file=sys.stderr)
+        print(_error_line(args.command, " ".join(str(e).split())), file=sys.stderr)
         return ExitCode.BAD_INPUT
     except KeyboardInterrupt:
         print("uwscene: interrupted", file=sys.stderr)

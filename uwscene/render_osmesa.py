@@ -1223,27 +1223,33 @@ class Renderer:
         self.close()
 
 
-# ----------------------------------------------------------------------------------- CLI
-def render_command(args, resolver, diag) -> int:
-    """`uwscene render SCENE --camera NAME -o IMAGE.png [--depth D.npy] [--width W --height H]`.
+# ------------------------------------------------------- one image to a file (`uwscene render`)
+def render_image(scene_path: str | Path, camera: str, output: str | Path, depth: str | Path | None = None,
+                 width: int | None = None, height: int | None = None, resolver=None,
+                 diag: Diagnostics | None = None) -> np.ndarray:
+    """Render `camera` of the scene at its initial state into `output` (.png, .jpg, .bmp, .tif,
+    .ppm or .pgm) and, when `depth` is given, its metric depth into that .npy; `width`/`height`
+    override the camera's resolution. Returns the image ((h,w,3) uint8 RGB, or (h,w) grayscale).
 
-    Renders the initial state. Writes the image (encoded by OpenCV) and the depth (.npy) only
-    after both rendered, through temporary files, so a failure leaves nothing behind; an output
-    that cannot be written is an OutputError (exit 2) naming it.
+    Both are written only after both rendered, through temporary files, so a failure leaves
+    nothing behind. SceneError for bad input (an unknown camera lists the valid ones); an
+    output that cannot be written is an OutputError naming it.
     """
     import os
     import cv2
     from .outdir import make_parent
+    from .resolve import Resolver
     from .scene import check_scene
-    scene, robots = check_scene(args.scene, resolver, diag)
-    out = Path(args.output)
+    scene_path = Path(scene_path)
+    resolver = resolver if resolver is not None else Resolver(scene_path.parent)
+    diag = diag if diag is not None else Diagnostics()
+    scene, robots = check_scene(scene_path, resolver, diag)
+    out = Path(output)
     if out.suffix.lower() not in (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".ppm", ".pgm"):
         raise SceneError(out, 0, "unknown image type (expected .png, .jpg, .bmp, .tif, .ppm or .pgm)")
-    with Renderer(scene, robots, resolver=resolver, width=getattr(args, "width", None),
-                  height=getattr(args, "height", None), diag=diag) as r:
-        r._camera(args.camera)  # a bad name is a SceneError listing the valid ones
-        img = r.render(args.camera).copy()
-        depth = r.render_depth(args.camera).copy() if getattr(args, "depth", None) else None
+    with Renderer(scene, robots, resolver=resolver, width=width, height=height, diag=diag) as r:
+        img = r.render(camera).copy()   # an unknown camera: SceneError listing the valid ones
+        dimg = r.render_depth(camera).copy() if depth is not None else None
     bgr = img if img.ndim == 2 else cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
     # imencode + write, not imwrite: imwrite only returns False, the OS's reason is lost
     ok, encoded = cv2.imencode(out.suffix.lower(), bgr)
@@ -1252,7 +1258,7 @@ def render_command(args, resolver, diag) -> int:
                          f"{out.suffix} (expected .png for large images)")
     make_parent(out)
     tmp_img = out.with_name(f".{out.stem}.tmp{out.suffix}")
-    dpath = Path(args.depth) if depth is not None else None
+    dpath = Path(depth) if depth is not None else None
     tmp_d = dpath.with_name(f".{dpath.stem}.tmp.npy") if dpath is not None else None
     try:
         with writing(out):
@@ -1260,7 +1266,7 @@ def render_command(args, resolver, diag) -> int:
         if dpath is not None:
             make_parent(dpath)
             with writing(dpath):
-                np.save(tmp_d, depth)
+                np.save(tmp_d, dimg)
                 os.replace(tmp_d, dpath)
         with writing(out):
             os.replace(tmp_img, out)
@@ -1268,4 +1274,4 @@ def render_command(args, resolver, diag) -> int:
         for t in (tmp_img, tmp_d):
             if t is not None and t.exists():
                 t.unlink()
-    return 0
+    return img

@@ -237,7 +237,7 @@ def execute_run(job: SweepJob, spec: RunSpec, run_dir: Path) -> RunResult:
     same loading, seed and current handling, same records). Never raises for a failing run:
     SceneError -> status failed, exit 2; SimulationError -> failed, exit 3, records up to the
     failing step kept (run.json "error"); Ctrl-C while stepping -> interrupted, records kept."""
-    from uwscene.scenario import Simulation
+    from uwscene.simulation import Simulation
 
     t0 = _time.perf_counter()
     res = RunResult(spec.index, spec.name, dict(spec.params), status="ok", exit_code=int(ExitCode.OK))
@@ -296,7 +296,7 @@ def _run_local(job: SweepJob, specs: list[RunSpec], tmp: Path, done: Callable[[R
     return 1
 
 
-def _start_ray(workers: int | None):
+def start_ray(workers: int | None):
     """ray.init for a local cluster of `workers` CPUs, or join RAY_ADDRESS; nothing when Ray is
     already initialized. Returns (ray, started). SceneError (one line) when Ray cannot start or
     the cluster cannot be joined."""
@@ -435,14 +435,16 @@ class _TermAsInterrupt:
 
 def sweep(scenario_path: str | Path, grid: dict, outdir: str | Path, *, workers: int | None = None,
           backend: str = "ray", duration: float | None = None, data_paths: Sequence = (),
-          package_paths: Sequence = (), strict: bool = False, diag: Diagnostics | None = None,
-          progress_stream=None) -> list[RunResult]:
+          package_paths: Sequence = (), strict: bool = False, resolver=None,
+          diag: Diagnostics | None = None, progress_stream=None) -> list[RunResult]:
     """Run the scenario (or scene) once per combination of `grid` (see `normalize_grid`; e.g.
     {"seed": [0, 1], "current": [(0, 0.1, 0)], "g500.z.position.p": [80, 120]}) and replace
     `outdir` with run_000/ ... plus sweep.json and sweep.csv. `seed` and `current` act as
     `uwscene run --seed/--current` (the current is constant, world frame, m/s); a gain key sets
     that gain before the first tick (`Simulation.set_gains`, replacing the gains YAML's value);
-    the scenario's own `<gains>` commands still apply at their times.
+    the scenario's own `<gains>` commands still apply at their times. Files are found through
+    `resolver` (uwscene.resolve.Resolver; by default the scenario's folder, `data_paths` and
+    `package_paths`), which every run uses too.
 
     backend 'ray' (falls back to 'local' with a warning when ray is not importable) or 'local'
     (in this process, one after the other); workers: Ray tasks in flight (default: the CPUs of
@@ -454,8 +456,8 @@ def sweep(scenario_path: str | Path, grid: dict, outdir: str | Path, *, workers:
     OutputError naming its place in OUTDIR; OUTDIR is left as it was, no staging folder remains.
     """
     from uwscene.resolve import Resolver
-    from uwscene.scenario import (GainsCommand, TimedCommands, check_scenario,
-                                  load_run_inputs)
+    from uwscene.scenario import GainsCommand, TimedCommands
+    from uwscene.simulation import check_scenario, load_run_inputs
 
     diag = diag if diag is not None else Diagnostics(strict=strict)
     path, outdir = Path(scenario_path), Path(outdir)
@@ -466,7 +468,8 @@ def sweep(scenario_path: str | Path, grid: dict, outdir: str | Path, *, workers:
     if duration is not None and not (isinstance(duration, (int, float)) and 0 < duration < math.inf):
         raise _bad(f"duration={duration!r} must be a positive number of seconds")
     grid = normalize_grid(grid)
-    resolver = Resolver(path.parent, data_paths, package_paths)
+    if resolver is None:
+        resolver = Resolver(path.parent, data_paths, package_paths)
     # validate everything once, here, so bad input fails before any run or file exists
     scenario, _scene, robots, _res = load_run_inputs(path, resolver, diag, duration)
     check_scenario(scenario, robots, diag)
@@ -510,7 +513,7 @@ def sweep(scenario_path: str | Path, grid: dict, outdir: str | Path, *, workers:
                 if backend == "local":
                     workers = _run_local(job, specs, tmp, done)
                 else:
-                    ray, ray_started = _start_ray(workers)   # a SceneError here leaves nothing behind
+                    ray, ray_started = start_ray(workers)   # a SceneError here leaves nothing behind
                     workers = _run_ray(ray, job, specs, tmp, done, workers)
             except KeyboardInterrupt:
                 interrupted = True
@@ -541,36 +544,3 @@ def sweep(scenario_path: str | Path, grid: dict, outdir: str | Path, *, workers:
         if r.outdir is not None:
             r.outdir = outdir / r.name
     return ordered
-
-
-# --------------------------------------------------------------------------------------------
-# uwscene sweep
-# --------------------------------------------------------------------------------------------
-def sweep_command(args, resolver=None, diag: Diagnostics | None = None) -> int:
-    """`uwscene sweep SCENARIO -o OUTDIR [--seeds ...] [--current X,Y,Z ...] [--set K=v1,v2 ...]
-    [--duration S] [--workers N] [--backend ray|local]`. Exit 0 when every run succeeded, 3 when
-    some failed (all runs still recorded and installed), 2 on bad arguments or an output that
-    cannot be written (nothing written), 130 on Ctrl-C (finished runs installed)."""
-    grid: dict = {}
-    if args.seeds is not None:
-        grid[SEED_KEY] = args.seeds
-    if args.current:
-        grid[CURRENT_KEY] = args.current
-    for key, values in args.set or ():
-        if key in grid:
-            raise _bad(f"--set {key} given twice (give all its values at once: {key}=v1,v2)")
-        grid[key] = values
-    results = sweep(args.file, grid, args.output, workers=args.workers, backend=args.backend,
-                    duration=args.duration, data_paths=args.data_path, package_paths=args.package_path,
-                    strict=args.strict, diag=diag)
-    failed = [r for r in results if r.status == "failed"]
-    cancelled = [r for r in results if r.status in ("cancelled", "interrupted")]
-    if failed:
-        first = failed[0]
-        print(f"uwscene sweep: {len(failed)} of {len(results)} runs failed, first {first.name}: "
-              f"{first.error}; see {Path(args.output) / 'sweep.json'}", file=sys.stderr)
-    if cancelled:
-        print(f"uwscene sweep: interrupted: {len(results) - len(cancelled)} of {len(results)} runs finished; "
-              f"records in {args.output}", file=sys.stderr)
-        return ExitCode.INTERRUPTED
-    return ExitCode.SIMULATION if failed else ExitCode.OK

@@ -69,19 +69,19 @@ def _truthy(value: str, file, line) -> bool:
                      "false, 1 or 0)")
 
 
-def _launch_subst(text: str, args: dict[str, str], resolver, file, line) -> str:
+def _launch_subst(text: str, launch_args: dict[str, str], resolver, file, line) -> str:
     def arg(m: re.Match) -> str:
-        if m.group(1) not in args:
+        if m.group(1) not in launch_args:
             raise SceneError(file, line, f"$(arg {m.group(1)}) is not declared (declared args: "
-                             f"{', '.join(sorted(args)) or 'none'})")
-        return args[m.group(1)]
+                             f"{', '.join(sorted(launch_args)) or 'none'})")
+        return launch_args[m.group(1)]
     return resolver.substitute(_SUBST_ARG.sub(arg, text), file, line)
 
 
-def _active(elem, args, resolver, file) -> bool:
+def _active(elem, launch_args, resolver, file) -> bool:
     for attr, want in (("if", True), ("unless", False)):
         v = elem.get(attr)
-        if v is not None and _truthy(_launch_subst(v, args, resolver, file, elem.sourceline),
+        if v is not None and _truthy(_launch_subst(v, launch_args, resolver, file, elem.sourceline),
                                      file, elem.sourceline) != want:
             return False
     return True
@@ -96,20 +96,21 @@ def launch_scene(path: Path, resolver) -> tuple[Path, tuple[Path, ...]]:
     path, beside the launch file, then through the resolver.
     """
     root = parse_xml_file(path)
-    args: dict[str, str] = {}
+    launch_args: dict[str, str] = {}
     node = None
 
     def walk(elem) -> None:
         nonlocal node
         for e in elem:
-            if not isinstance(e.tag, str) or not _active(e, args, resolver, path):
+            if not isinstance(e.tag, str) or not _active(e, launch_args, resolver, path):
                 continue
             if e.tag == "arg":
                 val = e.get("value", e.get("default"))
                 if val is not None:
-                    args[e.get("name", "")] = _launch_subst(val, args, resolver, path, e.sourceline)
+                    launch_args[e.get("name", "")] = _launch_subst(val, launch_args, resolver, path,
+                                                                   e.sourceline)
                 else:
-                    args.setdefault(e.get("name", ""), "")
+                    launch_args.setdefault(e.get("name", ""), "")
             elif e.tag == "group":
                 walk(e)
             elif e.tag == "node" and e.get("type") == "uwsim" and node is None:
@@ -119,7 +120,7 @@ def launch_scene(path: Path, resolver) -> tuple[Path, tuple[Path, ...]]:
     if node is None:
         raise SceneError(path, root.sourceline, "no active <node type=\"uwsim\"> in the launch file "
                          "(expected one, possibly inside a <group>)")
-    tokens = _launch_subst(node.get("args", ""), args, resolver, path, node.sourceline).split()
+    tokens = _launch_subst(node.get("args", ""), launch_args, resolver, path, node.sourceline).split()
     config, data = None, []
     for i, t in enumerate(tokens):
         if t in ("--configfile", "--dataPath") and i + 1 < len(tokens):
@@ -436,12 +437,3 @@ def sync(input_path: str | Path, outdir: str | Path, resolver=None,
     _refuse_input_inside(out, [path, *inputs])
     _replace_dir(files, out)
     return SyncResult(out, tuple(sorted(files)), scene_path)
-
-
-def sync_command(args, resolver, diag) -> int:
-    """CLI entry: `uwscene sync SCENE|LAUNCH -o OUTDIR`; prints one summary line."""
-    src = next(getattr(args, k) for k in ("input", "scene", "file", "path") if getattr(args, k, None))
-    out = next(getattr(args, k) for k in ("output", "outdir", "o", "out") if getattr(args, k, None))
-    res = sync(src, out, resolver, diag)
-    print(f"uwscene sync: wrote {len(res.files)} files to {res.outdir}")
-    return 0
