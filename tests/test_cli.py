@@ -52,6 +52,9 @@ def test_console_script_exits_with_code(tmp_path):
     (["run", "s.xml", "--current", "1,2"], "not X,Y,Z"),
     (["run", "s.xml", "--current", "1,nan,2"], "not X,Y,Z"),
     (["run", "s.xml", "--duration", "-3"], "not a positive float"),
+    (["run", "s.xml", "--duration", "inf"], "not a positive float"),
+    (["run", "s.xml", "--seed", "-1"], "'-1' is not an integer >= 0"),
+    (["run", "s.xml", "--seed", "1.5"], "'1.5' is not an integer >= 0"),
     (["render", "s.xml", "-o", "a.png"], "--camera"),
     (["render", "s.xml", "--camera", "main", "-o", "a.png", "--width", "0"], "positive int"),
     (["check", "s.xml", "--bogus"], "unrecognized arguments: --bogus"),
@@ -145,18 +148,20 @@ def test_exit_code_mapping(monkeypatch, capsys, func, code, words):
     assert err.count("\n") == 1 and words in err
 
 
-def test_check_and_scene_import_no_heavy_modules():
+@pytest.mark.parametrize("command", ["check", "sync"])
+def test_check_sync_and_scene_import_no_heavy_modules(command, tmp_path):
+    argv = [command, str(FULL)] + (["-o", str(tmp_path / "o")] if command == "sync" else [])
     code = (
         "import sys, json, contextlib, io\n"
         "import uwscene.scene\n"
         "first = [m for m in %r if m in sys.modules]\n"
         "from uwscene import cli\n"
         "with contextlib.redirect_stdout(io.StringIO()):\n"
-        "    rc = cli.main(['check', %r])\n"
+        "    rc = cli.main(%r)\n"
         "print(json.dumps({'rc': rc, 'after_import': first,\n"
         "                  'after_check': [m for m in %r if m in sys.modules],\n"
         "                  'robot_loaded': 'uwscene.robot' in sys.modules}))\n"
-    ) % (HEAVY, str(FULL), HEAVY)
+    ) % (HEAVY, argv, HEAVY)
     r = subprocess.run([PY, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout.strip().splitlines()[-1])

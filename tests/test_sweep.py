@@ -191,6 +191,38 @@ def test_failing_run_is_recorded_and_does_not_stop_the_sweep(tmp_path, capsys):
     assert (tmp_path / "r" / "log.csv").read_bytes() == (out / "run_002" / "log.csv").read_bytes()
 
 
+def _scene_needing_a_data_path(tmp_path: Path) -> Path:
+    """The black-box scenario on a copy of its scene whose robots are named relative to robots/,
+    so only a resolver with that --data-path finds them."""
+    scene = (ROOT / "scenes" / "blackbox_recovery.xml").read_text()
+    moved = scene.replace("<file>../robots/", "<file>")
+    assert moved.count("<file>g500/") == 1 and moved.count("<file>blackbox/") == 1, "scene changed: update this test"
+    (tmp_path / "scene.xml").write_text(moved)
+    (tmp_path / "seabed").symlink_to(ROOT / "scenes" / "seabed", target_is_directory=True)
+    sc = SCENARIO.read_text().replace('scene="blackbox_recovery.xml"', 'scene="scene.xml"')
+    sc = sc.replace('gains="../robots/', f'gains="{ROOT}/robots/').replace(" ../robots/", f" {ROOT}/robots/")
+    assert 'scene="scene.xml"' in sc and "../robots" not in sc, "scenario changed: update this test"
+    (tmp_path / "sc.xml").write_text(sc)
+    return tmp_path / "sc.xml"
+
+
+def test_sweep_uses_the_resolver_it_is_given(tmp_path):
+    from uwscene.resolve import Resolver
+    (tmp_path / "in").mkdir()
+    sc = _scene_needing_a_data_path(tmp_path / "in")
+    with pytest.raises(SceneError, match="g500/g500_arm_uwsim.urdf"):
+        sweep(sc, {}, tmp_path / "none", backend="local", duration=0.05)
+    results = sweep(sc, {}, tmp_path / "api", backend="local", duration=0.05,
+                    resolver=Resolver(sc.parent, data_paths=[ROOT / "robots"]))
+    assert [r.status for r in results] == ["ok"]
+    # the CLI hands its --data-path resolver over
+    assert main(["sweep", str(sc), "-o", str(tmp_path / "cli"), "--duration", "0.05", "--backend", "local",
+                 "--data-path", str(ROOT / "robots")]) == 0
+    assert (tmp_path / "cli" / "run_000" / "log.csv").read_bytes() == \
+        (tmp_path / "api" / "run_000" / "log.csv").read_bytes()
+    assert not (tmp_path / "none").exists()
+
+
 def test_without_ray_the_sweep_runs_locally_with_a_warning(tmp_path):
     out = tmp_path / "n"
     code = "import sys; sys.modules['ray'] = None; from uwscene.cli import main; sys.exit(main(sys.argv[1:]))"

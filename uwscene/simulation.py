@@ -635,7 +635,8 @@ def run(path: str | Path, outdir: str | Path = "out", options: RunOptions = RunO
     rows were written (disk full mid-run), kept in the staging folder the summary names. Raises,
     leaving nothing behind: SceneError for bad input (before anything is written), OutputError
     for an output that cannot be written before any row, SimulationError when the run diverged
-    before its records existed.
+    before its records existed. SIGINT/SIGTERM handlers are installed while it steps, so call it
+    from the main thread.
     """
     diag = diag if diag is not None else Diagnostics(echo=True)
     path, outdir = Path(path), Path(outdir)
