@@ -79,7 +79,7 @@ def bench_ours(scene, robots, cam: str, w: int, h: int) -> tuple[float, int]:
 def demo_poses() -> list[dict]:
     """entity -> link -> (4,4) world poses of the demo scenario at CAMERA_RATE: what `run --frames`
     hands the renderer (simulated here, no records)."""
-    from uwscene.scenario import Simulation
+    from uwscene.simulation import Simulation
     sim = Simulation.from_file(SCENARIO)
     out, k = [], 0
     try:

@@ -31,7 +31,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from common import timed_process, uwscene_command  # noqa: E402  (puts this checkout on the path)
-from uwscene.scenario import Simulation, load_run_inputs  # noqa: E402
+from uwscene.simulation import Simulation, load_run_inputs  # noqa: E402
 
 SCENARIO = ROOT / "scenes" / "blackbox_recovery.scenario.xml"
 REPEATS = 5

@@ -30,7 +30,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from common import timed_process, uwscene_command  # noqa: E402  (puts this checkout on the path)
-from uwscene.sweep import _start_ray, sweep  # noqa: E402
+from uwscene.sweep import start_ray, sweep  # noqa: E402
 
 SCENARIO = ROOT / "scenes" / "blackbox_recovery.scenario.xml"
 RUNS = 4
@@ -80,7 +80,7 @@ def main() -> None:
     a = ap.parse_args()
     os.environ.pop("RAY_ADDRESS", None)          # always a fresh local cluster of `workers` CPUs
     t = time.perf_counter()
-    ray, _ = _start_ray(a.workers)
+    ray, _ = start_ray(a.workers)
     init_s = time.perf_counter() - t
     try:
         cold = timed_sweep("ray", a.workers, a.duration)
