@@ -57,7 +57,8 @@ def test_auv_inertial_visuals_materials_and_missing_mesh_warning():
     assert lost.filename == lost.filename_as_written == "meshes/not_there.dae"
     assert base.collisions[0].kind == "box" and base.collisions[0].size == (1.4, 0.4, 0.4)
     assert any("not_there.dae" in w and "warning" in w for w in diag.warnings)
-    assert any("thr_port" in w and "no <inertial>" in w for w in diag.warnings)
+    # thr_port has no <inertial> on a fixed joint: no mass, as URDF says, and nothing to warn about
+    assert spec.link("thr_port").inertial is None and not any("thr_port" in w for w in diag.warnings)
 
 
 def test_fluid_tags_and_fixed_link_keeps_its_own_hydro():

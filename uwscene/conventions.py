@@ -30,6 +30,15 @@ G_STD = 9.81                                  # m/s^2, freefloating's and UWSim'
 DEFAULT_GRAVITY: tuple[float, float, float] = (0.0, 0.0, -G_STD)   # world frame, z up
 
 
+# What the simulator gives a rigid group (a link and the links fixed to it) in which no link has an
+# <inertial> (docs/hydro.md, section 1): a URDF link without <inertial> has no mass, but a moving
+# joint or a free root needs some inertia to be integrable.
+MASS_FLOOR_KG = 1e-3              # such a group on a moving joint: nearly massless, with a warning
+INERTIA_FLOOR_KGM2 = 1e-6         # its principal moments, about the link origin
+PLACEHOLDER_MASS_KG = 1.0         # such a group at the root: a visual-only robot, dynamics not meaningful
+PLACEHOLDER_INERTIA_KGM2 = 1e-2   # its principal moments, about the link origin
+
+
 def gravity_vector(gravity) -> tuple[float, float, float]:
     """World gravity (m/s^2): simParams' `gravity` unless it is absent (None) or all zero."""
     if gravity is not None and any(gravity):

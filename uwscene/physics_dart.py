@@ -28,7 +28,10 @@ the ShapeNode wrappers (kept alive here), not by name: `getName()` costs 5 us a 
 """
 from __future__ import annotations
 
+import contextlib
 import math
+import os
+import sys
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,11 +41,12 @@ import numpy as np
 
 from uwscene import hydro as _hydro
 from uwscene import kernels as _kernels
-from uwscene.conventions import gravity_vector
+from uwscene.conventions import (INERTIA_FLOOR_KGM2, MASS_FLOOR_KG, PLACEHOLDER_INERTIA_KGM2,
+                                 PLACEHOLDER_MASS_KG, gravity_vector)
 from uwscene.errors import Diagnostics, SceneError, SimulationError, mesh_load_errors
 from uwscene.frames import rpy_rotation
 from uwscene.placement import initial_joint_positions, object_mesh_transform, world_from_scene, world_pose
-from uwscene.robot import Geometry, Hydro, JointSpec, RobotSpec
+from uwscene.robot import Geometry, Hydro, JointSpec, RobotSpec, mass_fills
 
 FRICTION = 0.8          # Coulomb coefficient of every collision shape (seabed, hulls, box)
 DIVERGE_POS_M = 1e4
@@ -372,6 +376,49 @@ class _MeshCache:
         return self._cache[k]
 
 
+_FILLS = {   # robot.mass_fills' kinds: (mass kg, principal moment kg m^2 about the link origin)
+    "floor": (MASS_FLOOR_KG, INERTIA_FLOOR_KGM2),
+    "placeholder": (PLACEHOLDER_MASS_KG, PLACEHOLDER_INERTIA_KGM2),
+}
+
+
+@contextlib.contextmanager
+def _native_stderr_silenced():
+    """Silence file descriptor 2: DART prints warnings on std::cerr for a zero mass and zero
+    moments, which a link without <inertial> on a fixed joint has by definition (URDF)."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
+def _set_link_inertia(body, lk, fill: str | None) -> float:
+    """Give a DART body its link's mass and inertia (docs/hydro.md, section 1); returns the mass.
+
+    The URDF <inertial> when there is one; else the floor or placeholder `fill` of
+    robot.mass_fills; else nothing at all (a link on a fixed joint adds no mass, so no buoyancy).
+    """
+    if lk.inertial is not None:
+        I = lk.inertial
+        Rc = rpy_rotation(I.origin.rpy)
+        Mi = np.array([[I.ixx, I.ixy, I.ixz], [I.ixy, I.iyy, I.iyz], [I.ixz, I.iyz, I.izz]])
+        body.setInertia(dart.dynamics.Inertia(float(I.mass), np.asarray(I.origin.xyz, float),
+                                              Rc @ Mi @ Rc.T))
+        return float(I.mass)
+    if fill is not None:
+        m, i = _FILLS[fill]
+        body.setInertia(dart.dynamics.Inertia(m, np.zeros(3), i * np.eye(3)))
+        return m
+    with _native_stderr_silenced():   # its rigid group has mass elsewhere: DART's warning is moot
+        body.setInertia(dart.dynamics.Inertia(0.0, np.zeros(3), np.zeros((3, 3))))
+    return 0.0
+
+
 @dataclass
 class EntityState:
     """State of one dynamic entity's root link origin, scene frame unless noted.
@@ -562,6 +609,7 @@ class PhysicsWorld:
         links: list[str] = []
         collision_links = []
         src = spec.source or self.scene.path
+        fills = mass_fills(spec)      # floors and placeholder; load_robot warned about each
         # breadth-first so that every parent precedes its children (the compiled FK needs it)
         order: list[tuple[str, JointSpec | None]] = [(spec.root, None)]
         i = 0
@@ -592,18 +640,7 @@ class PhysicsWorld:
                         dj.setDampingCoefficient(0, float(js.damping))
                     if js.friction:
                         dj.setCoulombFriction(0, float(js.friction))
-            # inertia
-            if lk.inertial is not None:
-                I = lk.inertial
-                Rc = rpy_rotation(I.origin.rpy)
-                Mi = np.array([[I.ixx, I.ixy, I.ixz], [I.ixy, I.iyy, I.iyz], [I.ixz, I.iyz, I.izz]])
-                b.setInertia(dart.dynamics.Inertia(float(I.mass), np.asarray(I.origin.xyz, float),
-                                                   Rc @ Mi @ Rc.T))
-                mass = float(I.mass)
-            else:
-                self.diag.warn(src, lk.line, f"link '{link}' has no <inertial>: DART's default "
-                               "inertia (1 kg, unit moments) and no buoyancy")
-                mass = 0.0
+            mass = _set_link_inertia(b, lk, fills.get(link))
             if self._add_shapes(b, lk.collisions, (veh.name, link), src):
                 collision_links.append(link)
             # table rows
@@ -620,7 +657,7 @@ class PhysicsWorld:
                 self._po.append(np.asarray(js.origin.xyz, float))
                 a = np.asarray(js.axis, float)
                 self._ax.append(a / np.linalg.norm(a) if jt in (_REV, _PRISM) else np.zeros(3))
-            self._hyd.append((lk.hydro, mass))
+            self._hyd.append((lk.hydro, mass))    # buoyancy = simulated mass x compensation
             self._body_owner.append((veh.name, link))
             assert gi == len(self._par) - 1
         # mimic joints: DART's coupler constraint (both joints feel the coupling force)
@@ -701,6 +738,16 @@ class PhysicsWorld:
         self._shape_owner[name] = owner
         self._frames.append(sn)
         self._frame_owner[id(sn)] = owner
+
+    def link_masses(self, entity: str) -> dict[str, float]:
+        """{link: kg} of a dynamic entity as DART simulates it: each link's <inertial> mass, 0
+        for a link without one, the floor or placeholder where robot.mass_fills says so."""
+        e = self._ent(entity)
+        return {link: float(e.skel.getBodyNode(i).getMass()) for i, link in enumerate(e.links)}
+
+    def total_mass(self, entity: str) -> float:
+        """The entity's simulated mass (kg), DART's skeleton mass."""
+        return float(self._ent(entity).skel.getMass())
 
     def _register(self, ent: _Entity) -> _Entity:
         self._ents.append(ent)

@@ -9,6 +9,9 @@ looked up in the xacro source): joints naming missing links, duplicate link or j
 a link with two parents, cycles, zero or several root links, unknown joint types, maps not of
 6 numbers, non-finite numbers, mass <= 0, effort <= 0, compensation < 0, added_mass not of 36
 numbers, a thruster naming a missing link.
+
+A link without <inertial> keeps `inertial=None` (no mass, as URDF says); `mass_fills` names the
+ones the simulator must give a small mass, and loading warns about each of them.
 """
 from __future__ import annotations
 
@@ -21,6 +24,8 @@ from pathlib import Path
 import numpy as np
 from lxml import etree
 
+from .conventions import (INERTIA_FLOOR_KGM2, MASS_FLOOR_KG, PLACEHOLDER_INERTIA_KGM2,
+                          PLACEHOLDER_MASS_KG)
 from .errors import SceneError
 from .frames import axis_angle_into, homogeneous, rpy_rotation
 from .xmlutil import (children, find_child, fmt_float, parse_float, parse_xml_file,
@@ -695,9 +700,6 @@ def parse_robot_xml(root_e, path: Path, resolver=None, diag=None, *, xacro: bool
                                f"{rd.where(link_elems[lk.name])[1]}; expected unique names)")
             link_elems[lk.name] = e
             links.append(lk)
-            if lk.inertial is None:
-                rd.warn(e, f"link '{lk.name}' has no <inertial> (the simulator uses a default "
-                        "inertia; freefloating gives it no buoyancy)")
         elif e.tag == "joint":
             j = _parse_joint(rd, e)
             if j.name in joint_elems:
@@ -709,6 +711,8 @@ def parse_robot_xml(root_e, path: Path, resolver=None, diag=None, *, xacro: bool
     spec = RobotSpec(name=(root_e.get("name") or "").strip() or Path(path).stem,
                      links=tuple(links), joints=tuple(joints), root=root, base_link=root,
                      source=str(path), urdf_xml=urdf_xml)
+    for name, fill in mass_fills(spec).items():
+        rd.warn(link_elems[name], _FILL_WARNING[fill].format(link=name))
     plugin = _find_control_plugin(root_e)
     if plugin is None:
         return spec
@@ -902,6 +906,51 @@ def write_urdf(spec: RobotSpec, *, lean: bool = False, absolute_paths: bool = Fa
     for j in spec.joints:
         _write_joint(root, j)
     return etree.tostring(root, pretty_print=True, encoding="unicode")
+
+
+# -- mass rules -------------------------------------------------------------------------------
+_FILL_WARNING = {
+    "floor": ("link '{link}' has no <inertial>, nor any link fixed to it, and is on a moving "
+              f"joint: the simulator gives it {MASS_FLOOR_KG:g} kg and {INERTIA_FLOOR_KGM2:g} "
+              "kg m^2 (nearly massless; docs/hydro.md, section 1)"),
+    "placeholder": ("root link '{link}' has no <inertial>, nor any link fixed to it: the "
+                    f"simulator gives it a placeholder {PLACEHOLDER_MASS_KG:g} kg and "
+                    f"{PLACEHOLDER_INERTIA_KGM2:g} kg m^2, so the robot's dynamics are not "
+                    "meaningful (docs/hydro.md, section 1)"),
+}
+
+
+def mass_fills(spec: RobotSpec) -> dict[str, str]:
+    """{link: "floor" | "placeholder"}: the links the simulator gives a mass the URDF does not.
+
+    A link without <inertial> has no mass. That is all on a fixed joint (it adds nothing), and
+    on a moving joint or at the root too when a link fixed to it (directly or through fixed
+    joints) carries the mass. Otherwise its rigid group would have no inertia at all: on a
+    moving joint it gets the floor (conventions.MASS_FLOOR_KG, INERTIA_FLOOR_KGM2), at the root
+    the placeholder (PLACEHOLDER_MASS_KG, PLACEHOLDER_INERTIA_KGM2). docs/hydro.md, section 1.
+    """
+    fixed_kids: dict[str, list[str]] = {}
+    for j in spec.joints:
+        if j.type == "fixed":
+            fixed_kids.setdefault(j.parent, []).append(j.child)
+    has_inertial = {lk.name: lk.inertial is not None for lk in spec.links}
+
+    def group_has_mass(link: str) -> bool:
+        stack = [link]
+        while stack:
+            lk = stack.pop()
+            if has_inertial[lk]:
+                return True
+            stack += fixed_kids.get(lk, [])
+        return False
+
+    parent = spec.parent_joints
+    out = {}
+    for lk in spec.links:
+        head = lk.name == spec.root or parent[lk.name].type != "fixed"
+        if head and not group_has_mass(lk.name):
+            out[lk.name] = "placeholder" if lk.name == spec.root else "floor"
+    return out
 
 
 # -- kinematics -------------------------------------------------------------------------------
