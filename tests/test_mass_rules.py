@@ -4,6 +4,7 @@ project and reference robot, the vectored AUV that must rise, and sync writing n
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -219,3 +220,17 @@ def test_sync_writes_only_the_robots_own_inertials(tmp_path):
         assert _inertials(full) == _inertials(etree.parse(str(src)).getroot()), name
     written = etree.parse(str(tmp_path / "out" / "vec.urdf")).getroot()
     assert set(_inertials(written)) == {"base_link", "steer_left", "steer_right"}
+
+
+def _quoted(pattern: str, text: str) -> set[tuple[float, float]]:
+    return {(float(m), float(i)) for m, i in re.findall(pattern, text)}
+
+
+def test_docs_state_the_floor_and_placeholder_values():
+    """docs/hydro.md's mass-rule table and the README's differences table quote conventions.py."""
+    values = {(MASS_FLOOR_KG, INERTIA_FLOOR_KGM2), (PLACEHOLDER_MASS_KG, PLACEHOLDER_INERTIA_KGM2)}
+    hydro = (ROOT / "docs" / "hydro.md").read_text()
+    readme = (ROOT / "README.md").read_text()
+    num = r"(\d[\d.e+-]*)"
+    assert _quoted(rf"\| {num} kg \| {num} kg m\^2 \|", hydro) == values
+    assert _quoted(rf"{num} kg and {num} kg m\^2", readme) == values
