@@ -16,10 +16,12 @@ from uwscene.conventions import (INERTIA_FLOOR_KGM2, MASS_FLOOR_KG, PLACEHOLDER_
 from uwscene.errors import Diagnostics
 from uwscene.physics_dart import PhysicsWorld
 from uwscene.resolve import Resolver
-from uwscene.robot import (Hydro, Inertial, JointSpec, LinkSpec, RobotSpec, link_transforms,
-                           load_robot, mass_fills)
+from uwscene.robot import (Geometry, Hydro, Inertial, JointSpec, LinkSpec, Origin, RobotSpec,
+                           link_transforms, load_robot, mass_fills)
 from uwscene.scene import OceanState, Scene, SimParams, Vehicle
 from uwscene.sync import sync
+
+from test_physics_dart import box_inertial, seabed_mesh, terrain
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data" / "robots"
@@ -30,6 +32,7 @@ G = 9.81
 TOL_MASS_REL = 1e-12       # DART's skeleton mass is a plain sum of the body masses
 TOL_TERMINAL_REL = 0.02    # terminal rise speed after 8 s (the quadratic-drag time constant is 0.7 s)
 TOL_FREE_FALL = 1e-9       # m/s, semi-implicit Euler is exact for a constant acceleration
+TOL_REST_M = 1e-3          # resting on the seabed mesh (its height is 0 at the origin)
 
 
 def _world(spec: RobotSpec, depth: float = -20.0) -> PhysicsWorld:
@@ -142,6 +145,26 @@ def test_uwsim_visual_only_robots_run_passively(name):
     st = pw.entity_state("v")
     assert st.v_world[2] == pytest.approx(-G * 0.5, abs=TOL_FREE_FALL)
     assert np.all(np.isfinite(st.q)) and np.allclose(st.qd, 0.0, atol=1e-9)
+
+
+def test_massless_skid_on_a_fixed_joint_carries_contacts(tmp_path):
+    """A massless body (DART warns about such bodies; here welded to a 10 kg hull) rests on the
+    seabed through its collision box: hull origin = skid offset + half its height above z = 0."""
+    base = LinkSpec("base_link", inertial=box_inertial(10.0, (0.4, 0.4, 0.2)),
+                    hydro=Hydro(compensation=0.5, linear=(20, 20, 20, 5, 5, 5)))
+    skid = LinkSpec("skid", collisions=(Geometry("box", size=(0.6, 0.6, 0.05)),))
+    spec = RobotSpec("r", (base, skid), (JointSpec("skid_j", "fixed", "base_link", "skid",
+                                                   origin=Origin(xyz=(0.0, 0.0, -0.2))),),
+                     root="base_link", base_link="base_link")
+    scene = Scene(path=Path("/nonexistent/skid.xml"), ocean=OceanState(ocean_surface_height=10.0),
+                  sim=SimParams(), vehicles=(Vehicle("v", "v.urdf", position=(0.0, 0.0, 1.0)),),
+                  objects=(terrain(seabed_mesh(tmp_path / "seabed.obj")),))
+    pw = PhysicsWorld(scene, {"v": spec}, diag=Diagnostics())
+    pw.step(3000)
+    st = pw.entity_state("v")
+    assert pw.link_masses("v") == {"base_link": 10.0, "skid": 0.0}
+    assert st.position[2] == pytest.approx(0.2 + 0.025, abs=TOL_REST_M)
+    assert np.abs(st.v_world).max() < 1e-6 and pw.contact_counts()["v"]["skid"] > 0
 
 
 # ----------------------------------------------------------------------------- the vectored AUV
