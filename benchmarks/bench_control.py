@@ -6,9 +6,8 @@
 2. in the loop (issue 5): bench_physics' black-box world and `measure_all`, full step with a
    per-step callback (`control_callback`, also used by bench_physics) that every 10th step reads
    the state, runs the controller and hands wrench + joint efforts back, against DART's bare step:
-   `control_over_bare`, goal at most 0.15 above `full_over_bare` (printed side by side), for the
-   fast path (read_state / update_packed / apply_control) and the legacy calls (entity_state /
-   update / set_body_wrench + set_joint_efforts).
+   `control_over_bare`, goal at most 0.15 above `full_over_bare` (printed side by side), through
+   the one path there is: read_state / update / apply_control.
 Medians of several repeats; last line `bench_control: ...`. `--tick` runs part 1 only.
 """
 from __future__ import annotations
@@ -25,6 +24,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from uwscene.errors import Diagnostics  # noqa: E402
+from uwscene.layouts import StateLayout  # noqa: E402
 from uwscene.pid import LoopGains, VehicleController, load_gains  # noqa: E402
 
 TICKS = 2000
@@ -105,40 +105,27 @@ def loop_controller(pw, entity: str = "g500") -> VehicleController:
     ctrl = VehicleController(robot, gains, diag=Diagnostics())
     ctrl.set_body_mode("position")
     ctrl.set_joint_mode("position")
-    assert pw.entity_state(entity).joint_names == ctrl.joint_names   # update_packed needs it
+    assert pw.entity_state(entity).joint_names == ctrl.joint_names   # update reads read_state's joints
     return ctrl
 
 
-def control_callback(pw, entity: str = "g500", every: int = 10, legacy: bool = False, parts=None):
-    """Per-physics-step callback running the controller every `every` steps (100 Hz in 1 kHz).
-
-    Fast path (default): `read_state` -> `update_packed` -> `apply_control`. legacy: what the run
-    loop did before them: `entity_state` -> `update` -> `set_body_wrench` + `set_joint_efforts`.
-    With `parts` (dict of lists) each tick's three parts are timed (wall, perf_counter).
+def control_callback(pw, entity: str = "g500", every: int = 10, parts=None):
+    """Per-physics-step callback running the controller every `every` steps (100 Hz in 1 kHz):
+    `read_state` -> `update` -> `apply_control`. With `parts` (dict of lists) each tick's three
+    parts are timed (wall, perf_counter).
     """
     ctrl = loop_controller(pw, entity)
     dt = every * pw.dt
     clock = time.perf_counter
 
-    if not legacy:
-        def read(world):
-            return world.read_state(entity)
+    def read(world):
+        return world.read_state(entity)
 
-        def run(st):
-            return ctrl.update_packed(dt, st)
+    def run(st):
+        return ctrl.update(dt, st)
 
-        def apply(world, out):
-            world.apply_control(entity, out.body_wrench, out.joint_efforts)
-    else:
-        def read(world):
-            return world.entity_state(entity)
-
-        def run(st):
-            return ctrl.update(dt, st.position, st.quaternion_xyzw, st.v_body, st.w_body, st.q, st.qd)
-
-        def apply(world, out):
-            world.set_body_wrench(entity, out.body_wrench)
-            world.set_joint_efforts(entity, out.joint_effort_dict)
+    def apply(world, out):
+        world.apply_control(entity, out.body_wrench, out.joint_efforts)
     if parts is None:
         def callback(world):
             if world.steps % every == 0:
@@ -162,27 +149,24 @@ def control_callback(pw, entity: str = "g500", every: int = 10, legacy: bool = F
 
 
 def control_in_the_loop() -> dict:
-    """bench_physics' world: full step without control, with control every 10th step (fast path
-    and the legacy calls), and DART's bare step, interleaved (bench_physics.measure_all).
+    """bench_physics' world: full step without control, with control every 10th step, and DART's
+    bare step, interleaved (bench_physics.measure_all).
 
-    Then one timed run per path: the callback's parts with perf_counter, inside the loop, where
-    they run with caches cold from DART's step.
+    Then one timed run: the callback's parts with perf_counter, inside the loop, where they run
+    with caches cold from DART's step.
     """
     sys.path.insert(0, str(REPO / "benchmarks"))
     import bench_physics
 
     pw = bench_physics.build_world()
-    m = bench_physics.measure_all(pw, {"full": None, "control": control_callback(pw),
-                                       "legacy": control_callback(pw, legacy=True)})
-    out = {k: m[k] / m["bare"] for k in ("full", "control", "legacy")}
-    out.update({k + "_cpu": m[k + "_cpu"] / m["bare_cpu"] for k in ("full", "control", "legacy")})
+    m = bench_physics.measure_all(pw, {"full": None, "control": control_callback(pw)})
+    out = {k: m[k] / m["bare"] for k in ("full", "control")}
+    out.update({k + "_cpu": m[k + "_cpu"] / m["bare_cpu"] for k in ("full", "control")})
     out["bare_us"] = m["bare"] * 1e6
     snap = pw.snapshot()
-    for path in ("fast", "legacy"):
-        parts: dict = {}
-        pw.restore(snap)
-        pw.step(bench_physics.STEPS, control_callback(pw, legacy=path == "legacy", parts=parts))
-        out.update({f"{path}_{k}_us": statistics.median(v) * 1e6 for k, v in parts.items()})
+    parts: dict = {}
+    pw.step(bench_physics.STEPS, control_callback(pw, parts=parts))
+    out.update({f"fast_{k}_us": statistics.median(v) * 1e6 for k, v in parts.items()})
     pw.restore(snap)
     return out
 
@@ -210,9 +194,11 @@ def tick_setup():
 def main() -> None:
     ctrl, naive, args = tick_setup()
     robot, nj = ctrl.robot, len(ctrl.joint_names)
+    dt, pos, quat, v, w, q, qd = args
+    state = StateLayout(nj).pack(position=pos, quaternion_xyzw=quat, v_body=v, w_body=w, q=q, qd=qd)
     ours, base = [], []
     for _ in range(REPEATS):
-        ours.append(time_ticks(ctrl.update, args))
+        ours.append(time_ticks(ctrl.update, (dt, state)))
         base.append(time_ticks(naive.update, args))
     us, ub = statistics.median(ours), statistics.median(base)
     per_phys = us / 10.0     # 100 Hz control over a 1 kHz physics step
@@ -222,15 +208,13 @@ def main() -> None:
     tail = ""
     if "--tick" not in sys.argv:
         m = control_in_the_loop()
-        for path, key in (("fast", "control"), ("legacy", "legacy")):
-            print(f"in the loop, {path:6s}: full_over_bare {m['full']:.2f} control_over_bare {m[key]:.2f} "
-                  f"(cpu {m['full_cpu']:.2f} {m[key + '_cpu']:.2f}; bare step {m['bare_us']:.1f} us); per "
-                  f"control tick (wall, median): state {m[path + '_state_us']:.1f} us, update "
-                  f"{m[path + '_update_us']:.1f} us, apply {m[path + '_apply_us']:.1f} us")
+        print(f"in the loop: full_over_bare {m['full']:.2f} control_over_bare {m['control']:.2f} "
+              f"(cpu {m['full_cpu']:.2f} {m['control_cpu']:.2f}; bare step {m['bare_us']:.1f} us); per "
+              f"control tick (wall, median): state {m['fast_state_us']:.1f} us, update "
+              f"{m['fast_update_us']:.1f} us, apply {m['fast_apply_us']:.1f} us")
         tail = (f" full_over_bare={m['full']:.2f} control_over_bare={m['control']:.2f}"
                 f" control_minus_full={m['control'] - m['full']:.2f}"
                 f" cpu_control_minus_full={m['control_cpu'] - m['full_cpu']:.2f}"
-                f" legacy_control_over_bare={m['legacy']:.2f}"
                 f" loop_state_us={m['fast_state_us']:.1f} loop_update_us={m['fast_update_us']:.1f}"
                 f" loop_apply_us={m['fast_apply_us']:.1f}")
     print(f"bench_control: tick_us={us:.1f} baseline_us={ub:.1f} speedup={ub / us:.2f} "

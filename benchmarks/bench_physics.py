@@ -4,7 +4,8 @@ World: scenes/blackbox_recovery.xml (g500 + 3-DOF hook arm, black box resting on
 contacts on). After 0.5 s of settling the state is snapshotted; each timed run restores it, then
 (a) full: `PhysicsWorld.step` = hydro of every link + held thrust wrench + joint efforts + state
     read-back + divergence check + `world.step(False)`;
-(b) bare: `world.step(False)` of the same DART world (the forces already set stay applied).
+(b) bare: `PhysicsWorld.step_bare`, DART's own `world.step(False)` of the same world with the
+    same generalized forces held (the documented baseline).
 (c) control: (a) with the 100 Hz controller of the g500 and its arm in the loop (issue 5), the
     callback of benchmarks/bench_control.py: every 10th step read the state, run the PIDs and
     the allocation, hand the wrench and efforts back (the run loop's fast path).
@@ -44,9 +45,8 @@ def build_world(collision: str = "fcl"):
     pw = PhysicsWorld(scene, robots, physics_rate=1000.0, diag=diag, resolver=resolver,
                       collision=collision)
     pw.set_current((0.0, 0.1, 0.0))
-    pw.set_body_wrench("g500", (10.0, 0.0, 9.0, 0.0, 0.0, 0.5))   # thrust is part of the step
-    names = pw.entity_state("g500").joint_names
-    pw.set_joint_efforts("g500", {n: 0.5 for n in names})
+    nj = len(pw.entity_state("g500").joint_names)
+    pw.apply_control("g500", (10.0, 0.0, 9.0, 0.0, 0.0, 0.5), [0.5] * nj)   # thrust is part of the step
     pw.step(500)
     return pw
 
@@ -63,20 +63,13 @@ def measure_all(pw, callbacks: dict, steps: int = STEPS, reps: int = REPS) -> di
     callback or None) and of the bare DART step ("bare"), all from the same snapshot, interleaved
     within each repeat so that load changes hit every variant alike. Keys NAME and NAME_cpu."""
     snap = pw.snapshot()
-    world = pw.world
-
-    def bare(n):
-        for _ in range(n):
-            world.step(False)
     times: dict[str, list] = {name: [] for name in (*callbacks, "bare")}
     for _ in range(reps):
         for name, cb in callbacks.items():
             pw.restore(snap)
             times[name].append(_time(lambda n: pw.step(n, cb), steps))
         pw.restore(snap)
-        for s, g in pw._gen_views:       # the same held forces as the full step applies
-            s.setForces(g)
-        times["bare"].append(_time(bare, steps))
+        times["bare"].append(_time(pw.step_bare, steps))
     pw.restore(snap)
     out = {}
     for name, ts in times.items():
@@ -115,23 +108,19 @@ def breakdown(n: int = 20_000) -> None:
     parts (process CPU time, median of 5; warm caches, unlike inside the loop)."""
     sys.path.insert(0, str(REPO / "benchmarks"))
     import bench_control
-    from uwscene import physics_dart
     pw = build_world("fcl")
     ctrl = bench_control.loop_controller(pw)
     st = pw.read_state("g500")
-    out = ctrl.update_packed(0.01, st)
+    out = ctrl.update(0.01, st)
     parts = {
         "read q, dq (2 calls per skeleton)": pw._read,
         "compiled FK + hydro + projection + check": pw._compute,
         "setForces (1 call per skeleton)": lambda: [s.setForces(g) for s, g in pw._gen_views],
         "control: read_state": lambda: pw.read_state("g500"),
-        "control: update_packed (PIDs + allocation)": lambda: ctrl.update_packed(0.01, st),
+        "control: update (PIDs + allocation)": lambda: ctrl.update(0.01, st),
         "control: apply_control (inputs + J^T)": lambda: pw.apply_control("g500", out.body_wrench,
                                                                            out.joint_efforts),
-        "legacy: entity_state": lambda: pw.entity_state("g500"),
-        "legacy: set_body_wrench + set_joint_efforts": lambda: (
-            pw.set_body_wrench("g500", out.body_wrench), pw.set_joint_efforts("g500", out.joint_effort_dict)),
-        "legacy: inputs-only recompute they trigger": lambda: physics_dart._inputs_step(pw._fbuf, pw._ibuf),
+        "entity_state (read_state with names)": lambda: pw.entity_state("g500"),
     }
     for name, fn in parts.items():
         ts = []

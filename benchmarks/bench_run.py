@@ -1,8 +1,9 @@
 """The whole demo run (scenes/blackbox_recovery.scenario.xml: 40 s at 1 kHz physics, 100 Hz
 control, 30 Hz logs to CSV + MCAP, no frames) against its baselines, in one process:
 
-- the DART world's own step (`world.step` of dartpy, timed around each call inside the same run),
-  so `loop_over_dart` is what hydro, control, timeline and records add to it;
+- DART's bare step (`PhysicsWorld.step_bare`, the documented baseline) of the same world from the
+  same start for as many steps, the start's generalized forces held, so `loop_over_dart` is what
+  hydro, control, timeline and records add to DART's own step;
 - the same run without records (`record_ms_per_row` is the difference per log row);
 - the same run with the terrain's visual mesh (19,602 triangles) as its collision mesh instead of
   scenes/seabed/seabed_collision.obj (`rtf_visual_mesh`).
@@ -41,35 +42,27 @@ def _visual_collision(scene):
 
 
 def run(records: bool, visual_mesh: bool = False, duration: float | None = None) -> dict:
-    """One run: wall and CPU seconds of the loop, seconds inside DART's world.step, rows, sim s."""
+    """One run: wall and CPU seconds of the loop, rows, sim s; then seconds of `step_bare` from the
+    run's start for the run's steps (after the run, so it does not slow the run down)."""
     scenario, scene, robots, res = load_run_inputs(SCENARIO, duration=duration)
     if visual_mesh:
         scene = _visual_collision(scene)
     with tempfile.TemporaryDirectory() as d:
         sim = Simulation(scenario, scene, robots, outdir=Path(d) / "out" if records else None,
                          plots=False, resolver=res)
-        world = sim.world.world
-        dart_step = world.step
-        spent = [0.0]
-
-        class Timed:   # dartpy objects take no new attributes: wrap the world
-            def __getattr__(self, name):
-                return getattr(world, name)
-
-            def step(self, reset_forces):
-                t = time.perf_counter()
-                dart_step(reset_forces)
-                spent[0] += time.perf_counter() - t
-
-        sim.world.world = Timed()
+        start = sim.world.snapshot()
         t0, c0 = time.perf_counter(), time.process_time()
         sim.run()
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-        out = {"wall": wall, "cpu": cpu, "dart": spent[0], "sim": sim.time,
+        out = {"wall": wall, "cpu": cpu, "sim": sim.time,
                "rows": sim.recorder.rows if sim.recorder is not None else 0,
                "run_json_rtf": None}
-        sim.world.world = world
         info = sim.close()
+        steps = sim.world.steps
+        sim.world.restore(start)
+        t0 = time.perf_counter()
+        sim.world.step_bare(steps)
+        out["dart"] = time.perf_counter() - t0
         if info is not None:
             out["run_json_rtf"] = info["real_time_factor"]
     return out
@@ -93,9 +86,9 @@ def main() -> None:
     w_full, w_norec, w_vis = med("full", "wall"), med("norec", "wall"), med("visual", "wall")
     w_dart = med("full", "dart")
     print(f"full run    : {w_full:.3f} s wall ({med('full', 'cpu'):.3f} s CPU) for {sim_s:g} s simulated, "
-          f"{rows} rows; {w_dart:.3f} s of it in DART's world.step")
+          f"{rows} rows; DART's bare step (step_bare) {w_dart:.3f} s for as many steps")
     print(f"no records  : {w_norec:.3f} s wall")
-    print(f"visual mesh : {w_vis:.3f} s wall ({med('visual', 'dart'):.3f} s in DART's world.step)")
+    print(f"visual mesh : {w_vis:.3f} s wall (step_bare {med('visual', 'dart'):.3f} s)")
     print(f"run.json real_time_factor (full runs): {[round(r['run_json_rtf'], 2) for r in runs['full']]}")
     print(f"bench_run: rtf={sim_s / w_full:.2f} rtf_cpu={sim_s / med('full', 'cpu'):.2f} "
           f"rtf_no_records={sim_s / w_norec:.2f} rtf_visual_mesh={sim_s / w_vis:.2f} "

@@ -51,8 +51,7 @@ class Loop:
         self.world.set_current(current)
         self.ctrl = VehicleController(self.robot, load_gains(gain_files, self.robot, diag), allocation=allocation,
                                       controller=controller, diag=diag)
-        st = self.world.entity_state("veh")
-        self.jidx = [st.joint_names.index(j) for j in self.ctrl.joint_names]
+        assert self.world.entity_state("veh").joint_names == self.ctrl.joint_names   # read_state's order
         self.sub = int(round(PHYSICS_RATE / CONTROL_RATE))
         self.t, self.states, self.outs = [], [], []
 
@@ -60,11 +59,8 @@ class Loop:
         dt = 1.0 / CONTROL_RATE
         for _ in range(int(round(seconds * CONTROL_RATE))):
             st = self.world.entity_state("veh")
-            out = self.ctrl.update(dt, st.position, st.quaternion_xyzw, st.v_body, st.w_body,
-                                   st.q[self.jidx], st.qd[self.jidx])
-            self.world.set_body_wrench("veh", out.body_wrench)
-            if self.ctrl.joint_names:
-                self.world.set_joint_efforts("veh", out.joint_effort_dict)
+            out = self.ctrl.update(dt, self.world.read_state("veh"))
+            self.world.apply_control("veh", out.body_wrench, out.joint_efforts)
             self.t.append(self.world.time)
             self.states.append(st)
             self.outs.append(out)
@@ -158,7 +154,7 @@ def test_arm_joint_position_control():
     target = {"Slew": 0.4, "Shoulder": 0.5, "Elbow": -1.0}
     loop.ctrl.set_joint_setpoint("position", target)
     loop.run(5.0)
-    q = loop.states[-1].q[loop.jidx]
+    q = loop.states[-1].q
     for name, val in target.items():
         assert abs(q[loop.ctrl.joint_names.index(name)] - val) <= JOINT_TOL_RAD, (name, q)
 
@@ -173,10 +169,10 @@ def test_arm_joint_effort_saturates_at_the_urdf_limit():
     loop.run(2.0)
     k = loop.ctrl.joint_names.index("Shoulder")
     last = loop.states[-1]
-    limit = last.effort_limit[loop.jidx][k]
+    limit = last.effort_limit[k]
     assert abs(loop.outs[-1].joint_efforts[k]) == pytest.approx(limit, rel=1e-12)
-    assert abs(last.effort[loop.jidx][k]) == pytest.approx(limit, rel=1e-12)
-    q = loop.series("q")[:, loop.jidx][:, k]
+    assert abs(last.effort[k]) == pytest.approx(limit, rel=1e-12)
+    q = loop.series("q")[:, k]
     assert abs(q[-1] - 0.3) > 5 * JOINT_TOL_RAD       # the load wins: it cannot hold its setpoint
 
 
@@ -203,11 +199,11 @@ def test_arm_joint_velocity_mode_reaches_and_holds_its_setpoint():
     tau = (gains.p + slew.damping) / gains.i
     t = np.array(loop.t)
     k = loop.ctrl.joint_names.index("Slew")
-    err = SLEW_VEL_SP - loop.series("qd")[:, loop.jidx][:, k]
+    err = SLEW_VEL_SP - loop.series("qd")[:, k]
     after = t >= 1.0                                        # past the fast pole
     ratio = err[after] / (e0 * np.exp(-t[after] / tau))
     assert np.all(np.abs(ratio - 1.0) <= PI_MODEL_TOL_FRAC), (ratio.min(), ratio.max())
     assert np.abs(err[t >= 3.0]).max() <= JOINT_VEL_TOL
-    q = loop.states[-1].q[loop.jidx]
+    q = loop.states[-1].q
     for name, val in held.items():
         assert abs(q[loop.ctrl.joint_names.index(name)] - val) <= JOINT_TOL_RAD, (name, q)

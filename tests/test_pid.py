@@ -11,6 +11,7 @@ from scipy.spatial.transform import Rotation
 from test_allocation import REPO, UMAX, stand_in_g500
 from uwscene.errors import Diagnostics, SceneError
 from uwscene.frames import rpy_to_quat
+from uwscene.layouts import StateLayout
 from uwscene.pid import Gains, VehicleController, load_gains, terminal_velocity
 from uwscene.robot import Inertial, JointSpec, LinkSpec, Origin, RobotSpec, ThrusterSpec
 
@@ -62,9 +63,8 @@ SIMPLE = """controllers:
 
 def tick(ctrl, pos=(0, 0, 0), quat=(0, 0, 0, 1), v=(0, 0, 0), w=(0, 0, 0), q=None, qd=None):
     nj = len(ctrl.joint_names)
-    return ctrl.update(DT, np.asarray(pos, float), np.asarray(quat, float), np.asarray(v, float),
-                       np.asarray(w, float), np.zeros(nj) if q is None else np.asarray(q, float),
-                       np.zeros(nj) if qd is None else np.asarray(qd, float))
+    return ctrl.update(DT, StateLayout(nj).pack(position=pos, quaternion_xyzw=quat, v_body=v, w_body=w,
+                                                q=0.0 if q is None else q, qd=0.0 if qd is None else qd))
 
 
 def test_position_error_is_in_the_body_frame(tmp_path):
@@ -489,7 +489,8 @@ def test_compiled_tick_matches_the_numpy_reference():
         quat = (Rotation.from_quat(quat) * Rotation.from_rotvec(0.02 * rng.normal(size=3))).as_quat()
         v, w = 0.2 * rng.normal(size=3), 0.05 * rng.normal(size=3)
         q, qd = q + 0.01 * rng.normal(size=q.size), 0.1 * rng.normal(size=q.size)
-        out = ctrl.update(dt, pos, quat, v, w, q, qd)
+        out = ctrl.update(dt, StateLayout(q.size).pack(position=pos, quaternion_xyzw=quat, v_body=v,
+                                                       w_body=w, q=q, qd=qd))
         wrench, jeff, load = naive.update(dt, pos, quat, v, w, q, qd)
         scale = 1.0 + np.abs(wrench).max()
         assert np.allclose(out.body_wrench, wrench, rtol=0, atol=TOL_REFERENCE * scale), k
@@ -499,7 +500,9 @@ def test_compiled_tick_matches_the_numpy_reference():
     assert saturated                       # eq. 5 was exercised
 
 
-def test_update_packed_equals_update(tmp_path):
+def test_update_reads_the_state_layout(tmp_path):
+    """update reads position, quaternion, twist and joints through StateLayout: the entries after
+    qd (effort, here 7.0) are not read, and the fixed-offset fields sit where the layout says."""
     robot = stand_in_uvms()
     a, b = (VehicleController(robot, gains_for(robot, SIMPLE, tmp_path=tmp_path)) for _ in range(2))
     for c in (a, b):
@@ -507,11 +510,16 @@ def test_update_packed_equals_update(tmp_path):
         c.set_joint_setpoint("position", {"Slew": 0.4})
     rng = np.random.default_rng(5)
     nj = len(robot.movable_joints)
+    lay = StateLayout(nj)
+    assert lay.size == 22 + 3 * nj and lay.control_size == 22 + 2 * nj
+    assert (lay.slices["v_body"], lay.slices["w_body"], lay.slices["q"]) == (slice(7, 10), slice(10, 13),
+                                                                             slice(22, 22 + nj))
     for _ in range(50):
         quat = Rotation.random(random_state=rng).as_quat()
-        state = np.r_[rng.normal(size=3), quat, rng.normal(size=6), rng.normal(size=2 * nj), 7.0]
-        oa = a.update(DT, state[:3], state[3:7], state[7:10], state[10:13], state[13:13 + nj],
-                      state[13 + nj:13 + 2 * nj])
-        ob = b.update_packed(DT, state)     # trailing entries (here 7.0) are ignored
+        fields = dict(position=rng.normal(size=3), quaternion_xyzw=quat, v_body=rng.normal(size=3),
+                      w_body=rng.normal(size=3), q=rng.normal(size=nj), qd=rng.normal(size=nj))
+        full = lay.pack(**fields, rpy=rng.normal(size=3), effort=7.0)
+        oa = a.update(DT, lay.pack(**fields))
+        ob = b.update(DT, full)
         for f in ("body_wrench", "joint_efforts", "thruster_load", "position_error", "joint_setpoint"):
             assert np.array_equal(getattr(oa, f), getattr(ob, f), equal_nan=True), f

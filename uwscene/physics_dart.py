@@ -8,12 +8,14 @@ coordinates are [rotation vector; position] and velocities [w_world; v_world] (m
 forces are [torque about the body origin; force], world frame).
 
 Speed: each step reads every dynamic skeleton's positions and velocities (one call each), then one
-compiled function (numba) does the forward kinematics of all bodies, the hydro of every link
-(hydro.link_wrenches) projected onto generalized forces (J^T w, kept as `gen0`), adds thrust,
-steering forces and joint efforts on top and checks for divergence; one `setForces` per skeleton
-and `world.step(False)` finish the step. No per-body dartpy call in the loop. A controller between
-two steps reads `read_state` (one compiled call from those buffers) and hands its output to
-`apply_control` (one compiled call that recomputes only the inputs' part on top of `gen0`).
+compiled function (physics_kernels.world_step, numba) does the forward kinematics of all bodies,
+the hydro of every link (hydro.link_wrenches) projected onto generalized forces (J^T w, kept as
+`gen0`), adds thrust, steering forces and joint efforts on top and checks for divergence; one
+`setForces` per skeleton and `world.step(False)` finish the step (`step_bare` is that last part
+alone: the benchmarks' baseline). No per-body dartpy call in the loop. A controller between two
+steps reads `read_state` (one compiled call from those buffers, laid out by layouts.StateLayout;
+`entity_state` names it) and hands its output to `apply_control` (one compiled call that
+recomputes only the inputs' part on top of `gen0`): the one input path of wrench and efforts.
 
 Contacts: FCL (DART's default), chosen by measurement (`benchmarks/bench_physics.py --contacts`;
 the figures are in benchmarks/RESULTS.md): with FCL the black box rests on the seabed mesh
@@ -37,10 +39,12 @@ import dartpy as dart
 import numpy as np
 
 from uwscene import hydro as _hydro
-from uwscene import kernels as _kernels
 from uwscene.conventions import gravity_vector
 from uwscene.errors import Diagnostics, SceneError, SimulationError, mesh_load_errors
 from uwscene.frames import rpy_rotation
+from uwscene.layouts import EntityState, state_layout
+from uwscene.physics_kernels import (FREE, H_NJ, PRISMATIC, REVOLUTE, WELD, control_inputs, inputs_step,
+                                     state_into, world_buffers, world_step)
 from uwscene.placement import initial_joint_positions, object_mesh_transform, world_from_scene, world_pose
 from uwscene.robot import Geometry, Hydro, JointSpec, RobotSpec
 
@@ -48,6 +52,7 @@ FRICTION = 0.8          # Coulomb coefficient of every collision shape (seabed, 
 DIVERGE_POS_M = 1e4
 DIVERGE_VEL_MS = 1e3
 OSG_FORMATS = (".ive", ".osg", ".osgb", ".osgt")
+_NO_EFFORTS = np.zeros(0)
 
 
 # ----------------------------------------------------------------------------- small helpers
@@ -90,29 +95,6 @@ class _MeshCache:
             shp = None if skel is None else skel.getBodyNode(0).getShapeNode(0).getShape()
         self._cache[k] = (shp, mesh)
         return self._cache[k]
-
-
-@dataclass
-class EntityState:
-    """State of one dynamic entity's root link origin, scene frame unless noted.
-
-    position (3,) m; quaternion_xyzw (4,); rpy (3,) URDF order; v_world, w_world (3,) in the
-    scene frame; v_body, w_body (3,) in the base-link frame; joint_names: movable non-mimic
-    joints in UWSim order; q, qd (nj,); effort (nj,) applied (after clamping); effort_limit (nj,)
-    (inf when the URDF gives none).
-    """
-    position: np.ndarray
-    quaternion_xyzw: np.ndarray
-    rpy: np.ndarray
-    v_world: np.ndarray
-    w_world: np.ndarray
-    v_body: np.ndarray
-    w_body: np.ndarray
-    joint_names: tuple[str, ...]
-    q: np.ndarray
-    qd: np.ndarray
-    effort: np.ndarray
-    effort_limit: np.ndarray
 
 
 @dataclass
@@ -215,16 +197,16 @@ class PhysicsWorld:
         """Create a joint + body pair; returns (joint, body, joint type code)."""
         if parent_body is None:
             j, b = skel.createFreeJointAndBodyNodePair()
-            jt = _FREE
+            jt = FREE
         elif jspec.type in ("revolute", "continuous"):
             j, b = skel.createRevoluteJointAndBodyNodePair(parent_body)
-            jt = _REV
+            jt = REVOLUTE
         elif jspec.type == "prismatic":
             j, b = skel.createPrismaticJointAndBodyNodePair(parent_body)
-            jt = _PRISM
+            jt = PRISMATIC
         elif jspec.type == "fixed":
             j, b = skel.createWeldJointAndBodyNodePair(parent_body)
-            jt = _WELD
+            jt = WELD
         else:
             raise SceneError(file, jspec.line, f"joint '{jspec.name}': type '{jspec.type}' is not "
                              "simulated (expected revolute, continuous, prismatic or fixed)")
@@ -300,7 +282,7 @@ class PhysicsWorld:
             if js is not None:
                 djoints[js.name] = dj
                 dj.setTransformFromParentBodyNode(_iso(rpy_rotation(js.origin.rpy), js.origin.xyz))
-                if jt in (_REV, _PRISM):
+                if jt in (REVOLUTE, PRISMATIC):
                     ax = np.asarray(js.axis, float)
                     ax = ax / np.linalg.norm(ax)
                     dj.setAxis(ax)
@@ -330,7 +312,7 @@ class PhysicsWorld:
             gi = body0 + local[link]
             self._par.append(-1 if js is None else body0 + local[js.parent])
             self._jt.append(jt)
-            self._dof.append(-1 if jt == _WELD else dof0 + (b.getParentJoint().getIndexInSkeleton(0)))
+            self._dof.append(-1 if jt == WELD else dof0 + (b.getParentJoint().getIndexInSkeleton(0)))
             if js is None:
                 self._Ro.append(np.eye(3))
                 self._po.append(np.zeros(3))
@@ -339,7 +321,7 @@ class PhysicsWorld:
                 self._Ro.append(rpy_rotation(js.origin.rpy))
                 self._po.append(np.asarray(js.origin.xyz, float))
                 a = np.asarray(js.axis, float)
-                self._ax.append(a / np.linalg.norm(a) if jt in (_REV, _PRISM) else np.zeros(3))
+                self._ax.append(a / np.linalg.norm(a) if jt in (REVOLUTE, PRISMATIC) else np.zeros(3))
             self._hyd.append((lk.hydro, mass))
             self._body_owner.append((veh.name, link))
             assert gi == len(self._par) - 1
@@ -486,7 +468,7 @@ class PhysicsWorld:
         self.world.addSkeleton(skel)
         gi = len(self._par)
         self._par.append(-1)
-        self._jt.append(_FREE)
+        self._jt.append(FREE)
         self._dof.append(dof0)
         self._Ro.append(np.eye(3))
         self._po.append(np.zeros(3))
@@ -521,29 +503,26 @@ class PhysicsWorld:
 
     def _alloc(self, lf_body, lf_force, current, ent_wrench, effort):
         """(Re)build the packed buffers of the compiled step and the views the API writes into."""
-        nb, ndof, ne, nlf = self._nb, self._ndof, len(self._ents), len(lf_body)
-        nf, ni = _buffer_sizes(nb, ndof, ne, nlf)
-        self._fbuf, self._ibuf = np.zeros(nf), np.zeros(ni, np.int64)
-        self._ibuf[:4] = nb, ndof, ne, nlf
-        (self._q, self._dq, self._effort, self._gen, _, elim, Ro, self._R, po, ax, cob, self._p,
-         self._w, self._v, buoy, radius, lin, quad, scal, self._ent_wrench, self._lf_force, par, jt,
-         dof, ent_base, self._lf_body, used) = _unpack(self._fbuf, self._ibuf)
-        assert used == nf
-        Ro[:], po[:], ax[:] = np.reshape(self._Ro, (nb, 3, 3)), np.reshape(self._po, (nb, 3)), \
+        nb, ndof = self._nb, self._ndof
+        self._fbuf, self._ibuf, bv = world_buffers(nb, ndof, len(self._ents), len(lf_body))
+        self._q, self._dq, self._effort, self._gen = bv.q, bv.dq, bv.effort, bv.gen
+        self._R, self._p, self._w, self._v = bv.R, bv.p, bv.w, bv.v
+        self._ent_wrench, self._lf_force, self._lf_body = bv.ent_wrench, bv.lf_force, bv.lf_body
+        bv.Ro[:], bv.po[:], bv.ax[:] = np.reshape(self._Ro, (nb, 3, 3)), np.reshape(self._po, (nb, 3)), \
             np.reshape(self._ax, (nb, 3))
         hp = self._hp
-        cob[:], buoy[:], radius[:], lin[:], quad[:] = hp.cob, hp.buoy, hp.radius, hp.lin, hp.quad
-        par[:], jt[:], dof[:] = self._par, self._jt, self._dof
-        ent_base[:] = [e.base for e in self._ents]
+        bv.cob[:], bv.buoy[:], bv.radius[:], bv.lin[:], bv.quad[:] = hp.cob, hp.buoy, hp.radius, hp.lin, hp.quad
+        bv.par[:], bv.jtype[:], bv.dof[:] = self._par, self._jt, self._dof
+        bv.ent_base[:] = [e.base for e in self._ents]
         self._lf_body[:] = lf_body
         self._lf_force[:] = lf_force
-        self._current = scal[0:3]
+        self._current = bv.current
         self._current[:] = current
-        scal[3:6] = self.surface_z, DIVERGE_POS_M, DIVERGE_VEL_MS
-        scal[6:18] = self._scene_from_world[:3].ravel()
-        elim[:] = np.inf
+        bv.bounds[:] = self.surface_z, DIVERGE_POS_M, DIVERGE_VEL_MS
+        bv.scene_from_world[:] = self._scene_from_world[:3]
+        bv.elim[:] = np.inf
         for e in self._ents:
-            elim[e.joint_dofs] = e.effort_limit
+            bv.elim[e.joint_dofs] = e.effort_limit
         self._ent_wrench[:] = ent_wrench
         self._effort[:] = effort
         self._gen_views = [(s, self._gen[a:b]) for s, a, b in
@@ -553,7 +532,7 @@ class PhysicsWorld:
         self._stale_inputs = False
 
     def _compute(self):
-        bad = _world_step(self._fbuf, self._ibuf)
+        bad = world_step(self._fbuf, self._ibuf)
         self._dirty = self._stale_inputs = False
         if bad >= 0:
             ent, link = self._body_owner[bad]
@@ -566,7 +545,7 @@ class PhysicsWorld:
     def step(self, n: int = 1, callback=None) -> None:
         """Advance n physics steps. `callback(self)` (optional) runs before each step (benchmarks,
         controllers). Raises SimulationError (entity, link, time) on divergence."""
-        world_step = self.world.step
+        dart_step = self.world.step
         # the buffers change only in _alloc (a new steering-thruster link, restore): not inside
         # this loop, except through the callback, after which they are looked up again
         fbuf, ibuf, gen_views, qv = self._fbuf, self._ibuf, self._gen_views, self._qv
@@ -577,17 +556,33 @@ class PhysicsWorld:
             if self._dirty:
                 self._compute()
             elif self._stale_inputs:   # only the inputs changed: hydro's part (gen0) still holds
-                _inputs_step(fbuf, ibuf)
+                inputs_step(fbuf, ibuf)
                 self._stale_inputs = False
             for skel, gen in gen_views:
                 skel.setForces(gen)
-            world_step(False)          # keeps the forces just set; every step sets all of them
+            dart_step(False)           # keeps the forces just set; every step sets all of them
             self.steps += 1
             for skel, q, dq in qv:
                 q[:] = skel.getPositions()
                 dq[:] = skel.getVelocities()
-            if _world_step(fbuf, ibuf) >= 0:
+            if world_step(fbuf, ibuf) >= 0:
                 self._compute()        # raises SimulationError with the details
+
+    def step_bare(self, n: int = 1) -> None:
+        """DART's bare step, the benchmarks' baseline: n `world.step` calls with the generalized
+        forces of the current state and inputs held, without the hydro update, state read-back
+        and divergence check that `step` adds to each; then the state is read back once (so the
+        outputs hold DART's state). Not a simulation: the hydro forces do not follow the motion."""
+        if self._dirty or self._stale_inputs:
+            self._compute()
+        for skel, gen in self._gen_views:
+            skel.setForces(gen)
+        dart_step = self.world.step
+        for _ in range(n):
+            dart_step(False)
+        self.steps += n
+        self._read()
+        self._compute()
 
     @property
     def time(self) -> float:
@@ -605,12 +600,6 @@ class PhysicsWorld:
         self._current[:] = np.asarray(v_world, float)
         self._dirty = True
 
-    def set_body_wrench(self, entity: str, wrench) -> None:
-        """(6,) [force; torque] in the base-link frame at its origin; held; applied only while the
-        base-link origin is under water."""
-        self._ent_wrench[self._ent_index[self._ent(entity).name]] = np.asarray(wrench, float)
-        self._stale_inputs = True
-
     def set_link_force(self, entity: str, link: str, force_local) -> None:
         """(3,) force at a link's origin in its frame (steering thrusters); held; under water only."""
         ent = self._ent(entity)
@@ -627,30 +616,21 @@ class PhysicsWorld:
         self._lf_force[self._lf_keys.index(key)] = np.asarray(force_local, float)
         self._stale_inputs = True
 
-    def set_joint_efforts(self, entity: str, efforts: dict[str, float]) -> None:
-        """Joint efforts (N m or N) by joint name, clamped to the URDF effort limits; held."""
-        ent = self._ent(entity)
-        for name, val in efforts.items():
-            if name not in ent.joints:
-                raise KeyError(f"entity '{entity}' has no movable joint '{name}' "
-                               f"(expected one of {list(ent.joint_names)})")
-            k = ent.joint_names.index(name)
-            lim = ent.effort_limit[k]
-            self._effort[ent.joint_dofs[k]] = min(max(float(val), -lim), lim)
-        self._stale_inputs = True
-
-    def apply_control(self, entity: str, wrench: np.ndarray, efforts: np.ndarray) -> None:
-        """Fast form of set_body_wrench + set_joint_efforts, one compiled call: wrench (6,)
-        [force; torque] base-link frame at its origin; efforts (nj,) float64 in the entity's
-        `joint_names` order (EntityState), clamped to the effort limits; both held."""
+    def apply_control(self, entity: str, wrench, efforts=_NO_EFFORTS) -> None:
+        """The one input path of a controller (one compiled call): wrench (6,) [force; torque] in
+        the base-link frame at its origin, applied only while that origin is under water; efforts
+        (nj,) N m or N in the entity's `joint_names` order (EntityState; empty for an entity
+        without joints), clamped to the URDF effort limits. Both held until the next call."""
         info = self._ent_info(entity)
-        if wrench.shape != (6,) or efforts.shape != (info[2],):   # the compiled call reads blindly
-            raise ValueError(f"apply_control('{entity}'): wrench (6,) and efforts ({info[2]},) expected, "
+        wrench = np.asarray(wrench, dtype=float)
+        efforts = np.asarray(efforts, dtype=float)
+        if wrench.shape != (6,) or efforts.shape != (info[H_NJ],):   # the compiled call reads blindly
+            raise ValueError(f"apply_control('{entity}'): wrench (6,) and efforts ({info[H_NJ]},) expected, "
                              f"got {wrench.shape} and {efforts.shape}")
-        _control_inputs(self._fbuf, self._ibuf, info, wrench, efforts)
+        control_inputs(self._fbuf, self._ibuf, info, wrench, efforts)
 
     def _ent_info(self, entity: str) -> np.ndarray:
-        """[entity index, root body, nj, joint dofs (nj)] (int64), the compiled calls' handle."""
+        """The compiled calls' handle of `entity` (int64, physics_kernels.H_*)."""
         info = self._info.get(entity)
         if info is None:
             ent = self._ent(entity)
@@ -661,31 +641,19 @@ class PhysicsWorld:
 
     # ------------------------------------------------------------------ outputs
     def read_state(self, entity: str) -> np.ndarray:
-        """The state of `entity` as one float64 array (22 + 3 nj,), one compiled call; the same
-        array each call for an entity, overwritten by the next call (copy what you keep).
-
-        Layout (EntityState's fields and frames): position [0:3], quaternion_xyzw [3:7], v_body
-        [7:10], w_body [10:13], q [13:13+nj], qd [13+nj:13+2nj], effort [13+2nj:13+3nj], rpy
-        [13+3nj:16+3nj], v_world [16+3nj:19+3nj], w_world [19+3nj:22+3nj]. The first 13 + 2 nj
-        are VehicleController.update_packed's input when the joint orders agree.
-        """
+        """The state of `entity` as one float64 array laid out by layouts.StateLayout(nj), one
+        compiled call; the same array each call for an entity, overwritten by the next call (copy
+        what you keep). VehicleController.update reads it as it is."""
         out = self._state_out.get(entity)
         if out is None:
-            out = self._state_out[entity] = np.empty(22 + 3 * len(self._ent(entity).joint_names))
-        _state_into(self._fbuf, self._ibuf, self._ent_info(entity), out)
+            out = self._state_out[entity] = np.empty(state_layout(len(self._ent(entity).joint_names)).size)
+        state_into(self._fbuf, self._ibuf, self._ent_info(entity), out)
         return out
 
     def entity_state(self, entity: str) -> EntityState:
-        """EntityState of `entity` (its arrays are views of one private copy of `read_state`)."""
+        """`read_state` with names: an EntityState whose arrays are views of one private copy."""
         ent = self._ent(entity)
-        s = self.read_state(entity).copy()
-        nj = len(ent.joint_names)
-        return EntityState(
-            position=s[0:3], quaternion_xyzw=s[3:7], rpy=s[13 + 3 * nj:16 + 3 * nj],
-            v_world=s[16 + 3 * nj:19 + 3 * nj], w_world=s[19 + 3 * nj:22 + 3 * nj],
-            v_body=s[7:10], w_body=s[10:13], joint_names=ent.joint_names, q=s[13:13 + nj],
-            qd=s[13 + nj:13 + 2 * nj], effort=s[13 + 2 * nj:13 + 3 * nj],
-            effort_limit=ent.effort_limit.copy())
+        return EntityState.of(self.read_state(entity).copy(), ent.joint_names, ent.effort_limit.copy())
 
     def link_poses(self) -> dict[str, dict[str, np.ndarray]]:
         """entity -> link -> (4,4) link frame in the world frame (DART's), every body (views of

@@ -7,13 +7,18 @@ step, so they are tested without dartpy (tests/test_physics_kernels.py).
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numpy as np
 
 from uwscene import hydro as _hydro
 from uwscene import kernels as _kernels
+from uwscene.layouts import JOINTS, POSITION, QUATERNION_XYZW, RPY, V_BODY, V_WORLD, W_BODY, W_WORLD
 
-_FREE, _REV, _PRISM, _WELD = 0, 1, 2, 3
+FREE, REVOLUTE, PRISMATIC, WELD = 0, 1, 2, 3     # joint type codes of a body's parent joint
+
+# an entity's handle (int64): [entity index, root body, nj, then the joint dofs (nj)]
+H_ENTITY, H_BODY, H_NJ, H_DOFS = 0, 1, 2, 3
 
 _njit = _kernels.njit
 _shepperd = _kernels.shepperd
@@ -44,11 +49,11 @@ def _project(b, point, f, tau, par, jtype, dof, ax, R, p, gen):
     while a >= 0:
         jt = jtype[a]
         d = dof[a]
-        if jt == _REV or jt == _PRISM:
+        if jt == REVOLUTE or jt == PRISMATIC:
             z0 = R[a, 0, 0] * ax[a, 0] + R[a, 0, 1] * ax[a, 1] + R[a, 0, 2] * ax[a, 2]  # world axis
             z1 = R[a, 1, 0] * ax[a, 0] + R[a, 1, 1] * ax[a, 1] + R[a, 1, 2] * ax[a, 2]
             z2 = R[a, 2, 0] * ax[a, 0] + R[a, 2, 1] * ax[a, 1] + R[a, 2, 2] * ax[a, 2]
-            if jt == _PRISM:
+            if jt == PRISMATIC:
                 gen[d] += z0 * f[0] + z1 * f[1] + z2 * f[2]
             else:
                 rx = point[0] - p[a, 0]
@@ -58,7 +63,7 @@ def _project(b, point, f, tau, par, jtype, dof, ax, R, p, gen):
                 m1 = tau[1] + rz * f[0] - rx * f[2]
                 m2 = tau[2] + rx * f[1] - ry * f[0]
                 gen[d] += z0 * m0 + z1 * m1 + z2 * m2
-        elif jt == _FREE:
+        elif jt == FREE:
             rx = point[0] - p[a, 0]
             ry = point[1] - p[a, 1]
             rz = point[2] - p[a, 2]
@@ -71,10 +76,28 @@ def _project(b, point, f, tau, par, jtype, dof, ax, R, p, gen):
         a = par[a]
 
 
+# The step's two packed buffers, one float64 and one int64: the compiled calls' only arguments,
+# because numba's per-argument dispatch cost (about 0.5 us an array) dominated otherwise.
+# `world_views` names their parts (nb bodies, ndof dofs, ne entities, nlf link forces):
+#   q, dq, effort, gen, gen0, elim (ndof,): positions, velocities, held joint efforts, the
+#     generalized forces set into DART (gen) and hydro's part of them (gen0), effort limits;
+#   Ro (nb,3,3), po, ax (nb,3): parent joint origin rotation and offset, joint axis (local);
+#   R (nb,3,3), p, w, v (nb,3): world rotation, origin, angular and linear velocity (the FK);
+#   cob (nb,3), buoy, radius (nb,), lin, quad (nb,6): hydro.HydroParams;
+#   current (3,) world m/s; bounds (3,): surface z, |p| and |v| limits; scene_from_world (3,4);
+#   ent_wrench (ne,6) held base-link wrenches; lf_force (nlf,3) held link forces (link frame);
+#   int64: par, jtype, dof (nb,) parent body, joint type code, first dof; ent_base (ne,) base
+#   body per entity; lf_body (nlf,) body of each link force; size: floats used.
+WorldViews = namedtuple("WorldViews", (
+    "q", "dq", "effort", "gen", "gen0", "elim", "Ro", "R", "po", "ax", "cob", "p", "w", "v",
+    "buoy", "radius", "lin", "quad", "current", "bounds", "scene_from_world", "ent_wrench",
+    "lf_force", "par", "jtype", "dof", "ent_base", "lf_body", "size"))
+IHEAD = 4      # int64 header: nb, ndof, ne, nlf
+
+
 @_njit
-def _unpack(fbuf, ibuf):
-    """Views into the two packed buffers (one float64, one int64): the step's only arguments,
-    because numba's per-argument dispatch cost (about 0.5 us an array) dominated otherwise."""
+def world_views(fbuf, ibuf):
+    """WorldViews of the two packed buffers (views, nothing copied)."""
     nb, ndof, ne, nlf = ibuf[0], ibuf[1], ibuf[2], ibuf[3]
     o = 0
     out = []
@@ -99,36 +122,48 @@ def _unpack(fbuf, ibuf):
     o += 6 * nb
     quad = fbuf[o:o + 6 * nb].reshape((nb, 6))
     o += 6 * nb
-    scal = fbuf[o:o + 18]   # current xyz, surface z, position and speed limits, scene_from_world[:3]
+    current = fbuf[o:o + 3]
+    bounds = fbuf[o + 3:o + 6]
+    scene_from_world = fbuf[o + 6:o + 18].reshape((3, 4))
     o += 18
     ent_wrench = fbuf[o:o + 6 * ne].reshape((ne, 6))
     o += 6 * ne
     lf_force = fbuf[o:o + 3 * nlf].reshape((nlf, 3))
     o += 3 * nlf
-    par = ibuf[4:4 + nb]
-    jtype = ibuf[4 + nb:4 + 2 * nb]
-    dof = ibuf[4 + 2 * nb:4 + 3 * nb]
-    ent_base = ibuf[4 + 3 * nb:4 + 3 * nb + ne]
-    lf_body = ibuf[4 + 3 * nb + ne:4 + 3 * nb + ne + nlf]
-    return (q, dq, effort, gen, gen0, elim, Ro, R, po, ax, cob, p, w, v, buoy, radius, lin, quad,
-            scal, ent_wrench, lf_force, par, jtype, dof, ent_base, lf_body, o)
+    i = IHEAD
+    par = ibuf[i:i + nb]
+    jtype = ibuf[i + nb:i + 2 * nb]
+    dof = ibuf[i + 2 * nb:i + 3 * nb]
+    ent_base = ibuf[i + 3 * nb:i + 3 * nb + ne]
+    lf_body = ibuf[i + 3 * nb + ne:i + 3 * nb + ne + nlf]
+    return WorldViews(q, dq, effort, gen, gen0, elim, Ro, R, po, ax, cob, p, w, v, buoy, radius,
+                      lin, quad, current, bounds, scene_from_world, ent_wrench, lf_force, par,
+                      jtype, dof, ent_base, lf_body, o)
 
 
-def _buffer_sizes(nb: int, ndof: int, ne: int, nlf: int) -> tuple[int, int]:
-    return 6 * ndof + 36 * nb + 2 * nb + 12 * nb + 18 + 6 * ne + 3 * nlf, 4 + 3 * nb + ne + nlf
+def world_buffers(nb: int, ndof: int, ne: int, nlf: int):
+    """(fbuf, ibuf, WorldViews): zeroed buffers for nb bodies, ndof dofs, ne entities, nlf link
+    forces, their header written."""
+    nf = 6 * ndof + 36 * nb + 2 * nb + 12 * nb + 18 + 6 * ne + 3 * nlf
+    fbuf, ibuf = np.zeros(nf), np.zeros(IHEAD + 3 * nb + ne + nlf, np.int64)
+    ibuf[:IHEAD] = nb, ndof, ne, nlf
+    views = world_views(fbuf, ibuf)
+    assert views.size == nf
+    return fbuf, ibuf, views
 
 
 @_njit
-def _world_step(fbuf, ibuf):
-    """FK of all bodies into R (nb,3,3), p, w, v (nb,3) world; hydro's generalized forces into
-    gen0 (ndof,), gen0 plus the inputs' (`_add_inputs`) into gen.
+def world_step(fbuf, ibuf):
+    """FK of all bodies into R, p, w, v (world) from q, dq; hydro's generalized forces into
+    gen0, gen0 plus the inputs' (`_add_inputs`) into gen (WorldViews' names).
 
     Returns -1, or the index of the first body whose state is non-finite or beyond the limits.
     """
-    (q, dq, effort, gen, gen0, elim, Ro, R, po, ax, cob, p, w, v, buoy, radius, lin, quad, scal,
-     ent_wrench, lf_force, par, jtype, dof, ent_base, lf_body, _) = _unpack(fbuf, ibuf)
-    current = scal[0:3]
-    surface_z, lim_p, lim_v = scal[3], scal[4], scal[5]
+    bv = world_views(fbuf, ibuf)
+    q, dq, gen0, Ro, R, po, ax, p, w, v = bv.q, bv.dq, bv.gen0, bv.Ro, bv.R, bv.po, bv.ax, bv.p, bv.w, bv.v
+    par, jtype, dof = bv.par, bv.jtype, bv.dof
+    cob, buoy, radius, lin, quad, current = bv.cob, bv.buoy, bv.radius, bv.lin, bv.quad, bv.current
+    surface_z, lim_p, lim_v = bv.bounds[0], bv.bounds[1], bv.bounds[2]
     nb = par.shape[0]
     bad = -1
     M = np.empty((3, 3))
@@ -137,7 +172,7 @@ def _world_step(fbuf, ibuf):
     for b in range(nb):
         jt = jtype[b]
         d = dof[b]
-        if jt == _FREE:
+        if jt == FREE:
             rv0, rv1, rv2 = q[d], q[d + 1], q[d + 2]
             th = math.sqrt(rv0 * rv0 + rv1 * rv1 + rv2 * rv2)
             if th > 1e-12:
@@ -154,7 +189,7 @@ def _world_step(fbuf, ibuf):
             # local rotation Ro (joint origin) times the joint's own motion
             tl0, tl1, tl2 = po[b, 0], po[b, 1], po[b, 2]
             qd = 0.0
-            if jt == _REV:
+            if jt == REVOLUTE:
                 th = q[d]
                 qd = dq[d]
                 k0, k1, k2 = ax[b, 0], ax[b, 1], ax[b, 2]
@@ -162,7 +197,7 @@ def _world_step(fbuf, ibuf):
                 _mul33(Ro[b], M, L)
             else:
                 L[:, :] = Ro[b]
-            if jt == _PRISM:
+            if jt == PRISMATIC:
                 qd = dq[d]
                 _matvec(Ro[b], ax[b], z)
                 tl0 += z[0] * q[d]
@@ -177,10 +212,10 @@ def _world_step(fbuf, ibuf):
             v[b, 2] = v[a, 2] + w[a, 0] * ry - w[a, 1] * rx
             for i in range(3):
                 w[b, i] = w[a, i]
-            if jt == _REV or jt == _PRISM:
+            if jt == REVOLUTE or jt == PRISMATIC:
                 _matvec(R[b], ax[b], z)         # the joint axis in the world
                 for i in range(3):
-                    if jt == _REV:
+                    if jt == REVOLUTE:
                         w[b, i] += z[i] * qd
                     else:
                         v[b, i] += z[i] * qd
@@ -199,17 +234,18 @@ def _world_step(fbuf, ibuf):
     for b in range(nb):
         if buoy[b] != 0.0 or lin[b].any() or quad[b].any():
             _project(b, p_cob[b], force[b], torque[b], par, jtype, dof, ax, R, p, gen0)
-    _add_inputs(effort, gen, gen0, R, p, ax, scal, ent_wrench, lf_force, par, jtype, dof,
-                ent_base, lf_body)
+    _add_inputs(bv)
     return -1
 
 
 @_njit
-def _add_inputs(effort, gen, gen0, R, p, ax, scal, ent_wrench, lf_force, par, jtype, dof,
-                ent_base, lf_body):
+def _add_inputs(bv):
     """gen = gen0 + joint efforts + J^T of the thrust wrenches and link forces (under water only),
-    at the state `_world_step` last evaluated: the inputs' part, cheap to redo when only they change."""
-    surface_z = scal[3]
+    at the state `world_step` last evaluated: the inputs' part, cheap to redo when only they change."""
+    effort, gen, gen0, R, p, ax = bv.effort, bv.gen, bv.gen0, bv.R, bv.p, bv.ax
+    ent_wrench, lf_force, par, jtype, dof = bv.ent_wrench, bv.lf_force, bv.par, bv.jtype, bv.dof
+    ent_base, lf_body = bv.ent_base, bv.lf_body
+    surface_z = bv.bounds[0]
     for i in range(gen.shape[0]):
         gen[i] = gen0[i] + effort[i]
     fw = np.empty(3)
@@ -231,35 +267,30 @@ def _add_inputs(effort, gen, gen0, R, p, ax, scal, ent_wrench, lf_force, par, jt
 
 
 @_njit
-def _inputs_step(fbuf, ibuf):
-    """`_add_inputs` on the packed buffers (after set_body_wrench / set_joint_efforts / set_link_force)."""
-    (q, dq, effort, gen, gen0, elim, Ro, R, po, ax, cob, p, w, v, buoy, radius, lin, quad, scal,
-     ent_wrench, lf_force, par, jtype, dof, ent_base, lf_body, _) = _unpack(fbuf, ibuf)
-    _add_inputs(effort, gen, gen0, R, p, ax, scal, ent_wrench, lf_force, par, jtype, dof,
-                ent_base, lf_body)
+def inputs_step(fbuf, ibuf):
+    """`_add_inputs` on the packed buffers (after set_link_force)."""
+    _add_inputs(world_views(fbuf, ibuf))
 
 
 @_njit
-def _control_inputs(fbuf, ibuf, ent, wrench, efforts):
+def control_inputs(fbuf, ibuf, ent, wrench, efforts):
     """One entity's held inputs in one call: wrench (6,) base-link frame; efforts (nj,) in its
-    joint order, clamped to the effort limits; then `_add_inputs`. ent (int64) = [entity index,
-    root body, nj, joint dofs (nj)]."""
-    (q, dq, effort, gen, gen0, elim, Ro, R, po, ax, cob, p, w, v, buoy, radius, lin, quad, scal,
-     ent_wrench, lf_force, par, jtype, dof, ent_base, lf_body, _) = _unpack(fbuf, ibuf)
-    e, nj = ent[0], ent[2]
+    joint order, clamped to the effort limits; then `_add_inputs`. ent: the entity's handle (H_*)."""
+    bv = world_views(fbuf, ibuf)
+    effort, elim, ent_wrench = bv.effort, bv.elim, bv.ent_wrench
+    e, nj = ent[H_ENTITY], ent[H_NJ]
     for i in range(6):
         ent_wrench[e, i] = wrench[i]
     for k in range(nj):
-        d = ent[3 + k]
+        d = ent[H_DOFS + k]
         effort[d] = min(max(efforts[k], -elim[d]), elim[d])
-    _add_inputs(effort, gen, gen0, R, p, ax, scal, ent_wrench, lf_force, par, jtype, dof,
-                ent_base, lf_body)
+    _add_inputs(bv)
 
 
 @_njit
 def _quat_rpy(R):
     """(x, y, z, w) quaternion with w >= 0 and URDF (roll, pitch, yaw) of a rotation (3,3):
-    frames' kernels compiled (entity_state runs at the control and log rates; scipy costs about
+    frames' kernels compiled (read_state runs at the control and log rates; scipy costs about
     40 us a call)."""
     out = np.empty(7)
     _shepperd(R, out[0:4])
@@ -268,27 +299,26 @@ def _quat_rpy(R):
 
 
 @_njit
-def _state_into(fbuf, ibuf, ent, out):
-    """One entity's state into out (STATE_SIZE + 3 nj,), layout STATE_* (see PhysicsWorld.read_state);
-    ent as in `_control_inputs`."""
-    (q, dq, effort, gen, gen0, elim, Ro, R, po, ax, cob, p, w, v, buoy, radius, lin, quad, scal,
-     ent_wrench, lf_force, par, jtype, dof, ent_base, lf_body, _) = _unpack(fbuf, ibuf)
-    b, nj = ent[1], ent[2]
-    W = scal[6:18].reshape((3, 4))          # scene_from_world rows
+def state_into(fbuf, ibuf, ent, out):
+    """One entity's state into out (layouts.StateLayout(nj).size,); ent: its handle (H_*)."""
+    bv = world_views(fbuf, ibuf)
+    q, dq, effort, R, p, w, v = bv.q, bv.dq, bv.effort, bv.R, bv.p, bv.w, bv.v
+    b, nj = ent[H_BODY], ent[H_NJ]
+    W = bv.scene_from_world
     Rs = np.empty((3, 3))
     _mul33(W[:, 0:3], R[b], Rs)
     qr = _quat_rpy(Rs)
     for i in range(3):
-        out[i] = W[i, 0] * p[b, 0] + W[i, 1] * p[b, 1] + W[i, 2] * p[b, 2] + W[i, 3]
-        out[7 + i] = R[b, 0, i] * v[b, 0] + R[b, 1, i] * v[b, 1] + R[b, 2, i] * v[b, 2]   # R^T v
-        out[10 + i] = R[b, 0, i] * w[b, 0] + R[b, 1, i] * w[b, 1] + R[b, 2, i] * w[b, 2]
-        out[13 + 3 * nj + i] = qr[4 + i]
-        out[16 + 3 * nj + i] = W[i, 0] * v[b, 0] + W[i, 1] * v[b, 1] + W[i, 2] * v[b, 2]
-        out[19 + 3 * nj + i] = W[i, 0] * w[b, 0] + W[i, 1] * w[b, 1] + W[i, 2] * w[b, 2]
+        out[POSITION + i] = W[i, 0] * p[b, 0] + W[i, 1] * p[b, 1] + W[i, 2] * p[b, 2] + W[i, 3]
+        out[V_BODY + i] = R[b, 0, i] * v[b, 0] + R[b, 1, i] * v[b, 1] + R[b, 2, i] * v[b, 2]   # R^T v
+        out[W_BODY + i] = R[b, 0, i] * w[b, 0] + R[b, 1, i] * w[b, 1] + R[b, 2, i] * w[b, 2]
+        out[RPY + i] = qr[4 + i]
+        out[V_WORLD + i] = W[i, 0] * v[b, 0] + W[i, 1] * v[b, 1] + W[i, 2] * v[b, 2]
+        out[W_WORLD + i] = W[i, 0] * w[b, 0] + W[i, 1] * w[b, 1] + W[i, 2] * w[b, 2]
     for i in range(4):
-        out[3 + i] = qr[i]
+        out[QUATERNION_XYZW + i] = qr[i]
     for k in range(nj):
-        d = ent[3 + k]
-        out[13 + k] = q[d]
-        out[13 + nj + k] = dq[d]
-        out[13 + 2 * nj + k] = effort[d]
+        d = ent[H_DOFS + k]
+        out[JOINTS + k] = q[d]
+        out[JOINTS + nj + k] = dq[d]
+        out[JOINTS + 2 * nj + k] = effort[d]

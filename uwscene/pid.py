@@ -42,6 +42,8 @@ from .allocation import Allocator, allocate_into, direct_into
 from .conventions import AXES, CONTROLLER_BODY_MODES, CONTROLLERS, JOINT_MODES, LOOPS, SETPOINT_KEYS
 from .errors import Diagnostics, SceneError, input_error
 from .kernels import njit, orientation_error, quat_to_rpy, rotate_inverse, rpy_to_quat
+from .layouts import (BODY_WRENCH, CONTROL_JOINTS, JOINTS, POSITION, POSITION_ERROR, POSITION_SETPOINT,
+                      QUATERNION_XYZW, V_BODY, VELOCITY_SETPOINT, WRENCH_DEMAND, ControlLayout, StateLayout)
 from .robot import RobotSpec
 
 _OFF, _POS, _VEL, _EFF, _THR = 0, 1, 2, 3, 4
@@ -429,15 +431,18 @@ class _Channel:
 
 # ------------------------------------------------------------------------------ the compiled tick
 _IHEAD = 5   # ibuf: nb (body channels), nj, n (fixed thrusters), scale (eq. 5), thruster mode; body axes
-_MEAS = 13   # measurement: position (3), quaternion_xyzw (4), v_body (3), w_body (3); then q, qd (nj)
-_RES = 24    # result: demand, position setpoint, position error, velocity setpoint (6 each);
-#              then joint efforts, joint setpoints (nj), wrench T_raw u (6), u (n), load (n)
+# fbuf: the channel table, the allocation's arrays, then the measurement (the first
+# StateLayout(nj).control_size entries of an entity's state) and the result (ControlLayout(nj, n))
+
+
+def _buffer_size(nb: int, nj: int, n: int) -> int:
+    return (nb + nj) * NCOL + 14 * n + StateLayout(nj).control_size + ControlLayout(nj, n).size
 
 
 @njit
 def _layout(fbuf, ibuf):
     """Views into the packed buffers: (channel table (nb+nj, NCOL), pinv6 (n,6), T_raw (6,n),
-    umax (n,), direct efforts (n,), measurement (13+2nj,), result (24+2nj+6+2n,))."""
+    umax (n,), direct efforts (n,), measurement (JOINTS+2nj,), result (ControlLayout))."""
     nb, nj, n = ibuf[0], ibuf[1], ibuf[2]
     o = (nb + nj) * NCOL
     table = fbuf[:o].reshape((nb + nj, NCOL))
@@ -448,9 +453,9 @@ def _layout(fbuf, ibuf):
     umax = fbuf[o:o + n]
     direct = fbuf[o + n:o + 2 * n]
     o += 2 * n
-    meas = fbuf[o:o + _MEAS + 2 * nj]
-    o += _MEAS + 2 * nj
-    res = fbuf[o:o + _RES + 2 * nj + 6 + 2 * n]
+    meas = fbuf[o:o + JOINTS + 2 * nj]
+    o += JOINTS + 2 * nj
+    res = fbuf[o:o + CONTROL_JOINTS + 2 * nj + 2 * n]
     return table, pinv6, T_raw, umax, direct, meas, res
 
 
@@ -460,19 +465,19 @@ def _tick(fbuf, ibuf, dt):
     table, pinv6, T_raw, umax, direct, meas, res = _layout(fbuf, ibuf)
     nb, nj, n = ibuf[0], ibuf[1], ibuf[2]
     body_index = ibuf[_IHEAD:_IHEAD + nb]
-    res[:_RES] = math.nan
-    res[0:6] = 0.0                         # the demand
-    w0 = _RES + 2 * nj
-    wrench = res[w0:w0 + 6]
-    u = res[w0 + 6:w0 + 6 + n]
-    load = res[w0 + 6 + n:w0 + 6 + 2 * n]
+    res[:BODY_WRENCH] = math.nan           # demand and the three setpoint/error blocks
+    res[WRENCH_DEMAND:WRENCH_DEMAND + 6] = 0.0
+    wrench = res[BODY_WRENCH:BODY_WRENCH + 6]
+    u0 = CONTROL_JOINTS + 2 * nj
+    u = res[u0:u0 + n]
+    load = res[u0 + n:u0 + 2 * n]
     if ibuf[4] != 0:                       # thruster mode
         direct_into(T_raw, umax, direct, u, wrench, load)
         for k in range(nb):
             a = body_index[k]
             c = table[k]
             c[_C_OUT] = wrench[a]          # what a later switch to a PID continues from
-            c[_C_VPREV] = meas[7 + a]
+            c[_C_VPREV] = meas[V_BODY + a]  # the body twist: v_body then w_body
             c[_C_HAS_VPREV] = 1.0
             c[_C_SWF] = -1.0               # a later switch starts from thruster mode
     else:
@@ -482,8 +487,9 @@ def _tick(fbuf, ibuf, dt):
             any_pos = any_pos or table[k, _C_MODE] == _POS
         if any_pos:
             # body-frame pose error of the position-mode axes; the others keep the measured pose
-            px, py, pz = meas[0], meas[1], meas[2]
-            qx, qy, qz, qw = meas[3], meas[4], meas[5], meas[6]
+            px, py, pz = meas[POSITION], meas[POSITION + 1], meas[POSITION + 2]
+            qx, qy, qz, qw = (meas[QUATERNION_XYZW], meas[QUATERNION_XYZW + 1],
+                              meas[QUATERNION_XYZW + 2], meas[QUATERNION_XYZW + 3])
             r, p, y = quat_to_rpy(qx, qy, qz, qw)
             des = np.array((px, py, pz, r, p, y))
             for k in range(nb):
@@ -494,31 +500,31 @@ def _tick(fbuf, ibuf, dt):
                         c[_C_SP] = (px, py, pz, r, p, y)[a]
                         c[_C_HAS_SP] = 1.0
                     des[a] = c[_C_SP]
-                    res[6 + a] = c[_C_SP]
+                    res[POSITION_SETPOINT + a] = c[_C_SP]
             err[0], err[1], err[2] = rotate_inverse(qx, qy, qz, qw, des[0] - px, des[1] - py, des[2] - pz)
             dx, dy, dz, dw = rpy_to_quat(des[3], des[4], des[5])
             err[3], err[4], err[5] = orientation_error(qx, qy, qz, qw, dx, dy, dz, dw)
         for k in range(nb):
             a = body_index[k]
             c = table[k]
-            res[a] = _channel_update(c, err[a], meas[7 + a], dt)
+            res[WRENCH_DEMAND + a] = _channel_update(c, err[a], meas[V_BODY + a], dt)
             if c[_C_MODE] == _POS:
-                res[12 + a] = err[a]
+                res[POSITION_ERROR + a] = err[a]
             elif c[_C_MODE] == _VEL:
-                res[18 + a] = c[_C_VSP]
-        allocate_into(pinv6, T_raw, umax, ibuf[3] != 0, res[0:6], u, wrench, load)
+                res[VELOCITY_SETPOINT + a] = c[_C_VSP]
+        allocate_into(pinv6, T_raw, umax, ibuf[3] != 0, res[WRENCH_DEMAND:WRENCH_DEMAND + 6], u, wrench, load)
     for k in range(nj):
         c = table[nb + k]
-        q, qd = meas[_MEAS + k], meas[_MEAS + nj + k]
-        res[_RES + nj + k] = math.nan
+        q, qd = meas[JOINTS + k], meas[JOINTS + nj + k]
+        res[CONTROL_JOINTS + nj + k] = math.nan
         if c[_C_MODE] == _POS:
             if c[_C_HAS_SP] == 0.0:
                 c[_C_SP] = q
                 c[_C_HAS_SP] = 1.0
-            res[_RES + nj + k] = c[_C_SP]
-            res[_RES + k] = _channel_update(c, c[_C_SP] - q, qd, dt)
+            res[CONTROL_JOINTS + nj + k] = c[_C_SP]
+            res[CONTROL_JOINTS + k] = _channel_update(c, c[_C_SP] - q, qd, dt)
         else:
-            res[_RES + k] = _channel_update(c, 0.0, qd, dt)
+            res[CONTROL_JOINTS + k] = _channel_update(c, 0.0, qd, dt)
 
 
 # -------------------------------------------------------------------------------- the controller
@@ -550,7 +556,7 @@ class ControlOutput:
     """One control tick's result (all float64 arrays, new each tick).
 
     body_wrench (6,): [f; tau] base-link frame, about the base-link origin: T u of the fixed thrusters
-      (what to pass to PhysicsWorld.set_body_wrench).
+      (with joint_efforts, what PhysicsWorld.apply_control takes).
     wrench_demand (6,): the PIDs' desired wrench (0 on uncontrollable / uncontrolled axes).
     thruster_efforts (n,), thruster_load (n,) signed % of max effort: every thruster in robot order.
     link_forces: steering thruster link -> (3,) force in that link's frame (0, 0, -u).
@@ -571,11 +577,6 @@ class ControlOutput:
     position_error: np.ndarray
     velocity_setpoint: np.ndarray
     joint_setpoint: np.ndarray
-
-    @property
-    def joint_effort_dict(self) -> dict[str, float]:
-        """{joint: effort} for PhysicsWorld.set_joint_efforts."""
-        return dict(zip(self.joint_names, self.joint_efforts.tolist()))
 
 
 def terminal_velocity(wrench: float, linear: float, quadratic: float) -> float:
@@ -650,14 +651,16 @@ class VehicleController:
         """The packed buffers of the compiled tick (`_tick`) and the views the API uses."""
         al = self.allocator
         n = al.n
-        nf = (nb + nj) * NCOL + 14 * n + _MEAS + 2 * nj + _RES + 2 * nj + 6 + 2 * n
-        self._fbuf = np.zeros(nf)
+        self._fbuf = np.zeros(_buffer_size(nb, nj, n))
         self._ibuf = np.zeros(_IHEAD + nb, np.int64)
         self._ibuf[:_IHEAD] = nb, nj, n, al.mode == "scale", 0
         self._ibuf[_IHEAD:] = self._body_index
         self._table, pinv6, T_raw, umax, self._direct, self._meas, self._res = _layout(self._fbuf, self._ibuf)
         pinv6[:], T_raw[:], umax[:] = al._pinv6, al.T_raw, al.umax
-        self._nmeas = _MEAS + 2 * nj
+        self._nmeas = StateLayout(nj).control_size
+        cl = ControlLayout(nj, n)
+        assert self._res.size == cl.size
+        self._res_slices = tuple(cl.slices.values())     # in ControlLayout.FIELDS order
 
     @property
     def thruster_mode(self) -> bool:
@@ -845,39 +848,17 @@ class VehicleController:
         return float(self.allocator.max_wrench[AXES.index(axis)])
 
     # ------------------------------------------------------------------------------------ tick
-    def update(self, dt: float, position, quaternion_xyzw, v_body, w_body, q=(), qd=()) -> ControlOutput:
-        """One control tick.
-
-        position (3,) scene frame; quaternion_xyzw (4,) body orientation in the scene frame;
-        v_body (3,), w_body (3,) body frame (base-link origin); q, qd (nj,) in `joint_names` order.
-        """
-        m = self._meas
-        m[0:3] = position
-        m[3:7] = quaternion_xyzw
-        m[7:10] = v_body
-        m[10:13] = w_body
-        nj = len(self._joints)
-        if nj:
-            m[13:13 + nj] = q
-            m[13 + nj:] = qd
-        return self._run(dt)
-
-    def update_packed(self, dt: float, state: np.ndarray) -> ControlOutput:
-        """`update` from one array: state[:13 + 2 nj] = [position (3), quaternion_xyzw (4),
-        v_body (3), w_body (3), q (nj), qd (nj)], frames as in `update`, joints in `joint_names`
-        order. `PhysicsWorld.read_state` returns this block first (the fast path of a run loop)."""
+    def update(self, dt: float, state: np.ndarray) -> ControlOutput:
+        """One control tick (one compiled call) from an entity's state array, laid out by
+        layouts.StateLayout(nj) (`PhysicsWorld.read_state` returns it): position, quaternion_xyzw
+        (scene frame), v_body, w_body (base-link frame), q, qd in `joint_names` order; the entries
+        after qd are not read. `StateLayout(nj).pack(...)` builds one from its fields."""
         self._meas[:] = state[:self._nmeas]
-        return self._run(dt)
-
-    def _run(self, dt: float) -> ControlOutput:
         _tick(self._fbuf, self._ibuf, dt)
         flat = self._res.copy()        # one copy, then views: the output's arrays are new each tick
-        nj = len(self._joints)
-        n = self.allocator.n
-        w0 = _RES + 2 * nj
-        wrench, u, load = flat[w0:w0 + 6], flat[w0 + 6:w0 + 6 + n], flat[w0 + 6 + n:]
+        demand, psp, perr, vsp, wrench, jeff, jsp, u, load = [flat[s] for s in self._res_slices]
         n_all = len(self.thruster_names)
-        if n_all == n:
+        if n_all == len(u):
             efforts, loads = u, load
         else:
             efforts = np.zeros(n_all)
@@ -890,5 +871,5 @@ class VehicleController:
             efforts[i] = us
             loads[i] = 100.0 * us / umax
             link_forces[link] = np.array((0.0, 0.0, -us))
-        return ControlOutput(wrench, flat[:6], efforts, loads, link_forces, flat[24:24 + nj],
-                             self.joint_names, flat[6:12], flat[12:18], flat[18:24], flat[24 + nj:24 + 2 * nj])
+        return ControlOutput(wrench, demand, efforts, loads, link_forces, jeff, self.joint_names, psp,
+                             perr, vsp, jsp)

@@ -591,11 +591,6 @@ class Simulation:
         w2s = np.linalg.inv(self.world.world_from_scene)
         self._scene_from_world = None if np.allclose(w2s, np.eye(4), atol=0.0) else w2s
         self.entities = tuple(self.world.entities)
-        self._joint_map = {}
-        for name, ctl in self.controllers.items():
-            phys = tuple(self.world.entity_state(name).joint_names)
-            if phys != tuple(ctl.joint_names):
-                self._joint_map[name] = np.array([phys.index(j) for j in ctl.joint_names], dtype=int)
         self.layouts = [self._layout(e) for e in self.entities]
         self.outdir = Path(outdir) if outdir is not None else None
         self.recorder = None
@@ -757,16 +752,11 @@ class Simulation:
         if self.current.spec.tau is not None:
             self.world.set_current(self.current.advance(dt))
         world = self.world
+        # one compiled read, tick and write each; read_state's joints are the controller's (both
+        # are the RobotSpec's movable_joints, in its order)
         for name, ctl in self.controllers.items():
-            jm = self._joint_map.get(name)
-            if jm is None:   # the fast path: one compiled read, tick and write
-                out = ctl.update_packed(dt, world.read_state(name))
-                world.apply_control(name, out.body_wrench, out.joint_efforts)
-            else:
-                st = world.entity_state(name)
-                out = ctl.update(dt, st.position, st.quaternion_xyzw, st.v_body, st.w_body, st.q[jm], st.qd[jm])
-                world.set_body_wrench(name, out.body_wrench)
-                world.set_joint_efforts(name, out.joint_effort_dict)
+            out = ctl.update(dt, world.read_state(name))
+            world.apply_control(name, out.body_wrench, out.joint_efforts)
             self.outputs[name] = out
             for link, f in out.link_forces.items():
                 world.set_link_force(name, link, f)
@@ -812,14 +802,10 @@ class Simulation:
                               [cc.get(lk, 0) for lk in lay.contact_links], lp)
             out = self.outputs.get(e)
             if out is not None:
-                jm = self._joint_map.get(e)
-                jsp, jcmd = out.joint_setpoint, out.joint_efforts
-                if jm is not None:   # controller order -> physics (column) order
-                    inv = np.argsort(jm)
-                    jsp, jcmd = jsp[inv], jcmd[inv]
                 es.setpoint, es.error = out.position_setpoint, out.position_error
                 es.velocity_setpoint, es.body_command = out.velocity_setpoint, out.body_wrench
-                es.thruster_load, es.joint_setpoint, es.joint_command = out.thruster_load, jsp, jcmd
+                es.thruster_load = out.thruster_load
+                es.joint_setpoint, es.joint_command = out.joint_setpoint, out.joint_efforts
             elif lay.controlled:
                 es.setpoint = es.error = es.velocity_setpoint = np.full(6, np.nan)
                 es.body_command = np.zeros(6)
