@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from uwscene.errors import Diagnostics, SimulationError
+from uwscene.layouts import StateLayout
 from uwscene.physics_dart import PhysicsWorld
 from uwscene.robot import (Geometry, Hydro, Inertial, JointSpec, LinkSpec, Mimic, Origin,
                            RobotSpec, link_transforms, load_robot)
@@ -220,7 +221,7 @@ def test_compiled_kinematics_match_dart_and_robot_module():
     pw = world_of({"arm": spec}, Vehicle("arm", "a.urdf", position=(1, 2, -5), orientation=(0.3, -0.2, 0.5),
                                          joint_values=(0.4, 0.3)), sim=SimParams(offsetp=(1, 0, 2),
                                                                                  offsetr=(0.1, 0, 0.2)))
-    pw.set_joint_efforts("arm", {"j1": 0.7, "j2": -0.3})
+    pw.apply_control("arm", np.zeros(6), (0.7, -0.3))
     pw.set_current((0.1, 0.2, 0))
     pw.step(200)
     poses = pw.link_poses()["arm"]
@@ -267,7 +268,7 @@ def test_joint_limits_efforts_mimic():
     pw = world_of({"arm": arm_robot()}, Vehicle("arm", "a.urdf", position=(0, 0, -5), joint_values=(5.0, 0.0)))
     st = pw.entity_state("arm")
     assert st.q[0] == pytest.approx(1.0)                    # initial value clamped to the limit
-    pw.set_joint_efforts("arm", {"j1": -100.0, "j2": 100.0})
+    pw.apply_control("arm", np.zeros(6), (-100.0, 100.0))
     st = pw.entity_state("arm")
     assert list(st.effort) == [-5.0, 2.0] and list(st.effort_limit) == [5.0, 2.0]
     pw.step(3000)
@@ -276,8 +277,8 @@ def test_joint_limits_efforts_mimic():
     assert st.q[1] > 0.5                                     # it did move to the limit
     jf = pw.world.getSkeleton("arm").getJoint("jf").getPosition(0)
     assert jf == pytest.approx(-1.0 * st.q[1] + 0.1, abs=TOL_MIMIC_RAD)
-    with pytest.raises(KeyError, match="expected one of"):
-        pw.set_joint_efforts("arm", {"nope": 1.0})
+    with pytest.raises(ValueError, match=r"efforts \(2,\) expected"):
+        pw.apply_control("arm", np.zeros(6), (1.0,))
 
 
 def test_body_wrench_in_base_frame_and_only_under_water():
@@ -285,14 +286,14 @@ def test_body_wrench_in_base_frame_and_only_under_water():
     spec = box_robot(m=m, hydro=Hydro(compensation=1.0), collide=False)
     yaw = math.pi / 2
     pw = world_of({"box": spec}, Vehicle("box", "b.urdf", position=(0, 0, -5), orientation=(0, 0, yaw)))
-    pw.set_body_wrench("box", (2.0, 0, 0, 0, 0, 0))          # body +x is world +y
+    pw.apply_control("box", (2.0, 0, 0, 0, 0, 0))            # body +x is world +y
     pw.step(1000)
     v = pw.entity_state("box").v_world
     assert np.allclose(v, (0, 2.0 / m * 1.0, 0), atol=1e-6)
     assert np.allclose(pw.entity_state("box").v_body, (0.2, 0, 0), atol=1e-6)
     # above the surface thrust does nothing (and gravity acts: no buoyancy out of the water)
     pw2 = world_of({"box": spec}, Vehicle("box", "b.urdf", position=(0, 0, 5)))
-    pw2.set_body_wrench("box", (0, 0, 1000.0, 0, 0, 0))
+    pw2.apply_control("box", (0, 0, 1000.0, 0, 0, 0))
     pw2.step(100)
     assert pw2.entity_state("box").v_world[2] == pytest.approx(-G * 0.1, rel=1e-6)
 
@@ -301,7 +302,7 @@ def test_body_torque_about_base_origin():
     m, size = 10.0, (0.4, 0.3, 0.2)
     spec = box_robot(m=m, size=size, hydro=Hydro(compensation=1.0), collide=False)
     pw = world_of({"box": spec}, Vehicle("box", "b.urdf", position=(0, 0, -5), orientation=(math.pi / 2, 0, 0)))
-    pw.set_body_wrench("box", (0, 0, 0, 0, 0, 0.1))           # about body z = world -y (rolled 90 deg)
+    pw.apply_control("box", (0, 0, 0, 0, 0, 0.1))            # about body z = world -y (rolled 90 deg)
     pw.step(100)
     izz = m * (size[0] ** 2 + size[1] ** 2) / 12
     st = pw.entity_state("box")
@@ -324,7 +325,7 @@ def test_link_force_swings_its_joint():
 def test_divergence_names_entity_link_time():
     spec = box_robot(hydro=Hydro(compensation=1.0), collide=False)
     pw = world_of({"box": spec}, Vehicle("box", "b.urdf", position=(0, 0, -50)))
-    pw.set_body_wrench("box", (2e7, 0, 0, 0, 0, 0))          # 2e6 m/s^2: 2e3 m/s after 1 ms
+    pw.apply_control("box", (2e7, 0, 0, 0, 0, 0))            # 2e6 m/s^2: 2e3 m/s after 1 ms
     with pytest.raises(SimulationError) as ei:
         pw.step(100)
     e = ei.value
@@ -418,9 +419,9 @@ def test_same_world_twice_is_bit_identical(tmp_path):
                       Vehicle("arm", "a.urdf", position=(0, 0, 3), joint_values=(0.2, 0.1)),
                       objects=[terrain(mesh)], surface=10.0)
         pw.set_current((0.1, -0.05, 0))
-        pw.set_joint_efforts("arm", {"j1": 0.5})
+        pw.apply_control("arm", np.zeros(6), (0.5, 0.0))
         pw.step(700)
-        pw.set_body_wrench("arm", (1, 2, 3, 0.1, 0.2, 0.3))
+        pw.apply_control("arm", (1, 2, 3, 0.1, 0.2, 0.3), (0.5, 0.0))
         pw.step(700)
         return b"".join(s.getPositions().tobytes() + s.getVelocities().tobytes()
                         for s in (pw.world.getSkeleton("box"), pw.world.getSkeleton("arm")))
@@ -429,11 +430,11 @@ def test_same_world_twice_is_bit_identical(tmp_path):
 
 def test_snapshot_restore_replays():
     pw = world_of({"arm": arm_robot()}, Vehicle("arm", "a.urdf", position=(0, 0, -5)))
-    pw.set_joint_efforts("arm", {"j1": 1.0})
+    pw.apply_control("arm", np.zeros(6), (1.0, 0.0))
     snap = pw.snapshot()
     pw.step(300)
     a = pw.entity_state("arm").q.copy()
-    pw.set_joint_efforts("arm", {"j1": -1.0})
+    pw.apply_control("arm", np.zeros(6), (-1.0, 0.0))
     pw.restore(snap)
     assert pw.time == 0.0 and pw.entity_state("arm").effort[0] == 1.0
     pw.step(300)
@@ -504,7 +505,7 @@ def test_self_collision_between_arm_and_hull():
     out = {}
     for collide in (True, False):
         pw = world_of({"arm": robot(collide)}, Vehicle("arm", "a.urdf", position=(0, 0, -5)))
-        pw.set_joint_efforts("arm", {"j2": 5.0})              # swings the bar's end towards the hull
+        pw.apply_control("arm", np.zeros(6), (0.0, 5.0))      # j2 swings the bar's end towards the hull
         pw.step(1500)
         out[collide] = (pw.entity_state("arm").q[1], pw.contact_counts()["arm"])
     # the bar's point at z = -0.1 (inside the hull's height) reaches the hull side x = 0.5 at 45 deg
@@ -524,7 +525,7 @@ def wheel_robot(damping=0.0, friction=0.0, izz=0.01):
 def test_joint_viscous_damping_terminal_speed():
     d, tau, izz = 0.5, 0.2, 0.01
     pw = world_of({"w": wheel_robot(damping=d, izz=izz)}, Vehicle("w", "w.urdf", position=(0, 0, -5)))
-    pw.set_joint_efforts("w", {"spin": tau})
+    pw.apply_control("w", np.zeros(6), (tau,))
     pw.step(100)                                              # 0.1 s = 5 time constants I/d
     expect = tau / d * (1 - math.exp(-d / izz * 0.1))
     assert pw.entity_state("w").qd[0] == pytest.approx(expect, rel=0.01)
@@ -535,10 +536,10 @@ def test_joint_viscous_damping_terminal_speed():
 def test_joint_coulomb_friction_holds_then_slips():
     f, izz = 0.3, 0.01
     pw = world_of({"w": wheel_robot(friction=f, izz=izz)}, Vehicle("w", "w.urdf", position=(0, 0, -5)))
-    pw.set_joint_efforts("w", {"spin": 0.2})                  # below the friction: no motion
+    pw.apply_control("w", np.zeros(6), (0.2,))                # below the friction: no motion
     pw.step(500)
     assert abs(pw.entity_state("w").qd[0]) < 1e-6
-    pw.set_joint_efforts("w", {"spin": 0.5})                  # above: accelerates at (0.5 - 0.3) / I
+    pw.apply_control("w", np.zeros(6), (0.5,))                # above: accelerates at (0.5 - 0.3) / I
     pw.step(500)
     assert pw.entity_state("w").qd[0] == pytest.approx((0.5 - f) / izz * 0.5, rel=0.01)
 
@@ -596,18 +597,17 @@ def test_read_state_is_entity_state_in_one_array():
     pw = world_of({"arm": arm_robot()}, Vehicle("arm", "a.urdf", position=(1, 2, -5), orientation=(0.3, -0.2, 0.5),
                                                joint_values=(0.4, 0.3)),
                   sim=SimParams(offsetp=(1, 0, 2), offsetr=(0.1, 0, 0.2)))
-    pw.set_joint_efforts("arm", {"j1": 0.7, "j2": -0.3})
-    pw.set_body_wrench("arm", (3.0, -1.0, 2.0, 0.1, 0.2, -0.3))
+    pw.apply_control("arm", (3.0, -1.0, 2.0, 0.1, 0.2, -0.3), (0.7, -0.3))
     pw.step(200)
     st, s = pw.entity_state("arm"), pw.read_state("arm")
     nj = len(st.joint_names)
-    assert s.shape == (22 + 3 * nj,) and pw.read_state("arm") is s     # one held array
-    parts = {"position": s[0:3], "quaternion_xyzw": s[3:7], "v_body": s[7:10], "w_body": s[10:13],
-             "q": s[13:13 + nj], "qd": s[13 + nj:13 + 2 * nj], "effort": s[13 + 2 * nj:13 + 3 * nj],
-             "rpy": s[13 + 3 * nj:16 + 3 * nj], "v_world": s[16 + 3 * nj:19 + 3 * nj],
-             "w_world": s[19 + 3 * nj:22 + 3 * nj]}
-    for name, val in parts.items():
-        assert np.array_equal(getattr(st, name), val), name
+    lay = StateLayout(nj)
+    assert s.shape == (lay.size,) == (22 + 3 * nj,) and pw.read_state("arm") is s     # one held array
+    for name, sl in lay.slices.items():
+        assert np.array_equal(getattr(st, name), s[sl]), name
+    assert list(st.effort) == [0.7, -0.3]
+    from uwscene.frames import quaternion_matrix, rpy_rotation
+    assert np.allclose(rpy_rotation(st.rpy), quaternion_matrix(st.quaternion_xyzw), atol=1e-12)
 
 
 def _arm_pair():
@@ -615,29 +615,34 @@ def _arm_pair():
             for _ in range(2)]
 
 
-def test_apply_control_is_the_setters_in_one_call():
-    """apply_control (array efforts, clamped) steps bit-identically to set_body_wrench +
-    set_joint_efforts, whose inputs-only recompute equals the full recompute."""
+def test_apply_control_inputs_only_recompute_equals_the_full_one():
+    """apply_control recomputes only the inputs' generalized forces on top of hydro's; a world
+    whose inputs are then recomputed in full (restore) steps bit-identically; efforts clamp."""
     a, b = _arm_pair()
-    c, _ = _arm_pair()
     rng = np.random.default_rng(2)
     for k in range(20):
         wrench = rng.normal(size=6) * (5.0, 5.0, 5.0, 1.0, 1.0, 1.0)
         eff = rng.normal(size=2) * 4.0                  # beyond j2's 2 N m limit at times
-        a.set_body_wrench("arm", wrench)
-        a.set_joint_efforts("arm", dict(zip(("j1", "j2"), eff)))
+        a.apply_control("arm", wrench, eff)
         b.apply_control("arm", wrench, eff)
-        c.set_body_wrench("arm", wrench)
-        c.set_joint_efforts("arm", dict(zip(("j1", "j2"), eff)))
-        c._compute()                                   # the full recompute instead
-        assert np.array_equal(a.entity_state("arm").effort, b.entity_state("arm").effort)
-        for w in (a, b, c):
+        b.restore(b.snapshot())                        # the full recompute instead
+        assert np.array_equal(a.entity_state("arm").effort, np.clip(eff, (-5.0, -2.0), (5.0, 2.0))), k
+        for w in (a, b):
             w.step(10)
-        assert np.array_equal(a._gen, b._gen) and np.array_equal(a._gen, c._gen), k
-    assert np.array_equal(a.read_state("arm"), b.read_state("arm"))
-    assert np.array_equal(a.read_state("arm"), c.read_state("arm"))
-    assert abs(b.entity_state("arm").effort[1]) <= 2.0
+        assert np.array_equal(a.read_state("arm"), b.read_state("arm")), k
     with pytest.raises(ValueError, match=r"efforts \(2,\) expected"):
         b.apply_control("arm", np.zeros(6), np.zeros(3))
     with pytest.raises(KeyError, match="expected one of"):
         b.apply_control("nope", np.zeros(6), np.zeros(2))
+
+
+def test_step_bare_is_dart_alone_with_the_forces_held():
+    """step_bare advances DART with the held generalized forces: a neutral box under a constant
+    body force accelerates as F/m (no damping here), and the state is read back afterwards."""
+    m = 10.0
+    pw = world_of({"box": box_robot(m=m, hydro=Hydro(compensation=1.0), collide=False)},
+                  Vehicle("box", "b.urdf", position=(0, 0, -5)))
+    pw.apply_control("box", (2.0, 0, 0, 0, 0, 0))
+    pw.step_bare(500)
+    assert pw.steps == 500 and pw.time == pytest.approx(0.5)
+    assert pw.entity_state("box").v_world[0] == pytest.approx(2.0 / m * 0.5, rel=1e-9)
