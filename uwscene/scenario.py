@@ -679,7 +679,7 @@ class Simulation:
         return self.world.steps >= self.total_steps
 
     def state(self, entity: str):
-        """EntityState of `entity` (physics_dart): scene-frame pose, body/world velocities, joints."""
+        """EntityState of `entity` (layouts): scene-frame pose, body/world velocities, joints."""
         return self.world.entity_state(entity)
 
     def controller(self, vehicle: str):
