@@ -135,8 +135,10 @@ class EntityState:
     @classmethod
     def of(cls, state: np.ndarray, joint_names: tuple[str, ...], effort_limit: np.ndarray) -> "EntityState":
         """Views of `state` (StateLayout(len(joint_names)))."""
-        return cls(**state_layout(len(joint_names)).views(state), joint_names=joint_names,
-                   effort_limit=effort_limit)
+        sl = state_layout(len(joint_names)).slices
+        return cls(state[sl["position"]], state[sl["quaternion_xyzw"]], state[sl["rpy"]],
+                   state[sl["v_world"]], state[sl["w_world"]], state[sl["v_body"]], state[sl["w_body"]],
+                   joint_names, state[sl["q"]], state[sl["qd"]], state[sl["effort"]], effort_limit)
 
 
 @lru_cache(maxsize=None)

@@ -622,8 +622,10 @@ class PhysicsWorld:
         (nj,) N m or N in the entity's `joint_names` order (EntityState; empty for an entity
         without joints), clamped to the URDF effort limits. Both held until the next call."""
         info = self._ent_info(entity)
-        wrench = np.asarray(wrench, dtype=float)
-        efforts = np.asarray(efforts, dtype=float)
+        if not isinstance(wrench, np.ndarray):   # a controller's arrays pass as they are (1 us saved)
+            wrench = np.asarray(wrench, dtype=float)
+        if not isinstance(efforts, np.ndarray):
+            efforts = np.asarray(efforts, dtype=float)
         if wrench.shape != (6,) or efforts.shape != (info[H_NJ],):   # the compiled call reads blindly
             raise ValueError(f"apply_control('{entity}'): wrench (6,) and efforts ({info[H_NJ]},) expected, "
                              f"got {wrench.shape} and {efforts.shape}")
