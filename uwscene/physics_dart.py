@@ -8,12 +8,14 @@ coordinates are [rotation vector; position] and velocities [w_world; v_world] (m
 forces are [torque about the body origin; force], world frame).
 
 Speed: each step reads every dynamic skeleton's positions and velocities (one call each), then one
-compiled function (numba) does the forward kinematics of all bodies, the hydro of every link
-(hydro.link_wrenches) projected onto generalized forces (J^T w, kept as `gen0`), adds thrust,
-steering forces and joint efforts on top and checks for divergence; one `setForces` per skeleton
-and `world.step(False)` finish the step. No per-body dartpy call in the loop. A controller between
-two steps reads `read_state` (one compiled call from those buffers) and hands its output to
-`apply_control` (one compiled call that recomputes only the inputs' part on top of `gen0`).
+compiled function (physics_kernels.world_step, numba) does the forward kinematics of all bodies,
+the hydro of every link (hydro.link_wrenches) projected onto generalized forces (J^T w, kept as
+`gen0`), adds thrust, steering forces and joint efforts on top and checks for divergence; one
+`setForces` per skeleton and `world.step(False)` finish the step (`step_bare` is that last part
+alone: the benchmarks' baseline). No per-body dartpy call in the loop. A controller between two
+steps reads `read_state` (one compiled call from those buffers, laid out by layouts.StateLayout;
+`entity_state` names it) and hands its output to `apply_control` (one compiled call that
+recomputes only the inputs' part on top of `gen0`): the one input path of wrench and efforts.
 
 Contacts: FCL (DART's default), chosen by measurement (`benchmarks/bench_physics.py --contacts`;
 the figures are in benchmarks/RESULTS.md): with FCL the black box rests on the seabed mesh
@@ -40,298 +42,22 @@ import dartpy as dart
 import numpy as np
 
 from uwscene import hydro as _hydro
-from uwscene import kernels as _kernels
 from uwscene.conventions import (INERTIA_FLOOR_KGM2, MASS_FLOOR_KG, PLACEHOLDER_INERTIA_KGM2,
                                  PLACEHOLDER_MASS_KG, gravity_vector)
 from uwscene.errors import Diagnostics, SceneError, SimulationError, mesh_load_errors
 from uwscene.frames import rpy_rotation
+from uwscene.layouts import EntityState, state_layout
 from uwscene.meshes import OSG_SUFFIXES, loadable_twin
+from uwscene.physics_kernels import (FREE, H_NJ, PRISMATIC, REVOLUTE, WELD, control_inputs, inputs_step,
+                                     state_into, world_buffers, world_step)
 from uwscene.placement import initial_joint_positions, object_mesh_transform, world_from_scene, world_pose
 from uwscene.robot import Geometry, Hydro, JointSpec, RobotSpec, mass_fills
 
 FRICTION = 0.8          # Coulomb coefficient of every collision shape (seabed, hulls, box)
 DIVERGE_POS_M = 1e4
 DIVERGE_VEL_MS = 1e3
-
-_FREE, _REV, _PRISM, _WELD = 0, 1, 2, 3
-
-_njit = _kernels.njit
-_shepperd = _kernels.shepperd
-_axis_angle = _kernels.axis_angle
-_matrix_rpy = _kernels.matrix_rpy
-
-
-# ----------------------------------------------------------------------------- compiled step
-@_njit
-def _mul33(A, B, out):
-    """out = A @ B for (3,3) arrays (BLAS dispatch costs more than the product at this size)."""
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
-
-
-@_njit
-def _matvec(A, x, out):
-    """out (3,) = A (3,3) @ x (3,)."""
-    for i in range(3):
-        out[i] = A[i, 0] * x[0] + A[i, 1] * x[1] + A[i, 2] * x[2]
-
-
-@_njit
-def _project(b, point, f, tau, par, jtype, dof, ax, R, p, gen):
-    """Add the world wrench (force f at world point, pure torque tau) on body b to gen (J^T w)."""
-    a = b
-    while a >= 0:
-        jt = jtype[a]
-        d = dof[a]
-        if jt == _REV or jt == _PRISM:
-            z0 = R[a, 0, 0] * ax[a, 0] + R[a, 0, 1] * ax[a, 1] + R[a, 0, 2] * ax[a, 2]  # world axis
-            z1 = R[a, 1, 0] * ax[a, 0] + R[a, 1, 1] * ax[a, 1] + R[a, 1, 2] * ax[a, 2]
-            z2 = R[a, 2, 0] * ax[a, 0] + R[a, 2, 1] * ax[a, 1] + R[a, 2, 2] * ax[a, 2]
-            if jt == _PRISM:
-                gen[d] += z0 * f[0] + z1 * f[1] + z2 * f[2]
-            else:
-                rx = point[0] - p[a, 0]
-                ry = point[1] - p[a, 1]
-                rz = point[2] - p[a, 2]
-                m0 = tau[0] + ry * f[2] - rz * f[1]
-                m1 = tau[1] + rz * f[0] - rx * f[2]
-                m2 = tau[2] + rx * f[1] - ry * f[0]
-                gen[d] += z0 * m0 + z1 * m1 + z2 * m2
-        elif jt == _FREE:
-            rx = point[0] - p[a, 0]
-            ry = point[1] - p[a, 1]
-            rz = point[2] - p[a, 2]
-            gen[d] += tau[0] + ry * f[2] - rz * f[1]
-            gen[d + 1] += tau[1] + rz * f[0] - rx * f[2]
-            gen[d + 2] += tau[2] + rx * f[1] - ry * f[0]
-            gen[d + 3] += f[0]
-            gen[d + 4] += f[1]
-            gen[d + 5] += f[2]
-        a = par[a]
-
-
-@_njit
-def _unpack(fbuf, ibuf):
-    """Views into the two packed buffers (one float64, one int64): the step's only arguments,
-    because numba's per-argument dispatch cost (about 0.5 us an array) dominated otherwise."""
-    nb, ndof, ne, nlf = ibuf[0], ibuf[1], ibuf[2], ibuf[3]
-    o = 0
-    out = []
-    for size in (ndof, ndof, ndof, ndof, ndof, ndof):
-        out.append(fbuf[o:o + size])
-        o += size
-    q, dq, effort, gen, gen0, elim = out[0], out[1], out[2], out[3], out[4], out[5]
-    Ro = fbuf[o:o + 9 * nb].reshape((nb, 3, 3))
-    o += 9 * nb
-    R = fbuf[o:o + 9 * nb].reshape((nb, 3, 3))
-    o += 9 * nb
-    v3 = []
-    for _ in range(6):
-        v3.append(fbuf[o:o + 3 * nb].reshape((nb, 3)))
-        o += 3 * nb
-    po, ax, cob, p, w, v = v3[0], v3[1], v3[2], v3[3], v3[4], v3[5]
-    buoy = fbuf[o:o + nb]
-    o += nb
-    radius = fbuf[o:o + nb]
-    o += nb
-    lin = fbuf[o:o + 6 * nb].reshape((nb, 6))
-    o += 6 * nb
-    quad = fbuf[o:o + 6 * nb].reshape((nb, 6))
-    o += 6 * nb
-    scal = fbuf[o:o + 18]   # current xyz, surface z, position and speed limits, scene_from_world[:3]
-    o += 18
-    ent_wrench = fbuf[o:o + 6 * ne].reshape((ne, 6))
-    o += 6 * ne
-    lf_force = fbuf[o:o + 3 * nlf].reshape((nlf, 3))
-    o += 3 * nlf
-    par = ibuf[4:4 + nb]
-    jtype = ibuf[4 + nb:4 + 2 * nb]
-    dof = ibuf[4 + 2 * nb:4 + 3 * nb]
-    ent_base = ibuf[4 + 3 * nb:4 + 3 * nb + ne]
-    lf_body = ibuf[4 + 3 * nb + ne:4 + 3 * nb + ne + nlf]
-    return (q, dq, effort, gen, gen0, elim, Ro, R, po, ax, cob, p, w, v, buoy, radius, lin, quad,
-            scal, ent_wrench, lf_force, par, jtype, dof, ent_base, lf_body, o)
-
-
-def _buffer_sizes(nb: int, ndof: int, ne: int, nlf: int) -> tuple[int, int]:
-    return 6 * ndof + 36 * nb + 2 * nb + 12 * nb + 18 + 6 * ne + 3 * nlf, 4 + 3 * nb + ne + nlf
-
-
-@_njit
-def _world_step(fbuf, ibuf):
-    """FK of all bodies into R (nb,3,3), p, w, v (nb,3) world; hydro's generalized forces into
-    gen0 (ndof,), gen0 plus the inputs' (`_add_inputs`) into gen.
-
-    Returns -1, or the index of the first body whose state is non-finite or beyond the limits.
-    """
-    (q, dq, effort, gen, gen0, elim, Ro, R, po, ax, cob, p, w, v, buoy, radius, lin, quad, scal,
-     ent_wrench, lf_force, par, jtype, dof, ent_base, lf_body, _) = _unpack(fbuf, ibuf)
-    current = scal[0:3]
-    surface_z, lim_p, lim_v = scal[3], scal[4], scal[5]
-    nb = par.shape[0]
-    bad = -1
-    M = np.empty((3, 3))
-    L = np.empty((3, 3))
-    z = np.empty(3)
-    for b in range(nb):
-        jt = jtype[b]
-        d = dof[b]
-        if jt == _FREE:
-            rv0, rv1, rv2 = q[d], q[d + 1], q[d + 2]
-            th = math.sqrt(rv0 * rv0 + rv1 * rv1 + rv2 * rv2)
-            if th > 1e-12:
-                k0, k1, k2 = rv0 / th, rv1 / th, rv2 / th
-            else:
-                k0, k1, k2 = 1.0, 0.0, 0.0
-            _axis_angle(k0, k1, k2, th, R[b])
-            for i in range(3):
-                p[b, i] = q[d + 3 + i]
-                w[b, i] = dq[d + i]
-                v[b, i] = dq[d + 3 + i]
-        else:
-            a = par[b]
-            # local rotation Ro (joint origin) times the joint's own motion
-            tl0, tl1, tl2 = po[b, 0], po[b, 1], po[b, 2]
-            qd = 0.0
-            if jt == _REV:
-                th = q[d]
-                qd = dq[d]
-                k0, k1, k2 = ax[b, 0], ax[b, 1], ax[b, 2]
-                _axis_angle(k0, k1, k2, th, M)
-                _mul33(Ro[b], M, L)
-            else:
-                L[:, :] = Ro[b]
-            if jt == _PRISM:
-                qd = dq[d]
-                _matvec(Ro[b], ax[b], z)
-                tl0 += z[0] * q[d]
-                tl1 += z[1] * q[d]
-                tl2 += z[2] * q[d]
-            _mul33(R[a], L, R[b])
-            for i in range(3):
-                p[b, i] = p[a, i] + R[a, i, 0] * tl0 + R[a, i, 1] * tl1 + R[a, i, 2] * tl2
-            rx, ry, rz = p[b, 0] - p[a, 0], p[b, 1] - p[a, 1], p[b, 2] - p[a, 2]
-            v[b, 0] = v[a, 0] + w[a, 1] * rz - w[a, 2] * ry
-            v[b, 1] = v[a, 1] + w[a, 2] * rx - w[a, 0] * rz
-            v[b, 2] = v[a, 2] + w[a, 0] * ry - w[a, 1] * rx
-            for i in range(3):
-                w[b, i] = w[a, i]
-            if jt == _REV or jt == _PRISM:
-                _matvec(R[b], ax[b], z)         # the joint axis in the world
-                for i in range(3):
-                    if jt == _REV:
-                        w[b, i] += z[i] * qd
-                    else:
-                        v[b, i] += z[i] * qd
-        if bad < 0:
-            sp = p[b, 0] ** 2 + p[b, 1] ** 2 + p[b, 2] ** 2
-            sv = v[b, 0] ** 2 + v[b, 1] ** 2 + v[b, 2] ** 2
-            fin = math.isfinite(sp) and math.isfinite(sv) and math.isfinite(
-                w[b, 0] + w[b, 1] + w[b, 2] + R[b, 0, 0] + R[b, 1, 1] + R[b, 2, 2])
-            if (not fin) or sp > lim_p * lim_p or sv > lim_v * lim_v:
-                bad = b
-    if bad >= 0:
-        return bad
-    gen0[:] = 0.0
-    p_cob, force, torque = _hydro.link_wrenches(R, p, v, w, cob, buoy, radius, lin, quad,
-                                                current, surface_z)
-    for b in range(nb):
-        if buoy[b] != 0.0 or lin[b].any() or quad[b].any():
-            _project(b, p_cob[b], force[b], torque[b], par, jtype, dof, ax, R, p, gen0)
-    _add_inputs(effort, gen, gen0, R, p, ax, scal, ent_wrench, lf_force, par, jtype, dof,
-                ent_base, lf_body)
-    return -1
-
-
-@_njit
-def _add_inputs(effort, gen, gen0, R, p, ax, scal, ent_wrench, lf_force, par, jtype, dof,
-                ent_base, lf_body):
-    """gen = gen0 + joint efforts + J^T of the thrust wrenches and link forces (under water only),
-    at the state `_world_step` last evaluated: the inputs' part, cheap to redo when only they change."""
-    surface_z = scal[3]
-    for i in range(gen.shape[0]):
-        gen[i] = gen0[i] + effort[i]
-    fw = np.empty(3)
-    tw = np.empty(3)
-    zero = np.zeros(3)
-    for e in range(ent_base.shape[0]):
-        b = ent_base[e]
-        if p[b, 2] >= surface_z:        # thrusters push only under water
-            continue
-        _matvec(R[b], ent_wrench[e, 0:3], fw)
-        _matvec(R[b], ent_wrench[e, 3:6], tw)
-        _project(b, p[b], fw, tw, par, jtype, dof, ax, R, p, gen)
-    for m in range(lf_body.shape[0]):
-        b = lf_body[m]
-        if p[b, 2] >= surface_z:
-            continue
-        _matvec(R[b], lf_force[m], fw)
-        _project(b, p[b], fw, zero, par, jtype, dof, ax, R, p, gen)
-
-
-@_njit
-def _inputs_step(fbuf, ibuf):
-    """`_add_inputs` on the packed buffers (after set_body_wrench / set_joint_efforts / set_link_force)."""
-    (q, dq, effort, gen, gen0, elim, Ro, R, po, ax, cob, p, w, v, buoy, radius, lin, quad, scal,
-     ent_wrench, lf_force, par, jtype, dof, ent_base, lf_body, _) = _unpack(fbuf, ibuf)
-    _add_inputs(effort, gen, gen0, R, p, ax, scal, ent_wrench, lf_force, par, jtype, dof,
-                ent_base, lf_body)
-
-
-@_njit
-def _control_inputs(fbuf, ibuf, ent, wrench, efforts):
-    """One entity's held inputs in one call: wrench (6,) base-link frame; efforts (nj,) in its
-    joint order, clamped to the effort limits; then `_add_inputs`. ent (int64) = [entity index,
-    root body, nj, joint dofs (nj)]."""
-    (q, dq, effort, gen, gen0, elim, Ro, R, po, ax, cob, p, w, v, buoy, radius, lin, quad, scal,
-     ent_wrench, lf_force, par, jtype, dof, ent_base, lf_body, _) = _unpack(fbuf, ibuf)
-    e, nj = ent[0], ent[2]
-    for i in range(6):
-        ent_wrench[e, i] = wrench[i]
-    for k in range(nj):
-        d = ent[3 + k]
-        effort[d] = min(max(efforts[k], -elim[d]), elim[d])
-    _add_inputs(effort, gen, gen0, R, p, ax, scal, ent_wrench, lf_force, par, jtype, dof,
-                ent_base, lf_body)
-
-
-@_njit
-def _quat_rpy(R):
-    """(x, y, z, w) quaternion with w >= 0 and URDF (roll, pitch, yaw) of a rotation (3,3):
-    frames' kernels compiled (entity_state runs at the control and log rates; scipy costs about
-    40 us a call)."""
-    out = np.empty(7)
-    _shepperd(R, out[0:4])
-    out[4], out[5], out[6] = _matrix_rpy(R)
-    return out
-
-
-@_njit
-def _state_into(fbuf, ibuf, ent, out):
-    """One entity's state into out (STATE_SIZE + 3 nj,), layout STATE_* (see PhysicsWorld.read_state);
-    ent as in `_control_inputs`."""
-    (q, dq, effort, gen, gen0, elim, Ro, R, po, ax, cob, p, w, v, buoy, radius, lin, quad, scal,
-     ent_wrench, lf_force, par, jtype, dof, ent_base, lf_body, _) = _unpack(fbuf, ibuf)
-    b, nj = ent[1], ent[2]
-    W = scal[6:18].reshape((3, 4))          # scene_from_world rows
-    Rs = np.empty((3, 3))
-    _mul33(W[:, 0:3], R[b], Rs)
-    qr = _quat_rpy(Rs)
-    for i in range(3):
-        out[i] = W[i, 0] * p[b, 0] + W[i, 1] * p[b, 1] + W[i, 2] * p[b, 2] + W[i, 3]
-        out[7 + i] = R[b, 0, i] * v[b, 0] + R[b, 1, i] * v[b, 1] + R[b, 2, i] * v[b, 2]   # R^T v
-        out[10 + i] = R[b, 0, i] * w[b, 0] + R[b, 1, i] * w[b, 1] + R[b, 2, i] * w[b, 2]
-        out[13 + 3 * nj + i] = qr[4 + i]
-        out[16 + 3 * nj + i] = W[i, 0] * v[b, 0] + W[i, 1] * v[b, 1] + W[i, 2] * v[b, 2]
-        out[19 + 3 * nj + i] = W[i, 0] * w[b, 0] + W[i, 1] * w[b, 1] + W[i, 2] * w[b, 2]
-    for i in range(4):
-        out[3 + i] = qr[i]
-    for k in range(nj):
-        d = ent[3 + k]
-        out[13 + k] = q[d]
-        out[13 + nj + k] = dq[d]
-        out[13 + 2 * nj + k] = effort[d]
+OSG_FORMATS = (".ive", ".osg", ".osgb", ".osgt")
+_NO_EFFORTS = np.zeros(0)
 
 
 # ----------------------------------------------------------------------------- small helpers
@@ -417,29 +143,6 @@ def _set_link_inertia(body, lk, fill: str | None) -> float:
     with _native_stderr_silenced():   # its rigid group has mass elsewhere: DART's warning is moot
         body.setInertia(dart.dynamics.Inertia(0.0, np.zeros(3), np.zeros((3, 3))))
     return 0.0
-
-
-@dataclass
-class EntityState:
-    """State of one dynamic entity's root link origin, scene frame unless noted.
-
-    position (3,) m; quaternion_xyzw (4,); rpy (3,) URDF order; v_world, w_world (3,) in the
-    scene frame; v_body, w_body (3,) in the base-link frame; joint_names: movable non-mimic
-    joints in UWSim order; q, qd (nj,); effort (nj,) applied (after clamping); effort_limit (nj,)
-    (inf when the URDF gives none).
-    """
-    position: np.ndarray
-    quaternion_xyzw: np.ndarray
-    rpy: np.ndarray
-    v_world: np.ndarray
-    w_world: np.ndarray
-    v_body: np.ndarray
-    w_body: np.ndarray
-    joint_names: tuple[str, ...]
-    q: np.ndarray
-    qd: np.ndarray
-    effort: np.ndarray
-    effort_limit: np.ndarray
 
 
 @dataclass
@@ -542,16 +245,16 @@ class PhysicsWorld:
         """Create a joint + body pair; returns (joint, body, joint type code)."""
         if parent_body is None:
             j, b = skel.createFreeJointAndBodyNodePair()
-            jt = _FREE
+            jt = FREE
         elif jspec.type in ("revolute", "continuous"):
             j, b = skel.createRevoluteJointAndBodyNodePair(parent_body)
-            jt = _REV
+            jt = REVOLUTE
         elif jspec.type == "prismatic":
             j, b = skel.createPrismaticJointAndBodyNodePair(parent_body)
-            jt = _PRISM
+            jt = PRISMATIC
         elif jspec.type == "fixed":
             j, b = skel.createWeldJointAndBodyNodePair(parent_body)
-            jt = _WELD
+            jt = WELD
         else:
             raise SceneError(file, jspec.line, f"joint '{jspec.name}': type '{jspec.type}' is not "
                              "simulated (expected revolute, continuous, prismatic or fixed)")
@@ -629,7 +332,7 @@ class PhysicsWorld:
             if js is not None:
                 djoints[js.name] = dj
                 dj.setTransformFromParentBodyNode(_iso(rpy_rotation(js.origin.rpy), js.origin.xyz))
-                if jt in (_REV, _PRISM):
+                if jt in (REVOLUTE, PRISMATIC):
                     ax = np.asarray(js.axis, float)
                     ax = ax / np.linalg.norm(ax)
                     dj.setAxis(ax)
@@ -648,7 +351,7 @@ class PhysicsWorld:
             gi = body0 + local[link]
             self._par.append(-1 if js is None else body0 + local[js.parent])
             self._jt.append(jt)
-            self._dof.append(-1 if jt == _WELD else dof0 + (b.getParentJoint().getIndexInSkeleton(0)))
+            self._dof.append(-1 if jt == WELD else dof0 + (b.getParentJoint().getIndexInSkeleton(0)))
             if js is None:
                 self._Ro.append(np.eye(3))
                 self._po.append(np.zeros(3))
@@ -657,7 +360,7 @@ class PhysicsWorld:
                 self._Ro.append(rpy_rotation(js.origin.rpy))
                 self._po.append(np.asarray(js.origin.xyz, float))
                 a = np.asarray(js.axis, float)
-                self._ax.append(a / np.linalg.norm(a) if jt in (_REV, _PRISM) else np.zeros(3))
+                self._ax.append(a / np.linalg.norm(a) if jt in (REVOLUTE, PRISMATIC) else np.zeros(3))
             self._hyd.append((lk.hydro, mass))    # buoyancy = simulated mass x compensation
             self._body_owner.append((veh.name, link))
             assert gi == len(self._par) - 1
@@ -815,7 +518,7 @@ class PhysicsWorld:
         self.world.addSkeleton(skel)
         gi = len(self._par)
         self._par.append(-1)
-        self._jt.append(_FREE)
+        self._jt.append(FREE)
         self._dof.append(dof0)
         self._Ro.append(np.eye(3))
         self._po.append(np.zeros(3))
@@ -850,29 +553,26 @@ class PhysicsWorld:
 
     def _alloc(self, lf_body, lf_force, current, ent_wrench, effort):
         """(Re)build the packed buffers of the compiled step and the views the API writes into."""
-        nb, ndof, ne, nlf = self._nb, self._ndof, len(self._ents), len(lf_body)
-        nf, ni = _buffer_sizes(nb, ndof, ne, nlf)
-        self._fbuf, self._ibuf = np.zeros(nf), np.zeros(ni, np.int64)
-        self._ibuf[:4] = nb, ndof, ne, nlf
-        (self._q, self._dq, self._effort, self._gen, _, elim, Ro, self._R, po, ax, cob, self._p,
-         self._w, self._v, buoy, radius, lin, quad, scal, self._ent_wrench, self._lf_force, par, jt,
-         dof, ent_base, self._lf_body, used) = _unpack(self._fbuf, self._ibuf)
-        assert used == nf
-        Ro[:], po[:], ax[:] = np.reshape(self._Ro, (nb, 3, 3)), np.reshape(self._po, (nb, 3)), \
+        nb, ndof = self._nb, self._ndof
+        self._fbuf, self._ibuf, bv = world_buffers(nb, ndof, len(self._ents), len(lf_body))
+        self._q, self._dq, self._effort, self._gen = bv.q, bv.dq, bv.effort, bv.gen
+        self._R, self._p, self._w, self._v = bv.R, bv.p, bv.w, bv.v
+        self._ent_wrench, self._lf_force, self._lf_body = bv.ent_wrench, bv.lf_force, bv.lf_body
+        bv.Ro[:], bv.po[:], bv.ax[:] = np.reshape(self._Ro, (nb, 3, 3)), np.reshape(self._po, (nb, 3)), \
             np.reshape(self._ax, (nb, 3))
         hp = self._hp
-        cob[:], buoy[:], radius[:], lin[:], quad[:] = hp.cob, hp.buoy, hp.radius, hp.lin, hp.quad
-        par[:], jt[:], dof[:] = self._par, self._jt, self._dof
-        ent_base[:] = [e.base for e in self._ents]
+        bv.cob[:], bv.buoy[:], bv.radius[:], bv.lin[:], bv.quad[:] = hp.cob, hp.buoy, hp.radius, hp.lin, hp.quad
+        bv.par[:], bv.jtype[:], bv.dof[:] = self._par, self._jt, self._dof
+        bv.ent_base[:] = [e.base for e in self._ents]
         self._lf_body[:] = lf_body
         self._lf_force[:] = lf_force
-        self._current = scal[0:3]
+        self._current = bv.current
         self._current[:] = current
-        scal[3:6] = self.surface_z, DIVERGE_POS_M, DIVERGE_VEL_MS
-        scal[6:18] = self._scene_from_world[:3].ravel()
-        elim[:] = np.inf
+        bv.bounds[:] = self.surface_z, DIVERGE_POS_M, DIVERGE_VEL_MS
+        bv.scene_from_world[:] = self._scene_from_world[:3]
+        bv.elim[:] = np.inf
         for e in self._ents:
-            elim[e.joint_dofs] = e.effort_limit
+            bv.elim[e.joint_dofs] = e.effort_limit
         self._ent_wrench[:] = ent_wrench
         self._effort[:] = effort
         self._gen_views = [(s, self._gen[a:b]) for s, a, b in
@@ -882,7 +582,7 @@ class PhysicsWorld:
         self._stale_inputs = False
 
     def _compute(self):
-        bad = _world_step(self._fbuf, self._ibuf)
+        bad = world_step(self._fbuf, self._ibuf)
         self._dirty = self._stale_inputs = False
         if bad >= 0:
             ent, link = self._body_owner[bad]
@@ -895,7 +595,7 @@ class PhysicsWorld:
     def step(self, n: int = 1, callback=None) -> None:
         """Advance n physics steps. `callback(self)` (optional) runs before each step (benchmarks,
         controllers). Raises SimulationError (entity, link, time) on divergence."""
-        world_step = self.world.step
+        dart_step = self.world.step
         # the buffers change only in _alloc (a new steering-thruster link, restore): not inside
         # this loop, except through the callback, after which they are looked up again
         fbuf, ibuf, gen_views, qv = self._fbuf, self._ibuf, self._gen_views, self._qv
@@ -906,17 +606,33 @@ class PhysicsWorld:
             if self._dirty:
                 self._compute()
             elif self._stale_inputs:   # only the inputs changed: hydro's part (gen0) still holds
-                _inputs_step(fbuf, ibuf)
+                inputs_step(fbuf, ibuf)
                 self._stale_inputs = False
             for skel, gen in gen_views:
                 skel.setForces(gen)
-            world_step(False)          # keeps the forces just set; every step sets all of them
+            dart_step(False)           # keeps the forces just set; every step sets all of them
             self.steps += 1
             for skel, q, dq in qv:
                 q[:] = skel.getPositions()
                 dq[:] = skel.getVelocities()
-            if _world_step(fbuf, ibuf) >= 0:
+            if world_step(fbuf, ibuf) >= 0:
                 self._compute()        # raises SimulationError with the details
+
+    def step_bare(self, n: int = 1) -> None:
+        """DART's bare step, the benchmarks' baseline: n `world.step` calls with the generalized
+        forces of the current state and inputs held, without the hydro update, state read-back
+        and divergence check that `step` adds to each; then the state is read back once (so the
+        outputs hold DART's state). Not a simulation: the hydro forces do not follow the motion."""
+        if self._dirty or self._stale_inputs:
+            self._compute()
+        for skel, gen in self._gen_views:
+            skel.setForces(gen)
+        dart_step = self.world.step
+        for _ in range(n):
+            dart_step(False)
+        self.steps += n
+        self._read()
+        self._compute()
 
     @property
     def time(self) -> float:
@@ -934,12 +650,6 @@ class PhysicsWorld:
         self._current[:] = np.asarray(v_world, float)
         self._dirty = True
 
-    def set_body_wrench(self, entity: str, wrench) -> None:
-        """(6,) [force; torque] in the base-link frame at its origin; held; applied only while the
-        base-link origin is under water."""
-        self._ent_wrench[self._ent_index[self._ent(entity).name]] = np.asarray(wrench, float)
-        self._stale_inputs = True
-
     def set_link_force(self, entity: str, link: str, force_local) -> None:
         """(3,) force at a link's origin in its frame (steering thrusters); held; under water only."""
         ent = self._ent(entity)
@@ -956,30 +666,23 @@ class PhysicsWorld:
         self._lf_force[self._lf_keys.index(key)] = np.asarray(force_local, float)
         self._stale_inputs = True
 
-    def set_joint_efforts(self, entity: str, efforts: dict[str, float]) -> None:
-        """Joint efforts (N m or N) by joint name, clamped to the URDF effort limits; held."""
-        ent = self._ent(entity)
-        for name, val in efforts.items():
-            if name not in ent.joints:
-                raise KeyError(f"entity '{entity}' has no movable joint '{name}' "
-                               f"(expected one of {list(ent.joint_names)})")
-            k = ent.joint_names.index(name)
-            lim = ent.effort_limit[k]
-            self._effort[ent.joint_dofs[k]] = min(max(float(val), -lim), lim)
-        self._stale_inputs = True
-
-    def apply_control(self, entity: str, wrench: np.ndarray, efforts: np.ndarray) -> None:
-        """Fast form of set_body_wrench + set_joint_efforts, one compiled call: wrench (6,)
-        [force; torque] base-link frame at its origin; efforts (nj,) float64 in the entity's
-        `joint_names` order (EntityState), clamped to the effort limits; both held."""
+    def apply_control(self, entity: str, wrench, efforts=_NO_EFFORTS) -> None:
+        """The one input path of a controller (one compiled call): wrench (6,) [force; torque] in
+        the base-link frame at its origin, applied only while that origin is under water; efforts
+        (nj,) N m or N in the entity's `joint_names` order (EntityState; empty for an entity
+        without joints), clamped to the URDF effort limits. Both held until the next call."""
         info = self._ent_info(entity)
-        if wrench.shape != (6,) or efforts.shape != (info[2],):   # the compiled call reads blindly
-            raise ValueError(f"apply_control('{entity}'): wrench (6,) and efforts ({info[2]},) expected, "
+        if not isinstance(wrench, np.ndarray):   # a controller's arrays pass as they are (1 us saved)
+            wrench = np.asarray(wrench, dtype=float)
+        if not isinstance(efforts, np.ndarray):
+            efforts = np.asarray(efforts, dtype=float)
+        if wrench.shape != (6,) or efforts.shape != (info[H_NJ],):   # the compiled call reads blindly
+            raise ValueError(f"apply_control('{entity}'): wrench (6,) and efforts ({info[H_NJ]},) expected, "
                              f"got {wrench.shape} and {efforts.shape}")
-        _control_inputs(self._fbuf, self._ibuf, info, wrench, efforts)
+        control_inputs(self._fbuf, self._ibuf, info, wrench, efforts)
 
     def _ent_info(self, entity: str) -> np.ndarray:
-        """[entity index, root body, nj, joint dofs (nj)] (int64), the compiled calls' handle."""
+        """The compiled calls' handle of `entity` (int64, physics_kernels.H_*)."""
         info = self._info.get(entity)
         if info is None:
             ent = self._ent(entity)
@@ -990,31 +693,19 @@ class PhysicsWorld:
 
     # ------------------------------------------------------------------ outputs
     def read_state(self, entity: str) -> np.ndarray:
-        """The state of `entity` as one float64 array (22 + 3 nj,), one compiled call; the same
-        array each call for an entity, overwritten by the next call (copy what you keep).
-
-        Layout (EntityState's fields and frames): position [0:3], quaternion_xyzw [3:7], v_body
-        [7:10], w_body [10:13], q [13:13+nj], qd [13+nj:13+2nj], effort [13+2nj:13+3nj], rpy
-        [13+3nj:16+3nj], v_world [16+3nj:19+3nj], w_world [19+3nj:22+3nj]. The first 13 + 2 nj
-        are VehicleController.update_packed's input when the joint orders agree.
-        """
+        """The state of `entity` as one float64 array laid out by layouts.StateLayout(nj), one
+        compiled call; the same array each call for an entity, overwritten by the next call (copy
+        what you keep). VehicleController.update reads it as it is."""
         out = self._state_out.get(entity)
         if out is None:
-            out = self._state_out[entity] = np.empty(22 + 3 * len(self._ent(entity).joint_names))
-        _state_into(self._fbuf, self._ibuf, self._ent_info(entity), out)
+            out = self._state_out[entity] = np.empty(state_layout(len(self._ent(entity).joint_names)).size)
+        state_into(self._fbuf, self._ibuf, self._ent_info(entity), out)
         return out
 
     def entity_state(self, entity: str) -> EntityState:
-        """EntityState of `entity` (its arrays are views of one private copy of `read_state`)."""
+        """`read_state` with names: an EntityState whose arrays are views of one private copy."""
         ent = self._ent(entity)
-        s = self.read_state(entity).copy()
-        nj = len(ent.joint_names)
-        return EntityState(
-            position=s[0:3], quaternion_xyzw=s[3:7], rpy=s[13 + 3 * nj:16 + 3 * nj],
-            v_world=s[16 + 3 * nj:19 + 3 * nj], w_world=s[19 + 3 * nj:22 + 3 * nj],
-            v_body=s[7:10], w_body=s[10:13], joint_names=ent.joint_names, q=s[13:13 + nj],
-            qd=s[13 + nj:13 + 2 * nj], effort=s[13 + 2 * nj:13 + 3 * nj],
-            effort_limit=ent.effort_limit.copy())
+        return EntityState.of(self.read_state(entity).copy(), ent.joint_names, ent.effort_limit.copy())
 
     def link_poses(self) -> dict[str, dict[str, np.ndarray]]:
         """entity -> link -> (4,4) link frame in the world frame (DART's), every body (views of

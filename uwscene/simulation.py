@@ -304,7 +304,7 @@ class Simulation:
         return self.world.steps >= self.total_steps
 
     def state(self, entity: str):
-        """EntityState of `entity` (physics_dart): scene-frame pose, body/world velocities, joints."""
+        """EntityState of `entity` (layouts): scene-frame pose, body/world velocities, joints."""
         return self.world.entity_state(entity)
 
     def controller(self, vehicle: str):
@@ -380,7 +380,7 @@ class Simulation:
         # controller and physics both order joints as RobotSpec.movable_joints: one packed
         # read, tick and write per vehicle
         for name, ctl in self.controllers.items():
-            out = ctl.update_packed(dt, world.read_state(name))
+            out = ctl.update(dt, world.read_state(name))
             world.apply_control(name, out.body_wrench, out.joint_efforts)
             self.outputs[name] = out
             for link, f in out.link_forces.items():
