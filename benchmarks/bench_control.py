@@ -15,77 +15,13 @@ from __future__ import annotations
 import statistics
 import sys
 import time
-from pathlib import Path
 
-import numpy as np
-from scipy.spatial.transform import Rotation
-
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))
-
-from uwscene.errors import Diagnostics  # noqa: E402
-from uwscene.gains import LoopGains, load_gains  # noqa: E402
+from common import STEPS, build_world, control_callback, measure_all  # noqa: E402  (checkout + tests on the path)
+from reference.naive_controller import tick_setup  # noqa: E402
 from uwscene.layouts import StateLayout  # noqa: E402
-from uwscene.pid import VehicleController  # noqa: E402
 
 TICKS = 2000
 REPEATS = 7
-
-
-def load_vehicle():
-    from uwscene.resolve import Resolver
-    from uwscene.robot import load_robot
-    for name in ("g500_arm.xacro", "g500.xacro"):
-        path = REPO / "robots" / "g500" / name
-        if path.exists():
-            return load_robot(path, Resolver(path.parent), Diagnostics())
-    raise SystemExit("robots/g500 is missing")
-
-
-class NaiveController:
-    """Baseline: same law, scipy Rotation + vectorised numpy PID (parallel position mode, scale
-    allocation). Also the numpy reference tests/test_pid.py checks the compiled tick against."""
-
-    def __init__(self, ctrl: VehicleController):
-        al = ctrl.allocator
-        self.rows = al.rows
-        self.pinv = np.zeros((al.n, 6))
-        self.pinv[:, al.rows] = al.pinv
-        self.T = al.T_raw
-        self.umax_thr = al.umax
-        chans = [ctrl.pid_state(n) for n in ctrl.body_axes + ctrl.joint_names]
-        zero = LoopGains(0.0)
-        self.kp = np.array([(c.position_gains or zero).p for c in chans])
-        self.ki = np.array([(c.position_gains or zero).i for c in chans])
-        self.kd = np.array([(c.position_gains or zero).d for c in chans])
-        self.umax = np.array([c.max_effort for c in chans])
-        self.integral = np.zeros(len(chans))
-        self.sp_pose = np.array([1.0, 2.0, -3.0, 0.0, 0.1, 0.5])
-        self.sp_q = np.array([ctrl.pid_state(j).setpoint for j in ctrl.joint_names])   # as clamped
-        self.nb = len(ctrl.body_axes)
-
-    def update(self, dt, position, quat, v_body, w_body, q, qd):
-        R = Rotation.from_quat(quat)
-        roll = R.as_euler("ZYX")[2]
-        Rd = Rotation.from_euler("ZYX", [self.sp_pose[5], self.sp_pose[4], roll])
-        e_lin = R.inv().apply(self.sp_pose[:3] - position)
-        e_ang = (R.inv() * Rd).as_rotvec()
-        e6 = np.concatenate([e_lin, e_ang])
-        v6 = np.concatenate([v_body, w_body])
-        e = np.concatenate([e6[self.rows], self.sp_q - q])
-        v = np.concatenate([v6[self.rows], qd])
-        y = self.kp * e + self.integral - self.kd * v
-        free = ~(((y > self.umax) & (e > 0)) | ((y < -self.umax) & (e < 0)))
-        self.integral = np.where(free, np.clip(self.integral + self.ki * e * dt, -self.umax, self.umax),
-                                 self.integral)
-        out = np.clip(self.kp * e + self.integral - self.kd * v, -self.umax, self.umax)
-        w = np.zeros(6)
-        w[self.rows] = out[:self.nb]
-        u = self.pinv @ w
-        ratio = np.max(np.abs(u) / self.umax_thr)
-        if ratio > 1:
-            u = u / ratio
-        return self.T @ u, out[self.nb:], 100 * u / self.umax_thr
 
 
 def time_ticks(fn, args) -> float:
@@ -96,100 +32,24 @@ def time_ticks(fn, args) -> float:
     return (time.process_time() - t0) / TICKS * 1e6
 
 
-def loop_controller(pw, entity: str = "g500") -> VehicleController:
-    """The g500_arm controller with the project's gains, every axis and joint holding the pose it
-    measures at its first tick (position mode), its joint order checked against the world's."""
-    robot = load_vehicle()
-    assert robot.name == "g500_arm"
-    gains = load_gains([REPO / "robots" / "g500" / "body.yaml", REPO / "robots" / "arm" / "joints.yaml"],
-                       robot, Diagnostics())
-    ctrl = VehicleController(robot, gains, diag=Diagnostics())
-    ctrl.set_body_mode("position")
-    ctrl.set_joint_mode("position")
-    assert pw.entity_state(entity).joint_names == ctrl.joint_names   # update reads read_state's joints
-    return ctrl
-
-
-def control_callback(pw, entity: str = "g500", every: int = 10, parts=None):
-    """Per-physics-step callback running the controller every `every` steps (100 Hz in 1 kHz):
-    `read_state` -> `update` -> `apply_control`. With `parts` (dict of lists) each tick's three
-    parts are timed (wall, perf_counter).
-    """
-    ctrl = loop_controller(pw, entity)
-    dt = every * pw.dt
-    clock = time.perf_counter
-
-    def read(world):
-        return world.read_state(entity)
-
-    def run(st):
-        return ctrl.update(dt, st)
-
-    def apply(world, out):
-        world.apply_control(entity, out.body_wrench, out.joint_efforts)
-    if parts is None:
-        def callback(world):
-            if world.steps % every == 0:
-                apply(world, run(read(world)))
-        return callback
-
-    def timed(world):
-        if world.steps % every:
-            return
-        t0 = clock()
-        st = read(world)
-        t1 = clock()
-        out = run(st)
-        t2 = clock()
-        apply(world, out)
-        t3 = clock()
-        parts.setdefault("state", []).append(t1 - t0)
-        parts.setdefault("update", []).append(t2 - t1)
-        parts.setdefault("apply", []).append(t3 - t2)
-    return timed
-
-
 def control_in_the_loop() -> dict:
     """bench_physics' world: full step without control, with control every 10th step, and DART's
-    bare step, interleaved (bench_physics.measure_all).
+    bare step, interleaved (common.measure_all).
 
     Then one timed run: the callback's parts with perf_counter, inside the loop, where they run
     with caches cold from DART's step.
     """
-    sys.path.insert(0, str(REPO / "benchmarks"))
-    import bench_physics
-
-    pw = bench_physics.build_world()
-    m = bench_physics.measure_all(pw, {"full": None, "control": control_callback(pw)})
+    pw = build_world()
+    m = measure_all(pw, {"full": None, "control": control_callback(pw)})
     out = {k: m[k] / m["bare"] for k in ("full", "control")}
     out.update({k + "_cpu": m[k + "_cpu"] / m["bare_cpu"] for k in ("full", "control")})
     out["bare_us"] = m["bare"] * 1e6
     snap = pw.snapshot()
     parts: dict = {}
-    pw.step(bench_physics.STEPS, control_callback(pw, parts=parts))
+    pw.step(STEPS, control_callback(pw, parts=parts))
     out.update({f"fast_{k}_us": statistics.median(v) * 1e6 for k, v in parts.items()})
     pw.restore(snap)
     return out
-
-
-def tick_setup():
-    """(ctrl, naive, args): the g500 (with its arm) in position mode towards a fixed pose, the
-    baseline with the same gains and setpoints, and one update's arguments."""
-    robot = load_vehicle()
-    gain_files = [REPO / "robots" / "g500" / "body.yaml"]
-    if (REPO / "robots" / "arm" / "joints.yaml").exists() and robot.movable_joints:
-        gain_files.append(REPO / "robots" / "arm" / "joints.yaml")
-    gains = load_gains(gain_files, robot, Diagnostics())
-    ctrl = VehicleController(robot, gains, diag=Diagnostics())
-    ctrl.set_body_setpoint("position", {"x": 1.0, "y": 2.0, "z": -3.0, "pitch": 0.1, "yaw": 0.5})
-    joints = [j for j in ctrl.joint_names if ctrl.pid_state(j).position_gains]
-    if joints:
-        ctrl.set_joint_setpoint("position", {j: 0.2 for j in joints})
-    naive = NaiveController(ctrl)
-    nj = len(ctrl.joint_names)
-    args = (0.01, np.array([0.9, 2.1, -2.9]), np.array(Rotation.from_euler("ZYX", [0.45, 0.05, 0.1]).as_quat()),
-            np.array([0.1, 0.0, -0.05]), np.array([0.0, 0.01, 0.02]), np.full(nj, 0.1), np.zeros(nj))
-    return ctrl, naive, args
 
 
 def main() -> None:

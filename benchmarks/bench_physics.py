@@ -21,61 +21,8 @@ from __future__ import annotations
 import statistics
 import sys
 import time
-from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))
-
-STEPS = 2000
-REPS = 7
-
-
-def build_world(collision: str = "fcl"):
-    from uwscene.errors import Diagnostics
-    from uwscene.physics_dart import PhysicsWorld
-    from uwscene.resolve import Resolver
-    from uwscene.robot import load_robot
-    from uwscene.scene import parse_scene
-
-    scene_path = REPO / "scenes" / "blackbox_recovery.xml"
-    diag = Diagnostics()
-    resolver = Resolver(scene_path.parent)
-    scene = parse_scene(scene_path, resolver, diag)
-    robots = {v.name: load_robot(v.source or v.path, resolver, diag) for v in scene.vehicles}
-    pw = PhysicsWorld(scene, robots, physics_rate=1000.0, diag=diag, resolver=resolver,
-                      collision=collision)
-    pw.set_current((0.0, 0.1, 0.0))
-    nj = len(pw.entity_state("g500").joint_names)
-    pw.apply_control("g500", (10.0, 0.0, 9.0, 0.0, 0.0, 0.5), [0.5] * nj)   # thrust is part of the step
-    pw.step(500)
-    return pw
-
-
-def _time(fn, n: int) -> tuple[float, float]:
-    """(wall, process CPU) seconds per step; CPU time is the steadier figure on a shared machine."""
-    t, c = time.perf_counter(), time.process_time()
-    fn(n)
-    return (time.perf_counter() - t) / n, (time.process_time() - c) / n
-
-
-def measure_all(pw, callbacks: dict, steps: int = STEPS, reps: int = REPS) -> dict:
-    """Median seconds per step of the full step for each `callbacks` entry (name -> per-step
-    callback or None) and of the bare DART step ("bare"), all from the same snapshot, interleaved
-    within each repeat so that load changes hit every variant alike. Keys NAME and NAME_cpu."""
-    snap = pw.snapshot()
-    times: dict[str, list] = {name: [] for name in (*callbacks, "bare")}
-    for _ in range(reps):
-        for name, cb in callbacks.items():
-            pw.restore(snap)
-            times[name].append(_time(lambda n: pw.step(n, cb), steps))
-        pw.restore(snap)
-        times["bare"].append(_time(pw.step_bare, steps))
-    pw.restore(snap)
-    out = {}
-    for name, ts in times.items():
-        out[name] = statistics.median(t[0] for t in ts)
-        out[name + "_cpu"] = statistics.median(t[1] for t in ts)
-    return out
+from common import REPO, REPS, STEPS, build_world, control_callback, loop_controller, measure_all  # noqa: F401
 
 
 def measure(pw, callback=None, steps: int = STEPS, reps: int = REPS) -> dict:
@@ -107,15 +54,15 @@ def breakdown(n: int = 20_000) -> None:
     """Per-call cost of the parts the full step adds to DART's, and of the 100 Hz control tick's
     parts (process CPU time, median of 5; warm caches, unlike inside the loop)."""
     sys.path.insert(0, str(REPO / "benchmarks"))
-    import bench_control
     pw = build_world("fcl")
-    ctrl = bench_control.loop_controller(pw)
+    ctrl = loop_controller(pw)
     st = pw.read_state("g500")
     out = ctrl.update(0.01, st)
+    step_parts = pw.profile_parts()
     parts = {
-        "read q, dq (2 calls per skeleton)": pw._read,
-        "compiled FK + hydro + projection + check": pw._compute,
-        "setForces (1 call per skeleton)": lambda: [s.setForces(g) for s, g in pw._gen_views],
+        "read q, dq (2 calls per skeleton)": step_parts["read"],
+        "compiled FK + hydro + projection + check": step_parts["compute"],
+        "setForces (1 call per skeleton)": step_parts["set_forces"],
         "control: read_state": lambda: pw.read_state("g500"),
         "control: update (PIDs + allocation)": lambda: ctrl.update(0.01, st),
         "control: apply_control (inputs + J^T)": lambda: pw.apply_control("g500", out.body_wrench,
@@ -138,12 +85,11 @@ def main() -> None:
     if "--breakdown" in sys.argv:
         breakdown()
     sys.path.insert(0, str(REPO / "benchmarks"))
-    import bench_control
     out = {}
     for det in ("fcl", "bullet", "ode"):
         pw = build_world(det)
         if det == "fcl":            # the detector PhysicsWorld uses by default: control too
-            m = measure_all(pw, {"full": None, "control": bench_control.control_callback(pw)})
+            m = measure_all(pw, {"full": None, "control": control_callback(pw)})
         else:
             m = measure(pw)
         out[det] = m

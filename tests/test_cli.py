@@ -142,7 +142,7 @@ def _raise_output(args, resolver, diag):
     ("_raise_scene", 2, "sc.xml:4: error: bad thing (expected good)"),
 ])
 def test_exit_code_mapping(monkeypatch, capsys, func, code, words):
-    monkeypatch.setitem(cli._DISPATCH, "run", (__name__, func))
+    monkeypatch.setitem(cli.DISPATCH, "run", (__name__, func))
     assert cli.main(["run", "anything.xml"]) == code
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and words in err

@@ -257,7 +257,7 @@ def test_render_size_beyond_gl_limits(tmp_path, capsys):
     with _renderer(width=mw + 1, height=8) as r:
         with pytest.raises(SceneError, match=f"{mw + 1}x8 pixels .* beyond this OpenGL's {name}"):
             r.render(CAMERA)
-        assert r._targets == {}                                   # checked before allocating
+        assert r.resource_counts()["targets"] == 0              # checked before allocating
     with _renderer(width=mw, height=8) as r:
         assert r.render(CAMERA).shape == (8, mw, 3)
 

@@ -238,11 +238,11 @@ def test_compiled_kinematics_match_dart_and_robot_module():
     # velocities: compiled (world) vs DART's body spatial velocity
     for name in ("l2", "tip"):
         b = skel.getBodyNode(name)
-        i = [k for k, (e, lk) in enumerate(pw._body_owner) if e == "arm" and lk == name][0]
+        w, v = pw.link_twists()["arm"][name]
         R = poses[name][:3, :3]
         sv = b.getSpatialVelocity()
-        assert np.allclose(R.T @ pw._w[i], sv[:3], atol=1e-9)
-        assert np.allclose(R.T @ pw._v[i], sv[3:], atol=1e-9)
+        assert np.allclose(R.T @ w, sv[:3], atol=1e-9)
+        assert np.allclose(R.T @ v, sv[3:], atol=1e-9)
     # entity state: scene frame position/orientation and body-frame velocities
     W = pw.world_from_scene
     Ts = np.linalg.inv(W) @ root

@@ -412,19 +412,12 @@ def test_reference_gains_on_the_project_g500_arm():
 TOL_REFERENCE = 1e-9      # relative, compiled tick vs the numpy/scipy reference (round-off only)
 
 
-def _bench_control():
-    import importlib.util
-    spec = importlib.util.spec_from_file_location("bench_control", REPO / "benchmarks" / "bench_control.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 def test_compiled_tick_matches_the_numpy_reference():
-    """The compiled tick against bench_control's vectorised numpy/scipy version of the same law
+    """The compiled tick against tests/reference's vectorised numpy/scipy version of the same law
     (parallel position mode, eq. 5), on the project's g500_arm, along a trajectory that
     saturates the thrusters at first (large errors) and then integrates."""
-    ctrl, naive, (dt, pos, quat, v, w, q, qd) = _bench_control().tick_setup()
+    from reference.naive_controller import tick_setup
+    ctrl, naive, (dt, pos, quat, v, w, q, qd) = tick_setup()
     rng = np.random.default_rng(3)
     saturated = False
     for k in range(300):

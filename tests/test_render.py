@@ -268,7 +268,7 @@ def test_mesh_formats_and_buffer_cache(tmp_path):
         poses["rov"]["base"][2, 3] = 0.0
         with Renderer(sc, robots, particles=False) as r:
             assert not r.diag.warnings, r.diag.warnings
-            n_meshes = len(r._meshes)
+            n_meshes = r.resource_counts()["meshes"]
             imgs.append(r.render("cam", poses).astype(float))
         assert n_meshes == 2   # plate + box (shared by both links), whatever the file format
     covered = [(im[..., 0] - im[..., 2] > 40).sum() for im in imgs]
@@ -719,30 +719,28 @@ def _moved_poses(r: Renderer, k: int) -> dict:
     return {e: {lk: t @ m for lk, m in lp.items()} for e, lp in r.initial_link_poses().items()}
 
 
-def test_frustum_culling_leaves_the_image_unchanged(monkeypatch):
+def test_frustum_culling_leaves_the_image_unchanged():
     """Draws and terrain tiles outside the view are skipped: the images and depths are bit-identical
     to drawing everything, and something was actually skipped."""
-    import uwscene.render_osmesa as ro
     from uwscene.errors import Diagnostics
     from uwscene.resolve import Resolver
     from uwscene.check import check_scene
     scene, robots = check_scene(PROJECT_SCENE, Resolver(PROJECT_SCENE.parent), Diagnostics())
 
-    def render_all() -> tuple[dict, list[int], int]:
+    def render_all(culling: bool) -> tuple[dict, list[int], int]:
         """(images and depths by (pose k, camera), draws kept per render, draws in all)."""
         out, kept = {}, []
-        with Renderer(scene, robots, width=160, height=120, seed=0) as r:
+        with Renderer(scene, robots, width=160, height=120, seed=0, culling=culling) as r:
             for k in range(3):
                 poses = None if k == 0 else _moved_poses(r, k)
                 for cam in r.camera_names:
                     out[k, cam] = (r.render(cam, poses, time=0.5, current=(0.1, 0.0, 0.0)),
                                    r.render_depth(cam, poses))
-                    kept.append(len(r._plan_cache[1]))
-            return out, kept, len(r._draws)
+                    kept.append(r.resource_counts()["drawn_last"])
+            return out, kept, r.resource_counts()["draws"]
 
-    culled, n_drawn, n_draws = render_all()
-    monkeypatch.setattr(ro, "_frustum_planes", lambda vp: np.array([[0.0, 0.0, 0.0, 1.0]] * 6))
-    full, n_full, _ = render_all()
+    culled, n_drawn, n_draws = render_all(culling=True)
+    full, n_full, _ = render_all(culling=False)
     assert set(n_full) == {n_draws}          # with culling off nothing is skipped
     assert min(n_drawn) < n_draws
     for key, (img, depth) in culled.items():

@@ -102,9 +102,9 @@ class Allocator:
         self.axes: tuple[str, ...] = tuple(AXES[a] for a in rows)
         self.pinv = (np.linalg.pinv(self.T[self.rows]) if rows else np.zeros((n, 0)))
         # full-size (n, 6) inverse with zero columns for the uncontrollable axes: one matmul a tick
-        self._pinv6 = np.zeros((n, 6))
+        self.pinv6 = np.zeros((n, 6))
         if rows:
-            self._pinv6[:, self.rows] = self.pinv
+            self.pinv6[:, self.rows] = self.pinv
 
     @property
     def n(self) -> int:
@@ -116,7 +116,7 @@ class Allocator:
         Components on uncontrollable axes are dropped. `load` is the signed 100 u / umax.
         """
         u, wrench, load = np.empty(self.n), np.empty(6), np.empty(self.n)
-        allocate_into(self._pinv6, self.T_raw, self.umax, self.mode == "scale",
+        allocate_into(self.pinv6, self.T_raw, self.umax, self.mode == "scale",
                       np.asarray(wrench_des, dtype=float), u, wrench, load)
         return u, wrench, load
 

@@ -20,7 +20,7 @@ from .conventions import ExitCode
 from .errors import Diagnostics, OutputError, RendererUnavailable, SceneError, SimulationError
 
 # subcommand -> (module, function) called as function(args, resolver, diag) -> int
-_DISPATCH = {name: ("uwscene.cli", f"{name}_command") for name in ("check", "sync", "run", "render", "sweep")}
+DISPATCH = {name: ("uwscene.cli", f"{name}_command") for name in ("check", "sync", "run", "render", "sweep")}
 
 
 class _UsageError(Exception):
@@ -255,7 +255,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return ExitCode.BAD_INPUT
     diag = Diagnostics(strict=args.strict, echo=True)
     try:
-        module, func = _DISPATCH[args.command]
+        module, func = DISPATCH[args.command]
         command = getattr(importlib.import_module(module), func)
         return int(command(args, make_resolver(args), diag) or ExitCode.OK)
     except _Unavailable as e:

@@ -719,6 +719,20 @@ class PhysicsWorld:
             out.setdefault(ent, {})[link] = T[i]
         return out
 
+    def link_twists(self) -> dict[str, dict[str, tuple[np.ndarray, np.ndarray]]]:
+        """entity -> link -> (w (3,), v (3,)): world-frame angular velocity and linear velocity of
+        the link origin, as the compiled step computed them (copies)."""
+        out: dict[str, dict[str, tuple[np.ndarray, np.ndarray]]] = {}
+        for i, (ent, link) in enumerate(self._body_owner):
+            out.setdefault(ent, {})[link] = (self._w[i].copy(), self._v[i].copy())
+        return out
+
+    def profile_parts(self) -> dict[str, "callable"]:
+        """The full step's parts as callables, for profiling (benchmarks/bench_physics.py
+        --breakdown): DART state read, the compiled kinematics + hydro + projection, setForces."""
+        return {"read": self._read, "compute": self._compute,
+                "set_forces": lambda: [s.setForces(g) for s, g in self._gen_views]}
+
     def contact_counts(self) -> dict[str, dict[str, int]]:
         """entity -> collision link -> contact points with any other body during the last step."""
         out = {e.name: {lk: 0 for lk in e.collision_links} for e in self._ents}

@@ -471,7 +471,7 @@ class VehicleController:
         self._ibuf[:_IHEAD] = nb, nj, n, al.mode == "scale", 0
         self._ibuf[_IHEAD:] = self._body_index
         self._table, pinv6, T_raw, umax, self._direct, self._meas, self._res = _layout(self._fbuf, self._ibuf)
-        pinv6[:], T_raw[:], umax[:] = al._pinv6, al.T_raw, al.umax
+        pinv6[:], T_raw[:], umax[:] = al.pinv6, al.T_raw, al.umax
         self._nmeas = StateLayout(nj).control_size
         cl = ControlLayout(nj, n)
         assert self._res.size == cl.size

@@ -186,6 +186,9 @@ def _chunk_faces(pos: np.ndarray, faces: np.ndarray):
             np.array(centres, float).reshape(-1, 3), np.array(radii, float))
 
 
+_ALL_SPACE = np.array([[0.0, 0.0, 0.0, 1.0]] * 6)   # six planes every point is inside
+
+
 def _frustum_planes(view_proj: np.ndarray) -> np.ndarray:
     """(6,4) inward planes (a,b,c,d), unit normals, of a (4,4) view-projection (Gribb-Hartmann)."""
     m = view_proj
@@ -308,7 +311,8 @@ class Renderer:
 
     def __init__(self, scene, robots: dict, *, resolver=None, width: int | None = None,
                  height: int | None = None, particles: bool = True, water_model: str = "uwsim",
-                 seed: int = 0, diag: Diagnostics | None = None, jerlov_type: float = 0.2):
+                 seed: int = 0, diag: Diagnostics | None = None, jerlov_type: float = 0.2,
+                 culling: bool = True):
         if water_model not in WATER_MODELS:
             raise SceneError(scene.path, 0, f"unknown water model {water_model!r} (valid: {', '.join(WATER_MODELS)})")
         self.scene, self.robots, self.resolver = scene, dict(robots), resolver
@@ -317,6 +321,7 @@ class Renderer:
         # silt is one of the shader effects that disableShaders=1 turns off in UWSim
         self.particles = bool(particles) and self.water.kind != "none"
         self.seed = int(seed)
+        self.culling = bool(culling)   # False draws every tile (tests: culling changes no pixel)
         self._closed = True
         self._cameras = scene_cameras(scene, self.robots, width, height, self.diag)
         self._meshes: dict[str, _GpuMesh] = {}
@@ -617,7 +622,7 @@ class Renderer:
         m = models[np.maximum(owner, 0)]
         centres = np.einsum("kij,kj->ki", m[:, :3, :3], self._tile_centres) + m[:, :3, 3]
         scale = np.linalg.norm(models[:, :3, :3], axis=1).max(axis=1)   # largest column norm
-        planes = _frustum_planes(view_proj)
+        planes = _frustum_planes(view_proj) if self.culling else _ALL_SPACE
         reach = -(self._tile_radii * scale[np.maximum(owner, 0)])
         visible = np.all(centres @ planes[:, :3].T + planes[:, 3] > reach[:, None], axis=1) & (owner >= 0)
         models32 = np.ascontiguousarray(models, dtype=np.float32)
@@ -786,6 +791,12 @@ class Renderer:
             GL.glDrawArrays(GL.GL_POINTS, 0, self._n_particles)
         return _read_into(np.empty((cam.height, cam.width), np.float32), cam.width, cam.height,
                           GL.GL_RED, GL.GL_FLOAT)
+
+    def resource_counts(self) -> dict[str, int]:
+        """What the renderer holds: GPU meshes, draws, framebuffer targets, and the draws the
+        last frame's plan kept after culling (tests and profiling)."""
+        return {"meshes": len(self._meshes), "draws": len(self._draws), "targets": len(self._targets),
+                "drawn_last": len(self._plan_cache[1]) if self._plan_cache is not None else 0}
 
     def close(self) -> None:
         """Free every GL resource and the context; safe to call twice."""
