@@ -13,6 +13,9 @@ $(STAMP): pyproject.toml constraints.txt
 	@if ! ldconfig -p 2>/dev/null | grep -q libOSMesa; then \
 	  if [ "$$(id -u)" = 0 ]; then (apt-get update -qq || true) && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libosmesa6 >/dev/null; \
 	  else echo "libOSMesa is missing: run 'sudo apt-get install -y libosmesa6'"; fi; fi
+	@if ! command -v osgconv >/dev/null 2>&1; then \
+	  if [ "$$(id -u)" = 0 ]; then (apt-get update -qq || true) && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq openscenegraph >/dev/null; \
+	  else echo "osgconv (UWSim's .osg/.ive meshes) is missing: run 'sudo apt-get install -y openscenegraph'"; fi; fi
 	@if ! $(PY) -m venv --help >/dev/null 2>&1 || ! $(PY) -c 'import ensurepip' >/dev/null 2>&1; then \
 	  if [ "$$(id -u)" = 0 ]; then (apt-get update -qq || true) && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq python3-venv >/dev/null; \
 	  else echo "python3 -m venv fails: run 'sudo apt-get install -y python3-venv'"; exit 1; fi; fi

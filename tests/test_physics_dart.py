@@ -56,7 +56,7 @@ def world_of(robots: dict, *vehicles, **kw):
 
 
 def seabed_mesh(path: Path, half=4.0, n=17, amp=0.08) -> Path:
-    """A gently undulating triangulated seabed around z = 0 (OBJ)."""
+    """A gently undulating triangulated seabed around z = 0 (format by suffix)."""
     import trimesh
     xs = np.linspace(-half, half, n)
     X, Y = np.meshgrid(xs, xs)
@@ -143,7 +143,7 @@ def test_keel_rights_the_project_g500():
 
 # ----------------------------------------------------------------------------- contacts
 def test_box_rests_on_seabed_mesh(tmp_path):
-    mesh = seabed_mesh(tmp_path / "seabed.obj")
+    mesh = seabed_mesh(tmp_path / "seabed.ply")   # .ply: OSG (so placement) turns an .obj
     spec = box_robot(hydro=Hydro(compensation=0.5, linear=(20, 20, 20, 2, 2, 2)))
     pw = world_of({"box": spec}, Vehicle("box", "b.urdf", position=(0.5, 0.5, 0.25)),
                   objects=[terrain(mesh)], surface=30.0)
@@ -155,7 +155,7 @@ def test_box_rests_on_seabed_mesh(tmp_path):
 
 
 def test_dropped_box_lands_and_stays(tmp_path):
-    mesh = seabed_mesh(tmp_path / "seabed.obj")
+    mesh = seabed_mesh(tmp_path / "seabed.ply")   # .ply: OSG (so placement) turns an .obj
     spec = box_robot(hydro=Hydro(compensation=0.0, quadratic=(10, 10, 10, 1, 1, 1)))
     pw = world_of({"box": spec}, Vehicle("box", "b.urdf", position=(-1.0, 0.3, 1.5)),
                   objects=[terrain(mesh)], surface=30.0)
@@ -409,7 +409,7 @@ def test_project_vehicle_has_no_self_contacts_at_rest():
 
 
 def test_same_world_twice_is_bit_identical(tmp_path):
-    mesh = seabed_mesh(tmp_path / "seabed.obj")
+    mesh = seabed_mesh(tmp_path / "seabed.ply")   # .ply: OSG (so placement) turns an .obj
 
     def run():
         spec = box_robot(hydro=Hydro(compensation=0.3, quadratic=(10, 10, 10, 1, 1, 1)))

@@ -19,11 +19,12 @@ import pytest
 from uwscene.check import check_scene
 from uwscene.errors import Diagnostics, SceneError
 from uwscene.frames import matrix_quaternion, rpy_rotation
-from uwscene.placement import (initial_joint_positions, initial_link_poses, joint_values, joint_limits,
-                               object_mesh_transform, scene_pose, world_from_scene, world_pose)
+from uwscene.placement import (OSG_OBJ_ROTATION, initial_joint_positions, initial_link_poses, joint_values,
+                               joint_limits, object_mesh_pose, object_mesh_transform, scene_pose,
+                               world_from_scene, world_pose)
 from uwscene.resolve import Resolver
 from uwscene.robot import JointSpec, link_transforms, load_robot
-from uwscene.scene import SceneObject, SimParams, Vehicle
+from uwscene.scene import ObjectPhysics, OceanState, Scene, SceneObject, SimParams, Vehicle
 
 REPO = Path(__file__).resolve().parents[1]
 DATA = REPO / "tests" / "data"
@@ -168,6 +169,85 @@ def test_object_mesh_transform_applies_offsets_then_scale():
     # the mesh point at offsetp is the object's origin; x' = 2 Rz(90) (x - offsetp)
     assert np.allclose(M @ [0.1, 0, 0, 1], [0, 0, 0, 1], atol=TOL_ROT)
     assert np.allclose(M @ [1.1, 0, 0, 1], [0, 2, 0, 1], atol=TOL_ROT)
+
+
+def test_an_obj_mesh_is_turned_as_osg_reads_it():
+    """OSG's OBJ reader turns (x, y, z) into (x, -z, y) before UWSim's offsets; other formats are
+    not turned; the SDF split (pose after a permuted scale) is the same map."""
+    assert np.array_equal(OSG_OBJ_ROTATION @ [1.0, 2.0, 3.0], [1.0, -3.0, 2.0])
+    kw = dict(scale=(1.0, 2.0, 0.5), offsetp=(0.1, 0.2, 0.3))
+    obj, stl = SceneObject("a", "m.obj", **kw), SceneObject("b", "m.stl", **kw)
+    x = np.array([0.4, -0.7, 1.3, 1.0])
+    assert np.allclose(object_mesh_transform(obj) @ x,
+                       [0.4 - 0.1, 2.0 * (-1.3 - 0.2), 0.5 * (-0.7 - 0.3), 1.0])
+    assert np.allclose(object_mesh_transform(stl) @ x, [0.3, 2.0 * -0.9, 0.5 * 1.0, 1.0])
+    assert np.allclose(object_mesh_transform(obj, "m.STL"), object_mesh_transform(stl))   # the file placed
+    for o in (obj, stl, replace(obj, scale=(1.5,) * 3, offsetr=(0.3, -0.2, 0.9))):
+        pose, k, exact = object_mesh_pose(o)
+        assert exact and np.allclose(pose[:3, :3] @ np.diag(k), object_mesh_transform(o)[:3, :3], atol=TOL_ROT)
+        assert np.allclose(pose[:3, 3], object_mesh_transform(o)[:3, 3])
+    assert not object_mesh_pose(replace(obj, offsetr=(0.3, 0.0, 0.0)))[2]   # non-uniform scale + offsetr
+
+
+def test_obj_objects_are_placed_alike_by_physics_render_and_sync(tmp_path):
+    """Objects given as .obj (turned), .stl (not) and an .stl with an .obj <collisionShape>:
+    DART's collision shape, the renderer's triangles and sync's SDF visual/collision all put
+    the mesh's vertices where placement says (world_pose @ object_mesh_transform)."""
+    import trimesh
+    from lxml import etree
+    from uwscene.meshes import load_mesh_file
+    from uwscene.physics_dart import PhysicsWorld
+    from uwscene.render_osmesa import Renderer
+    from uwscene.sync import object_sdf
+    box = trimesh.creation.box(extents=(1.0, 2.0, 3.0))
+    box.apply_translation((0.5, 0.2, -0.1))                   # off-centre: a turn moves its bounds
+    for ext in ("obj", "stl"):
+        box.export(tmp_path / f"box.{ext}")
+    static = ObjectPhysics(mass=0.0)
+    objs = (
+        SceneObject("as_obj", "box.obj", path=tmp_path / "box.obj", position=(1.0, 2.0, -3.0),
+                    orientation=(0.0, 0.0, 0.7), scale=(1.0, 2.0, 0.5), offsetp=(0.1, 0.0, 0.2), physics=static),
+        SceneObject("as_stl", "box.stl", path=tmp_path / "box.stl", position=(1.0, 2.0, -3.0),
+                    orientation=(0.0, 0.0, 0.7), scale=(1.0, 2.0, 0.5), offsetp=(0.1, 0.0, 0.2), physics=static),
+        SceneObject("turned", "box.obj", path=tmp_path / "box.obj", position=(-2.0, 0.5, -1.0),
+                    orientation=(0.2, -0.1, 1.1), scale=(1.5, 1.5, 1.5), offsetr=(0.3, 0.0, -0.4), physics=static),
+        SceneObject("coll_obj", "box.stl", path=tmp_path / "box.stl", position=(3.0, -1.0, -2.0),
+                    physics=ObjectPhysics(mass=0.0, collision_shape="box.obj",
+                                          collision_shape_path=tmp_path / "box.obj")),
+    )
+    scene = Scene(path=tmp_path / "s.xml", ocean=OceanState(), objects=objs)
+    v = np.c_[box.vertices, np.ones(len(box.vertices))]     # the files' vertices, in any order
+
+    def bounds(pts):
+        return np.r_[pts[:, :3].min(0), pts[:, :3].max(0)]
+    local = {o.name: object_mesh_transform(o) for o in objs}
+    collide = {**local, "coll_obj": object_mesh_transform(objs[3], objs[3].physics.collision_shape_path)}
+    assert not np.allclose(bounds(v @ local["as_obj"].T), bounds(v @ local["as_stl"].T))
+    assert not np.allclose(bounds(v @ collide["coll_obj"].T), bounds(v @ local["coll_obj"].T))
+    pw = PhysicsWorld(scene, {}, diag=Diagnostics())
+    with Renderer(scene, {}, diag=Diagnostics()) as r:
+        drawn = r.draw_list()
+    assert len(drawn) == len(objs)
+    for o, (pos, _, _, M, _) in zip(objs, drawn):
+        T = world_pose(scene, o)
+        # render: the file's own vertices, drawn with world @ mesh transform
+        (part,) = load_mesh_file(o.path)
+        assert np.array_equal(pos, part.positions) and np.allclose(M, T @ local[o.name], atol=TOL_POSE), o.name
+        # physics: the collision shape in its body frame, the body at the object's world pose
+        body = pw.world.getSkeleton(o.name).getBodyNode(0)
+        bb = body.getShapeNode(0).getShape().getBoundingBox()
+        assert np.allclose(np.r_[bb.getMin(), bb.getMax()], bounds(v @ collide[o.name].T), atol=1e-5), o.name
+        assert np.allclose(body.getWorldTransform().matrix(), T, atol=TOL_POSE), o.name
+        # sync: each SDF <pose> after its mesh <scale> is the same map
+        sdf = etree.fromstring(object_sdf(o, o.path, Diagnostics(), scene.path))
+        for tag, want in (("visual", local[o.name]), ("collision", collide[o.name])):
+            g = sdf.find(f"model/link/{tag}")
+            nums = [float(t) for t in g.findtext("pose").split()]
+            k = [float(t) for t in g.findtext("geometry/mesh/scale").split()]
+            S = np.eye(4)
+            S[:3, :3] = rpy_rotation(nums[3:], "urdf") @ np.diag(k)
+            S[:3, 3] = nums[:3]
+            assert np.allclose(S, want, atol=1e-9), (o.name, tag)
 
 
 # --- physics, render, sync and check agree ------------------------------------------------------

@@ -18,6 +18,7 @@ from uwscene.allocation import Allocator
 from uwscene.errors import Diagnostics
 from uwscene.robot import link_transforms, load_robot, thruster_matrix
 from uwscene.check import check_scene
+from uwscene.placement import mesh_file_rotation
 
 REPO = Path(__file__).resolve().parents[1]
 ROBOTS = REPO / "robots"
@@ -317,12 +318,21 @@ def test_sweep_example_claim_is_its_recorded_run():
 
 # ---------------------------------------------------------------------------- meshes
 
-def test_seabed_mesh_size_relief_and_flat_site():
+def _as_placed(path: Path):
+    """A committed scene-object mesh with its vertices as UWSim and uwscene place them (an .obj
+    file is y up: placement.mesh_file_rotation turns it z up, as OSG's OBJ reader does)."""
     import trimesh
+    mesh = trimesh.load(path, process=False)
+    T = np.eye(4)
+    T[:3, :3] = mesh_file_rotation(path)
+    return mesh.apply_transform(T)
+
+
+def test_seabed_mesh_size_relief_and_flat_site():
     gen = _load_module(SCENES / "seabed" / "make_seabed.py", "uwscene_make_seabed")
     path = SCENES / "seabed" / "seabed.obj"
     assert path.stat().st_size < MAX_MESH_BYTES
-    mesh = trimesh.load(path, process=False)
+    mesh = _as_placed(path)
     assert len(mesh.faces) <= MAX_TRIANGLES
     z = mesh.vertices[:, 2]
     assert z.max() - z.min() > 1.0                       # relief
@@ -334,10 +344,9 @@ def test_seabed_mesh_size_relief_and_flat_site():
 
 
 def test_seabed_collision_mesh_is_the_visual_one_on_the_site_and_close_elsewhere():
-    import trimesh
     gen = _load_module(SCENES / "seabed" / "make_seabed.py", "uwscene_make_seabed_coll")
-    visual = trimesh.load(SCENES / "seabed" / "seabed.obj", process=False)
-    coarse = trimesh.load(SCENES / "seabed" / gen.COLLISION_NAME, process=False)
+    visual = _as_placed(SCENES / "seabed" / "seabed.obj")
+    coarse = _as_placed(SCENES / "seabed" / gen.COLLISION_NAME)
     assert len(coarse.faces) <= len(visual.faces) * MAX_COLLISION_TRIANGLE_SHARE
     assert np.all(coarse.face_normals[:, 2] > 0)
     # every collision vertex is a visual vertex (same 4-decimal coordinates)

@@ -1,14 +1,21 @@
 """Mesh files and primitives as CPU geometry (numpy; trimesh + pycollada imported when a mesh is
-loaded, no OpenGL), and UWSim's mesh twin rule that physics, the renderer and sync share.
+loaded, no OpenGL), and UWSim's mesh rule that physics, the renderer and sync share.
 
 Twin rule (UWSim's meshes are .osg/.ive, which neither trimesh, DART nor Gazebo reads): a mesh
 in a format the reader does not load stands for the file of the same stem beside it with a
-TWIN_SUFFIXES suffix (.dae, .stl, .obj, .ply, in that order); without one it is not drawn,
-collided with or synced, and a warning says so.
+TWIN_SUFFIXES suffix (.dae, .stl, .obj, .ply, in that order). Without a twin, an OSG mesh is
+converted once with OpenSceneGraph's osgconv (apt `openscenegraph`) into an OBJ in a cache keyed
+by content (`osg_converted`); without osgconv it is not drawn, collided with or synced, and the
+caller's warning says why (`unloadable_reason`). docs/scene_format.md, section 7.
 """
 from __future__ import annotations
 
 import hashlib
+import os
+import re
+import shutil
+import subprocess
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -22,13 +29,28 @@ TWIN_SUFFIXES = (".dae", ".stl", ".obj", ".ply")
 #: OpenSceneGraph's own formats (UWSim's meshes), which neither trimesh nor DART reads.
 OSG_SUFFIXES = (".ive", ".osg", ".osgb", ".osgt")
 PRIMITIVE_SECTIONS = 32
+#: The apt package that gives osgconv.
+OSGCONV_APT = "openscenegraph"
+#: Environment variable naming the conversion cache (default ~/.cache/uwscene/meshes).
+CACHE_ENV = "UWSCENE_MESH_CACHE"
+#: Part of every cache key: bump it when the conversion recipe changes, so old entries miss.
+_RECIPE = b"uwscene osgconv -> obj, recipe 1"
+#: Seconds one osgconv run may take (a large terrain converts in well under a second per MB).
+OSGCONV_TIMEOUT_S = 600.0
+# file names an OSG file references (images, sub-files): text .osg/.osgt quote them, binary
+# .ive/.osgb store them length-prefixed (the length bytes may precede the name: see _references)
+_REF_EXT = rb"(?:png|jpe?g|bmp|tga|gif|tiff?|dds|rgba?|int|inta|sgi|ktx|hdr|osg|osgt|osgb|osgx|ive|obj|3ds|flt|stl|ply|dae)"
+_REF = re.compile(rb'"([^"\x00-\x1f]+\.' + _REF_EXT + rb')"|([\w./\\+~:-]+\.' + _REF_EXT + rb")(?![\w.])", re.I)
+_MTL_MAP = re.compile(r"^(\s*(?:map_\w+|bump|disp|decal|refl)\s+(?:-\S+\s+\S+\s+)*)(.+?)\s*$", re.M)
+_failed: dict[Path, str] = {}   # OSG file -> why its last conversion failed (unloadable_reason)
 
 
 def loadable_twin(path: Path | None, accept=MESH_SUFFIXES,
                   resolve: Callable[[str], Path | str | None] | None = None) -> Path | None:
     """The file to load for mesh `path`: `path` itself when its format is in `accept` (None if
     it does not exist), else its first twin: the same stem with a TWIN_SUFFIXES suffix beside
-    it or, per suffix after the one beside it, the file `resolve(suffix)` finds; None if none."""
+    it or, per suffix after the one beside it, the file `resolve(suffix)` finds; else, for an
+    existing OSG file, its osgconv conversion (`osg_converted`); None if none of these."""
     if path is not None and path.suffix.lower() in accept:
         return path if path.is_file() else None
     for ext in TWIN_SUFFIXES:
@@ -37,6 +59,151 @@ def loadable_twin(path: Path | None, accept=MESH_SUFFIXES,
         found = resolve(ext) if resolve is not None else None
         if found is not None and Path(found).is_file():
             return Path(found)
+    if path is not None and path.suffix.lower() in OSG_SUFFIXES and path.is_file():
+        return osg_converted(path)
+    return None
+
+
+def unloadable_reason(path: Path | None) -> str:
+    """Why loadable_twin found nothing for `path`, for the caller's one warning: osgconv
+    missing (naming the apt package) or failing, or no twin and not an OSG file."""
+    twins = "/".join(TWIN_SUFFIXES)
+    if path is None or not path.is_file():
+        return "file not found"
+    if path.suffix.lower() not in OSG_SUFFIXES:
+        return f"no {twins} twin beside it"
+    if shutil.which("osgconv") is None:
+        return (f"no {twins} twin beside it and osgconv is not installed "
+                f"(apt-get install {OSGCONV_APT})")
+    return f"no {twins} twin beside it and {_failed.get(path.resolve(), 'osgconv failed')}"
+
+
+# -- osgconv conversion cache ------------------------------------------------------------------
+def mesh_cache_dir() -> Path:
+    """Where converted meshes live: $UWSCENE_MESH_CACHE, else ~/.cache/uwscene/meshes."""
+    env = os.environ.get(CACHE_ENV)
+    return Path(env) if env else Path.home() / ".cache" / "uwscene" / "meshes"
+
+
+_versions: dict[str, str] = {}
+
+
+def osgconv_version(osgconv: str) -> str:
+    """What identifies the converter in the cache key: `osgversion --version-number` from the
+    same package when it runs, else the osgconv executable's SHA-256 (memoised per path)."""
+    if osgconv not in _versions:
+        ver = None
+        tool = shutil.which("osgversion")
+        if tool is not None:
+            try:
+                run = subprocess.run([tool, "--version-number"], capture_output=True, text=True, timeout=30)
+                ver = run.stdout.strip() if run.returncode == 0 and run.stdout.strip() else None
+            except (OSError, subprocess.SubprocessError):
+                ver = None
+        _versions[osgconv] = (f"OpenSceneGraph {ver}" if ver else
+                              "osgconv sha256 " + hashlib.sha256(Path(osgconv).read_bytes()).hexdigest())
+    return _versions[osgconv]
+
+
+def _candidates(name: str, base: Path) -> list[Path]:
+    p = Path(name.replace("\\", "/"))
+    return [p] if p.is_absolute() else [base / p, base / p.name]
+
+
+def _references(path: Path, seen: set[Path] | None = None) -> list[tuple[str, Path]]:
+    """(name as written, file) of every existing file `path` names, recursively through the OSG
+    sub-files it names: quoted names in .osg/.osgt text, length-prefixed names in binary
+    .ive/.osgb (a name's length bytes may read as leading characters, so up to 4 are dropped
+    until a file is found), looked up at their absolute path, relative to the file's folder,
+    or by their bare name in that folder (as osgDB's findDataFile does; OSG_FILE_PATH is not
+    searched). Names that match no file add nothing."""
+    seen = seen if seen is not None else {path.resolve()}
+    out = []
+    for m in _REF.finditer(path.read_bytes()):
+        raw = (m.group(1) or m.group(2)).decode("latin-1")
+        starts = (raw,) if m.group(1) else tuple(raw[k:] for k in range(5) if len(raw) > k)
+        hit = next(((n, c) for n in starts for c in _candidates(n, path.parent) if c.is_file()), None)
+        if hit is None or hit[1].resolve() in seen:
+            continue
+        seen.add(hit[1].resolve())
+        out.append(hit)
+        if hit[1].suffix.lower() in OSG_SUFFIXES:
+            out.extend(_references(hit[1], seen))
+    return out
+
+
+def osg_cache_key(path: Path, osgconv: str) -> str:
+    """SHA-256 over the recipe, the converter's version, the file's bytes and the name and bytes
+    of every file it references (`_references`): any change to one of them is a new entry."""
+    h = hashlib.sha256(_RECIPE + b"\0" + osgconv_version(osgconv).encode() + b"\0")
+    h.update(hashlib.sha256(path.read_bytes()).digest())
+    for name, ref in _references(path):
+        h.update(name.encode("utf-8", "surrogateescape") + b"\0" + hashlib.sha256(ref.read_bytes()).digest())
+    return h.hexdigest()
+
+
+def osg_converted(path: Path) -> Path | None:
+    """The OBJ that osgconv makes of OSG file `path` (positions, normals, texture coordinates,
+    materials and textures in OSG's frame, as UWSim shows it; osgconv's OBJ writer drops vertex
+    colours): from the cache when its key (`osg_cache_key`) is there, else converted once into
+    a temporary folder renamed into place, so that parallel runs never see half an entry. None
+    when osgconv is missing or fails (the reason is kept for `unloadable_reason`)."""
+    path = Path(path)
+    osgconv = shutil.which("osgconv")
+    if osgconv is None:
+        return None
+    cache = mesh_cache_dir()
+    entry = cache / osg_cache_key(path, osgconv)
+    out = entry / (path.stem + ".obj")
+    if out.is_file():
+        return out
+    try:
+        cache.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{entry.name[:16]}-", dir=cache))
+    except OSError as exc:
+        _failed[path.resolve()] = f"the mesh cache {cache} is not writable ({exc.strerror or exc})"
+        return None
+    try:
+        problem = _convert(osgconv, path, tmp / out.name)
+        if problem is not None:
+            _failed[path.resolve()] = problem
+            return None
+        try:
+            tmp.rename(entry)          # atomic; another run may have made the same entry first
+        except OSError:
+            if not out.is_file():
+                raise
+        return out
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _convert(osgconv: str, src: Path, obj: Path) -> str | None:
+    """Run `osgconv src obj` (OSG's OBJ writer does not rotate; its reader is not involved), then
+    copy the textures the .mtl names beside it and point the .mtl at the copies. None when done,
+    else what went wrong, in one line."""
+    try:
+        run = subprocess.run([osgconv, str(src.resolve()), str(obj)], cwd=src.parent, capture_output=True,
+                             text=True, errors="replace", timeout=OSGCONV_TIMEOUT_S)
+    except (OSError, subprocess.SubprocessError) as exc:
+        return f"osgconv failed to run ({exc})"
+    if run.returncode != 0 or not obj.is_file():
+        said = " ".join((run.stderr + " " + run.stdout).split())[:200] or f"exit status {run.returncode}"
+        return f"osgconv could not convert it ({said})"
+    mtl = obj.with_suffix(".mtl")
+    if mtl.is_file():
+        copied: dict[str, str] = {}
+
+        def local(m: re.Match) -> str:
+            name = m.group(2)
+            if name not in copied:
+                found = next((c for c in _candidates(name, src.parent) if c.is_file()), None)
+                copied[name] = name
+                if found is not None:
+                    copied[name] = f"tex{len(copied)}_{found.name}"
+                    shutil.copyfile(found, obj.parent / copied[name])
+            return m.group(1) + copied[name]
+        mtl.write_text(_MTL_MAP.sub(local, mtl.read_text(errors="replace")))
     return None
 
 

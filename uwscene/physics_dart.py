@@ -41,7 +41,7 @@ from uwscene import kernels as _kernels
 from uwscene.conventions import gravity_vector
 from uwscene.errors import Diagnostics, SceneError, SimulationError, mesh_load_errors
 from uwscene.frames import rpy_rotation
-from uwscene.meshes import OSG_SUFFIXES, loadable_twin
+from uwscene.meshes import OSG_SUFFIXES, loadable_twin, unloadable_reason
 from uwscene.placement import initial_joint_positions, object_mesh_transform, world_from_scene, world_pose
 from uwscene.robot import Geometry, Hydro, JointSpec, RobotSpec
 
@@ -538,7 +538,11 @@ class PhysicsWorld:
             return dart.dynamics.CylinderShape(float(g.radius), float(g.length))
         if g.kind == "mesh":
             path = Path(g.filename or "")
-            path = loadable_twin(path) or path     # an .osg/.ive collides as its twin
+            path = loadable_twin(path) or path     # an .osg/.ive collides as its twin or conversion
+            if path.suffix.lower() in OSG_SUFFIXES and path.is_file():
+                self.diag.warn(file, 0, f"collision mesh '{path.name}' cannot be read for physics "
+                               f"({unloadable_reason(path)}): link has no collision shape")
+                return None
             if not path.is_file():
                 self.diag.warn(file, 0, f"collision mesh '{g.filename_as_written or g.filename}' "
                                "not found: link has no collision shape")
@@ -720,14 +724,15 @@ class PhysicsWorld:
             self.diag.warn(self.scene.path, obj.line, f"object '{obj.name}': mesh '{obj.file}' "
                            "not found: no collision body")
             return dof0
-        src = loadable_twin(src) or src     # an .osg/.ive collides as its twin
+        named, src = src, loadable_twin(src) or src    # an .osg/.ive collides as its twin or conversion
         if src.suffix.lower() in OSG_SUFFIXES:
             self.diag.warn(self.scene.path, obj.line, f"object '{obj.name}': OSG mesh "
-                           f"'{src.name}' cannot be read for physics (use .obj .stl .dae .ply "
-                           ".glb): no collision body")
+                           f"'{src.name}' cannot be read for physics ({unloadable_reason(src)}): "
+                           "no collision body")
             return dof0
-        got = self._meshes.shape(src, object_mesh_transform(obj),
-                                 key=("obj", tuple(obj.scale), tuple(obj.offsetp), tuple(obj.offsetr)))
+        got = self._meshes.shape(src, object_mesh_transform(obj, named),
+                                 key=("obj", named.suffix.lower(), tuple(obj.scale), tuple(obj.offsetp),
+                                      tuple(obj.offsetr)))
         if got is None or got[0] is None:
             self.diag.warn(self.scene.path, obj.line, f"object '{obj.name}': mesh '{src}' "
                            "could not be loaded (formats: .obj .stl .dae .ply .glb): no collision body")

@@ -51,13 +51,44 @@ def offset_rotation(obj) -> np.ndarray:
     return rpy_rotation(obj.offsetr, "vehicle")
 
 
-def object_mesh_transform(obj) -> np.ndarray:
-    """(4,4) map of an object's mesh vertices into its frame: diag(scale) Rx Ry Rz(offsetr)
-    (x - offsetp), UWSim's offsets."""
+#: What OpenSceneGraph's OBJ reader does to every .obj vertex unless told `-O noRotation`:
+#: (x, y, z) -> (x, -z, y), Rx(+90 deg) (measured with osgconv; docs/scene_format.md, section 7).
+OSG_OBJ_ROTATION = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+
+
+def mesh_file_rotation(mesh) -> np.ndarray:
+    """(3,3) rotation UWSim's loader (OSG) gives the vertices of scene object mesh file `mesh`:
+    OSG_OBJ_ROTATION for an .obj, identity otherwise. Exact 0/1 entries, so a mesh authored
+    with the inverse turn lands on bit-identical coordinates."""
+    return OSG_OBJ_ROTATION if Path(str(mesh)).suffix.lower() == ".obj" else np.eye(3)
+
+
+def object_mesh_transform(obj, mesh=None) -> np.ndarray:
+    """(4,4) map of an object's mesh file vertices into its frame, as UWSim places them:
+    diag(scale) Rx Ry Rz(offsetr) (R_osg x - offsetp), UWSim's offsets after OSG's read turn
+    R_osg = mesh_file_rotation(mesh). `mesh`: the file as the scene names it (default the
+    object's own file; its <collisionShape> for physics), never its twin or conversion."""
+    mesh = mesh if mesh is not None else (obj.path if obj.path is not None else obj.file.strip())
+    A = np.diag(obj.scale) @ offset_rotation(obj)
     M = np.eye(4)
-    M[:3, :3] = np.diag(obj.scale) @ offset_rotation(obj)
-    M[:3, 3] = -(M[:3, :3] @ np.asarray(obj.offsetp, float))
+    M[:3, :3] = A @ mesh_file_rotation(mesh)
+    M[:3, 3] = -(A @ np.asarray(obj.offsetp, float))
     return M
+
+
+def object_mesh_pose(obj, mesh=None) -> tuple[np.ndarray, np.ndarray, bool]:
+    """object_mesh_transform split as SDF writes a mesh: a (4,4) rigid pose applied after a
+    per-axis mesh scale (3,), and whether that split is exact. It is exact unless a
+    non-uniform scaleFactor meets a non-zero offsetr (a scale then shears the turned axes); the
+    read turn only permutes the scale's axes."""
+    mesh = mesh if mesh is not None else (obj.path if obj.path is not None else obj.file.strip())
+    Roff, Rosg = offset_rotation(obj), mesh_file_rotation(mesh)
+    scale = np.asarray(obj.scale, float)
+    pose = np.eye(4)
+    pose[:3, :3] = Roff @ Rosg
+    pose[:3, 3] = -scale * (Roff @ np.asarray(obj.offsetp, float))
+    exact = not (np.any(obj.offsetr) and not np.allclose(scale, scale[0]))
+    return pose, np.abs(Rosg.T) @ scale, exact
 
 
 def joint_limits(joint) -> tuple[float, float]:

@@ -29,7 +29,7 @@ from . import render_backend_osmesa as _backend  # sets PYOPENGL_PLATFORM before
 from .camera import CameraInfo, CameraSpec, scene_cameras
 from .errors import Diagnostics, SceneError, mesh_load_errors, writing
 from .frames import homogeneous, rpy_rotation
-from .meshes import MeshData, load_mesh_file, loadable_twin, primitive_mesh
+from .meshes import OSG_SUFFIXES, MeshData, load_mesh_file, loadable_twin, primitive_mesh, unloadable_reason
 from .placement import initial_link_poses, object_mesh_transform, world_pose
 from .water import (AMBIENT, DIFFUSE, INSCATTER_DEPTH_K, SPECULAR, SPECULAR_EXPONENT,
                     SUN_DIRECTION, WATER_MODELS, WaterModel)
@@ -413,10 +413,12 @@ class Renderer:
         return img
 
     def _mesh_file(self, path: Path, where, line: int) -> list[MeshData]:
-        path = loadable_twin(path) or path   # an .osg/.ive is drawn from its twin
+        path = loadable_twin(path) or path   # an .osg/.ive is drawn from its twin or conversion
         key = str(path)
         if key not in self._file_cache:
             try:
+                if path.suffix.lower() in OSG_SUFFIXES and path.is_file():
+                    raise ValueError(unloadable_reason(path))
                 self._file_cache[key] = load_mesh_file(path)
             except mesh_load_errors() as exc:  # a missing/unreadable mesh is a warning
                 self.diag.warn(where, line, f"mesh '{path}' not drawn: {exc}")

@@ -37,10 +37,10 @@ from lxml import etree
 from .conventions import gravity_vector
 from .errors import Diagnostics, SceneError, writing
 from .frames import matrix_quaternion, matrix_rpy
-from .meshes import TWIN_SUFFIXES, loadable_twin
+from .meshes import TWIN_SUFFIXES, loadable_twin, unloadable_reason
 from .outdir import install, make_staging
 from .check import check_scene
-from .placement import entity_rotation, joint_values, offset_rotation, scene_pose, world_from_scene
+from .placement import entity_rotation, joint_values, object_mesh_pose, scene_pose, world_from_scene
 from .robot import RobotSpec, parse_robot_xml, resolve_asset, write_urdf
 from .scene import write_scene
 from .xmlutil import fmt_float, parse_xml_file, parse_xml_string
@@ -244,9 +244,10 @@ def _sub(parent, tag: str, text: str | None = None, **attrs):
 
 
 def object_sdf(obj, mesh: Path, diag, scene_file) -> bytes:
-    """O.sdf: one link whose visual and collision are the mesh with the object's scale and
-    mesh offsets (x' = R(offsetr) (x - offsetp), Rx Ry Rz order); static unless mass > 0. The
-    collision uses `<physics><collisionShape>` instead when that names a loadable mesh."""
+    """O.sdf: one link whose visual and collision are the mesh placed as UWSim places it
+    (placement.object_mesh_pose: scale, offsets, an .obj's OSG read turn); static unless
+    mass > 0. The collision uses `<physics><collisionShape>` instead when that names a loadable
+    mesh."""
     sdf = etree.Element("sdf", version="1.6")
     model = _sub(sdf, "model", name=obj.name)
     phys = obj.physics
@@ -262,21 +263,21 @@ def object_sdf(obj, mesh: Path, diag, scene_file) -> bytes:
             _sub(it, tag, fmt_float(_num(v)))
         if phys.is_kinematic:
             _sub(link, "kinematic", "true")
-    scale = np.asarray(obj.scale, dtype=float)
-    Roff = offset_rotation(obj)   # SDF scales first, then poses: t = -scale Roff offsetp
-    if np.any(obj.offsetr) and not np.allclose(scale, scale[0]):
+    pose, scale, exact = object_mesh_pose(obj)
+    if not exact:
         diag.warn(scene_file, obj.line, f"object '{obj.name}': a non-uniform scaleFactor with "
                   "offsetr cannot be written exactly in SDF (the scale is applied after the offset)")
-    offset_t = -scale * (Roff @ np.asarray(obj.offsetp, dtype=float))
-    pose = _fmt3(offset_t) + " " + _fmt3(gazebo_rpy(Roff))
     shape = getattr(phys, "collision_shape_path", None) if phys is not None else None
-    collision_mesh = (loadable_twin(Path(shape), TWIN_SUFFIXES) if shape is not None else None) or mesh
-    for tag, m in (("collision", collision_mesh), ("visual", mesh)):
+    coll = loadable_twin(Path(shape), TWIN_SUFFIXES) if shape is not None else None
+    # each file is placed as UWSim's OSG loader turns the file the scene names (an .obj turns)
+    placed = (("collision", coll, object_mesh_pose(obj, shape)[:2]) if coll is not None else
+              ("collision", mesh, (pose, scale)), ("visual", mesh, (pose, scale)))
+    for tag, m, (T, k) in placed:
         g = _sub(link, tag, name=tag)
-        _sub(g, "pose", pose)
+        _sub(g, "pose", _fmt3(T[:3, 3]) + " " + _fmt3(gazebo_rpy(T[:3, :3])))
         mesh_e = _sub(_sub(g, "geometry"), "mesh")
         _sub(mesh_e, "uri", _uri(Path(m).resolve()))
-        _sub(mesh_e, "scale", _fmt3(scale))
+        _sub(mesh_e, "scale", _fmt3(k))
         if tag == "collision":
             ode = _sub(_sub(_sub(g, "surface"), "friction"), "ode")
             _sub(ode, "mu", fmt_float(SDF_FRICTION_MU))
@@ -354,8 +355,8 @@ def build_outputs(scene_path: Path, outdir: Path, resolver, diag) -> tuple[dict[
         mesh = loadable_mesh(o, resolver, scene_path)
         if mesh is None:
             diag.warn(scene_path, o.file_line or o.line, f"object '{o.name}': no loadable mesh "
-                      f"for '{o.file.strip()}' (expected a {'/'.join(TWIN_SUFFIXES)} file, or one "
-                      "with the same stem beside it); no SDF written, not spawned")
+                      f"for '{o.file.strip()}' ({unloadable_reason(o.path)}); no SDF written, "
+                      "not spawned")
             ent["mesh"] = str(o.path) if o.path is not None else o.file.strip()
         else:
             files[f"{o.name}.sdf"] = object_sdf(o, mesh, diag, scene_path)

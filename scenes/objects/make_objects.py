@@ -3,7 +3,9 @@
 rock.obj: an icosphere (2 subdivisions, 320 triangles, radius about 0.5 m) with seeded radial
 noise and a flattened base, so it sits on the seabed. pipe.obj: a 2 m length of 0.3 m pipe
 (outer radius 0.15 m, wall 0.02 m) along x, 32 segments. Both in metres, z up, centred on the
-origin (the rock's base at z = -0.25). Vertex colours: speckled grey rock, rusty pipe. Deterministic: same seed, same bytes.
+origin (the rock's base at z = -0.25): z up as placed; the files store them y up (the OBJ
+convention that OSG, so UWSim, reads them in, turning them back: docs/scene_format.md, section 7).
+Vertex colours: speckled grey rock, rusty pipe. Deterministic: same seed, same bytes.
 
 Run from anywhere:  .venv/bin/python scenes/objects/make_objects.py
 """
@@ -14,8 +16,12 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
+from uwscene.placement import OSG_OBJ_ROTATION
+
 SEED = 11
 HERE = Path(__file__).parent
+Y_UP = np.eye(4)
+Y_UP[:3, :3] = OSG_OBJ_ROTATION.T    # z-up geometry -> the y-up file OSG's OBJ reader turns back
 
 
 def make_rock(seed: int = SEED) -> trimesh.Trimesh:
@@ -39,7 +45,7 @@ def make_pipe() -> trimesh.Trimesh:
 
 
 def _write(mesh: trimesh.Trimesh, name: str) -> None:
-    text = trimesh.exchange.obj.export_obj(mesh, include_normals=True, include_color=True,
+    text = trimesh.exchange.obj.export_obj(mesh.copy().apply_transform(Y_UP), include_normals=True, include_color=True,
                                            include_texture=False, digits=4,
                                            header=f"uwscene {name}: scenes/objects/make_objects.py")
     (HERE / name).write_text(text)

@@ -5,7 +5,8 @@ y in [-8, 22] m, in the scene frame (z up, surface at z = 0): a mean depth of -1
 smooth seeded relief (a few metres-long swells plus small ripples), flattened to exactly
 -13.45 m within FLAT_RADIUS of the recovery site so that the black box and the hook rest on a
 level floor. Vertex colours: sand, darker in the troughs, speckled. Deterministic: same seed,
-same bytes.
+same bytes. The files store the mesh y up (the OBJ convention that OSG, so UWSim, reads them in,
+turning them back to z up; uwscene places them the same way: docs/scene_format.md, section 7).
 
 Also writes the terrain's COLLISION mesh, scenes/seabed/seabed_collision.obj (the scene's
 `<physics><collisionShape>`): the same vertices on a subset of the grid lines, every line
@@ -25,6 +26,8 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
+from uwscene.placement import OSG_OBJ_ROTATION
+
 SEED = 3
 CELLS = 99
 X_RANGE = (-10.0, 20.0)
@@ -40,6 +43,8 @@ PATCH_HALF = 1.4                  # m: the full-resolution square around SITE_XY
 COARSE_STRIDE = 7                 # collision mesh: every 7th grid line (2.1 m) away from the patch
 OUT = Path(__file__).with_name("seabed.obj")
 COLLISION_NAME = "seabed_collision.obj"
+Y_UP = np.eye(4)
+Y_UP[:3, :3] = OSG_OBJ_ROTATION.T    # z-up geometry -> the y-up file OSG's OBJ reader turns back
 
 
 def height_field(x: np.ndarray, y: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -129,7 +134,8 @@ def max_deviation(visual: trimesh.Trimesh, coarse: trimesh.Trimesh) -> float:
 
 
 def _export(mesh: trimesh.Trimesh, path: Path, what: str, **kw) -> None:
-    text = trimesh.exchange.obj.export_obj(mesh, include_normals=True, include_texture=False, digits=4,
+    text = trimesh.exchange.obj.export_obj(mesh.copy().apply_transform(Y_UP), include_normals=True,
+                                           include_texture=False, digits=4,
                                            header=f"uwscene {what}: scenes/seabed/make_seabed.py", **kw)
     path.write_text(text)
     print(f"{path}: {len(mesh.vertices)} vertices, {len(mesh.faces)} triangles, "
