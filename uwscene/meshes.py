@@ -35,13 +35,14 @@ OSGCONV_APT = "openscenegraph"
 CACHE_ENV = "UWSCENE_MESH_CACHE"
 #: Part of every cache key: bump it when the conversion recipe changes, so old entries miss.
 _RECIPE = b"uwscene osgconv -> obj, recipe 1"
-#: Seconds one osgconv run may take (a large terrain converts in well under a second per MB).
+#: Seconds one osgconv run may take: a generous bound (the project's rock converts in 0.05 s).
 OSGCONV_TIMEOUT_S = 600.0
 # file names an OSG file references (images, sub-files): text .osg/.osgt quote them, binary
 # .ive/.osgb store them length-prefixed (the length bytes may precede the name: see _references)
 _REF_EXT = rb"(?:png|jpe?g|bmp|tga|gif|tiff?|dds|rgba?|int|inta|sgi|ktx|hdr|osg|osgt|osgb|osgx|ive|obj|3ds|flt|stl|ply|dae)"
 _REF = re.compile(rb'"([^"\x00-\x1f]+\.' + _REF_EXT + rb')"|([\w./\\+~:-]+\.' + _REF_EXT + rb")(?![\w.])", re.I)
-_MTL_MAP = re.compile(r"^(\s*(?:map_\w+|bump|disp|decal|refl)\s+(?:-\S+\s+\S+\s+)*)(.+?)\s*$", re.M)
+# the texture lines of the .mtl that osgconv's OBJ writer makes: "map_Kd NAME" (no options)
+_MTL_MAP = re.compile(r"^([ \t]*map_\w+[ \t]+)(.+?)[ \t]*$", re.M)
 _failed: dict[Path, str] = {}   # OSG file -> why its last conversion failed (unloadable_reason)
 
 
@@ -196,11 +197,10 @@ def _convert(osgconv: str, src: Path, obj: Path) -> str | None:
 
         def local(m: re.Match) -> str:
             name = m.group(2)
-            if name not in copied:
+            if name not in copied:     # unique names: two folders may hold the same file name
                 found = next((c for c in _candidates(name, src.parent) if c.is_file()), None)
-                copied[name] = name
+                copied[name] = name if found is None else f"tex{len(copied)}_{found.name}"
                 if found is not None:
-                    copied[name] = f"tex{len(copied)}_{found.name}"
                     shutil.copyfile(found, obj.parent / copied[name])
             return m.group(1) + copied[name]
         mtl.write_text(_MTL_MAP.sub(local, mtl.read_text(errors="replace")))

@@ -4,7 +4,8 @@ One home for the placement rules that physics, the renderer, sync and check shar
 no DART or OpenGL). Frames: the scene ("localized world") frame maps into the OSG/DART world by
 `world_from_scene` (simParams offsetp/offsetr, the vehicle rotation order); a vehicle's
 `orientation` uses UWSim's vehicle order Rx Ry Rz, an object's the URDF order Rz Ry Rx
-(docs/frames.md, section 3).
+(docs/frames.md, section 3). An object's .obj mesh is turned as OSG's OBJ reader turns it
+(docs/scene_format.md, section 7).
 
 Joint positions follow UWSim (docs/scene_format.md, section 4): `joint_values` here is the one
 jointValues rule (fill order, clamp to the limits or +-pi, warnings), `robot.resolve_joint_positions`

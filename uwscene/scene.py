@@ -362,7 +362,8 @@ class ObjectPhysics:
 @dataclass(frozen=True)
 class SceneObject:
     """object: orientation in URDF order; mesh vertices x map to
-    p = R(orientation) diag(scale) Rx(offsetr.x)Ry(offsetr.y)Rz(offsetr.z) (x - offsetp) + position.
+    p = R(orientation) diag(scale) Rx(offsetr.x)Ry(offsetr.y)Rz(offsetr.z) (x - offsetp) + position,
+    x as OSG reads the file (an .obj turned: placement.object_mesh_transform).
     buried: percent of the object covered by sand (None when absent)."""
     name: str
     file: str
