@@ -39,8 +39,10 @@ _RECIPE = b"uwscene osgconv -> obj, recipe 1"
 OSGCONV_TIMEOUT_S = 600.0
 # file names an OSG file references (images, sub-files): text .osg/.osgt quote them, binary
 # .ive/.osgb store them length-prefixed (the length bytes may precede the name: see _references)
-_REF_EXT = rb"(?:png|jpe?g|bmp|tga|gif|tiff?|dds|rgba?|int|inta|sgi|ktx|hdr|osg|osgt|osgb|osgx|ive|obj|3ds|flt|stl|ply|dae)"
-_REF = re.compile(rb'"([^"\x00-\x1f]+\.' + _REF_EXT + rb')"|([\w./\\+~:-]+\.' + _REF_EXT + rb")(?![\w.])", re.I)
+_REF_EXT = (rb"(?:png|jpe?g|bmp|tga|gif|tiff?|dds|rgba?|int|inta|sgi|ktx|hdr"
+            rb"|osg|osgt|osgb|osgx|ive|obj|3ds|flt|stl|ply|dae)")
+_REF = re.compile(rb'"([^"\x00-\x1f]+\.' + _REF_EXT + rb')"'
+                  rb"|([\w./\\+~:-]+\." + _REF_EXT + rb")(?![\w.])", re.I)
 # the texture lines of the .mtl that osgconv's OBJ writer makes: "map_Kd NAME" (no options)
 _MTL_MAP = re.compile(r"^([ \t]*map_\w+[ \t]+)(.+?)[ \t]*$", re.M)
 _failed: dict[Path, str] = {}   # OSG file -> why its last conversion failed (unloadable_reason)
