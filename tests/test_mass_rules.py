@@ -158,7 +158,7 @@ def test_massless_skid_on_a_fixed_joint_carries_contacts(tmp_path):
                      root="base_link", base_link="base_link")
     scene = Scene(path=Path("/nonexistent/skid.xml"), ocean=OceanState(ocean_surface_height=10.0),
                   sim=SimParams(), vehicles=(Vehicle("v", "v.urdf", position=(0.0, 0.0, 1.0)),),
-                  objects=(terrain(seabed_mesh(tmp_path / "seabed.obj")),))
+                  objects=(terrain(seabed_mesh(tmp_path / "seabed.ply")),))
     pw = PhysicsWorld(scene, {"v": spec}, diag=Diagnostics())
     pw.step(3000)
     st = pw.entity_state("v")
