@@ -332,11 +332,12 @@ def test_divergence_names_entity_link_time():
     assert e.entity == "box" and e.link == "base_link" and e.time == pytest.approx(0.001)
 
 
-def test_added_mass_warns(tmp_path):
+def test_added_mass_is_simulated_without_warning():
+    """Added mass is simulated (tests/test_added_mass.py): no 'not simulated' warning left."""
     diag = Diagnostics()
-    spec = box_robot(hydro=Hydro(compensation=1.0, added_mass=(1.0,) * 36))
+    spec = box_robot(hydro=Hydro(compensation=1.0, added_mass=tuple(np.eye(6).ravel())))
     world_of({"box": spec}, Vehicle("box", "b.urdf", position=(0, 0, -5)), diag=diag)
-    assert any("added mass is parsed but not simulated" in w for w in diag.warnings)
+    assert not any("added mass" in w for w in diag.warnings), diag.warnings
 
 
 def test_osg_terrain_warns_and_is_skipped(tmp_path):

@@ -8,7 +8,9 @@ numpy arrays in, numpy arrays out; no DART. The paper's eq. (1)-(3) as freefloat
 - damping tau = -(D_l nu + D_q nu |nu|) * density on nu = [R^T (v_cob - v_current); w_body]
   (the current has no angular part), force part applied at the CoB, torque part about it.
 
-Added mass is parsed (robot.Hydro.added_mass) but not simulated: physics_dart warns.
+Added mass (section 7): `added_mass_matrix`, its Coriolis term `added_mass_coriolis` and the
+implicit correction force `added_mass_correction` (numpy), called by physics_dart per step for
+the entities that have it.
 
 `link_wrenches` evaluates all links of the world at once from stacked arrays ((n,3), (n,3,3)):
 one call per step, compiled by numba (a project dependency) and called from physics_dart's
@@ -90,6 +92,7 @@ def link_wrenches(R: np.ndarray, p: np.ndarray, v: np.ndarray, w: np.ndarray,
 
 
 # compiled for the 1 kHz loop (physics_dart calls them from compiled code)
+surface_k = _k    # one link's factor, for Python callers (physics_dart's added-mass hook)
 _k = njit(_k)
 surface_factor = njit(surface_factor)
 link_wrenches = njit(link_wrenches)
@@ -122,3 +125,70 @@ class HydroParams:
             lin[i] = np.asarray(h.linear, float) * h.density
             quad[i] = np.asarray(h.quadratic, float) * h.density
         return HydroParams(cob, buoy, radius, lin, quad)
+
+
+# ----------------------------------------------------------------------------- added mass
+# docs/hydro.md, section 7. Called only for entities whose links carry <added_mass>, so that
+# every other entity costs nothing extra; compiled like link_wrenches (below).
+
+def added_mass_matrix(h: Hydro | None) -> np.ndarray | None:
+    """M_A (6,6) of a link: its <added_mass> (row-major) times <density>, on nu = [v; w] of the
+    CoB in the link frame (x y z roll pitch yaw); None when the link has no such tag."""
+    if h is None or h.added_mass is None:
+        return None
+    return np.reshape(np.asarray(h.added_mass, float), (6, 6)) * h.density
+
+
+def _neg_skew_into(C, r0, c0, a0, a1, a2):
+    """C[r0:r0+3, c0:c0+3] = -S(a), S(a) x = a x x."""
+    C[r0, c0 + 1], C[r0, c0 + 2] = a2, -a1
+    C[r0 + 1, c0], C[r0 + 1, c0 + 2] = -a2, a0
+    C[r0 + 2, c0], C[r0 + 2, c0 + 1] = a1, -a0
+
+
+def added_mass_coriolis(MA: np.ndarray, nu: np.ndarray) -> np.ndarray:
+    """C_A(nu) (6,6), the Coriolis-centripetal matrix of the added mass (Fossen's skew form).
+
+    With [p; h] = M_A nu: C_A = [[0, -S(p)], [-S(p), -S(h)]], so C_A nu = [w x p; w x h + v x p]
+    (Kirchhoff's equations in the body frame) and nu^T C_A nu = 0. The water's wrench on the
+    body is -(M_A nu_dot + C_A(nu) nu); its moment with w = 0 is the Munk moment p x v.
+    """
+    ph = MA @ nu
+    C = np.zeros((6, 6))
+    _neg_skew_into(C, 0, 3, ph[0], ph[1], ph[2])
+    _neg_skew_into(C, 3, 0, ph[0], ph[1], ph[2])
+    _neg_skew_into(C, 3, 3, ph[3], ph[4], ph[5])
+    return C
+
+
+def added_mass_correction(M: np.ndarray, rhs: np.ndarray, dq: np.ndarray, J: np.ndarray,
+                          dJ: np.ndarray, R: np.ndarray, MA: np.ndarray,
+                          current: np.ndarray) -> np.ndarray:
+    """Generalized force (n,) that makes an explicit solver (M a = rhs + tau_extra) return the
+    acceleration with added mass, solved implicitly (no finite-difference acceleration).
+
+    M (n,n), rhs (n,): the solver's own system for the entity, M a = rhs (rhs = tau - c - ...);
+    dq (n,) its velocities. Per link with added mass (k of them): J, dJ (k,6,n) its Jacobian at
+    the CoB in the link frame, rows [v; w], and its time derivative; R (k,3,3) its rotation;
+    MA (k,6,6); current (3,) world. nu = J dq - [R^T v_c; 0] is the CoB's velocity relative to
+    the water and nu_dot = J a + b with b = dJ dq + [w x R^T v_c; 0]; then
+    (M + sum J^T M_A J) a = rhs - sum J^T (M_A b + C_A(nu) nu), and tau_extra = M a - rhs.
+    """
+    A = M.copy()
+    r = rhs.copy()
+    for i in range(J.shape[0]):
+        Ji = J[i]
+        nu = Ji @ dq
+        cb = R[i].T @ current
+        b = dJ[i] @ dq
+        nu[:3] -= cb
+        b[:3] += np.cross(nu[3:], cb)
+        JtM = Ji.T @ MA[i]
+        A += JtM @ Ji
+        r -= JtM @ b + Ji.T @ (added_mass_coriolis(MA[i], nu) @ nu)
+    return M @ np.linalg.solve(A, r) - rhs
+
+
+_neg_skew_into = njit(_neg_skew_into)
+added_mass_coriolis = njit(added_mass_coriolis)
+added_mass_correction = njit(added_mass_correction)

@@ -145,6 +145,25 @@ def _set_link_inertia(body, lk, fill: str | None) -> float:
     return 0.0
 
 
+_FF = np.array([3, 4, 5, 0, 1, 2])   # DART's [angular; linear] rows -> hydro's [linear; angular]
+
+
+@dataclass
+class _AddedMass:
+    """An entity with added mass: its dofs, joint damping and links (body, CoB, M_A, radius)."""
+    skel: object
+    dof0: int
+    dof1: int
+    damping: np.ndarray                  # (n,) DART's joint damping coefficients
+    diag: tuple                          # np.diag_indices(n)
+    links: list                          # per link with added mass: (BodyNode, global body index, cob (3,), radius m)
+    MA0: np.ndarray                      # (k,6,6) the links' M_A (hydro.added_mass_matrix)
+    MA: np.ndarray                       # (k,6,6) M_A times the surface factor, this step
+    J: np.ndarray                        # (k,6,n) Jacobian at the CoB, link frame, rows [v; w]
+    dJ: np.ndarray                       # (k,6,n) its time derivative
+    R: np.ndarray                        # (k,3,3) link rotations
+
+
 @dataclass
 class _Entity:
     name: str
@@ -207,7 +226,7 @@ class PhysicsWorld:
         self._ents: list[_Entity] = []
         self._body_owner: list[tuple[str, str]] = []
         ndof = 0
-        added_mass = []
+        self._am: list[_AddedMass] = []     # entities with added mass: the per-step hook's list
         for veh in scene.vehicles:
             spec = robots.get(veh.name)
             if spec is None:
@@ -219,11 +238,7 @@ class PhysicsWorld:
                 spec = load_robot(src, resolver, self.diag)
             ent = self._add_robot(veh, spec, ndof)
             ndof = ent.dof1
-            if any(lk.hydro is not None and lk.hydro.added_mass is not None for lk in spec.links):
-                added_mass.append((spec, veh))
-        for spec, veh in added_mass:
-            self.diag.warn(spec.source or scene.path, veh.line,
-                           f"vehicle '{veh.name}': added mass is parsed but not simulated")
+            self._add_added_mass(ent, spec)
         for obj in scene.objects:
             ndof = self._add_object(obj, ndof)
 
@@ -407,6 +422,48 @@ class PhysicsWorld:
                                       body0 + local.get(spec.base_link, 0),
                                       names, jd, lim, {nm: djoints[nm] for nm in names},
                                       tuple(collision_links)))
+
+    def _add_added_mass(self, ent: _Entity, spec: RobotSpec) -> None:
+        """Register `ent` for the added-mass hook when some link has <added_mass>."""
+        links, MA = [], []
+        for i, link in enumerate(ent.links):
+            h = spec.link(link).hydro
+            Mi = _hydro.added_mass_matrix(h)
+            if Mi is not None:
+                links.append((ent.skel.getBodyNode(i), ent.body0 + i, np.asarray(h.cob, float),
+                              float(h.limit_radius)))
+                MA.append(Mi)
+        if links:
+            n, k = ent.dof1 - ent.dof0, len(links)
+            damping = np.array([ent.skel.getDof(d).getDampingCoefficient() for d in range(n)])
+            self._am.append(_AddedMass(ent.skel, ent.dof0, ent.dof1, damping, np.diag_indices(n),
+                                       links, np.array(MA), np.zeros((k, 6, 6)), np.zeros((k, 6, n)),
+                                       np.zeros((k, 6, n)), np.zeros((k, 3, 3))))
+
+    def _added_mass_forces(self) -> None:
+        """The added-mass hook, before each DART step, for the entities with added mass only:
+        sets forces gen + tau_extra so that DART's explicit step lands on the acceleration of
+        (M + sum J^T M_A J) a = ... (hydro.added_mass_correction, docs/hydro.md section 7).
+
+        DART solves (M + dt D) a = tau - c - D dq (D its joint damping, handled implicitly:
+        measured), so that is the system handed over. Each link's M_A fades out with its
+        buoyancy's surface factor. Contact and joint-limit impulses see DART's M alone.
+        """
+        dt, zs = self.dt, self.surface_z
+        for am in self._am:
+            skel = am.skel
+            gen = self._gen[am.dof0:am.dof1]
+            dq = self._dq[am.dof0:am.dof1]
+            M = skel.getMassMatrix()
+            M[am.diag] += dt * am.damping
+            rhs = gen - skel.getCoriolisAndGravityForces() - am.damping * dq
+            for i, (body, gi, cob, radius) in enumerate(am.links):
+                R = am.R[i] = self._R[gi]     # the compiled FK's pose (getWorldTransform: ~30 us)
+                am.J[i] = body.getJacobian(cob)[_FF]          # link frame (a Frame argument: 3x slower)
+                am.dJ[i] = body.getJacobianSpatialDeriv(cob)[_FF]
+                am.MA[i] = am.MA0[i] * _hydro.surface_k(float(self._p[gi, 2] + R[2] @ cob) - zs, radius)
+            skel.setForces(gen + _hydro.added_mass_correction(M, rhs, dq, am.J, am.dJ, am.R, am.MA,
+                                                               self._current))
 
     def _set_mimic(self, dj, md):
         p = dj.getRevoluteJointProperties() if hasattr(dj, "getRevoluteJointProperties") \
@@ -610,6 +667,8 @@ class PhysicsWorld:
                 self._stale_inputs = False
             for skel, gen in gen_views:
                 skel.setForces(gen)
+            if self._am:
+                self._added_mass_forces()
             dart_step(False)           # keeps the forces just set; every step sets all of them
             self.steps += 1
             for skel, q, dq in qv:
