@@ -60,10 +60,18 @@ def test_damping_relative_to_current_in_link_frame():
     assert f[0, 0] == pytest.approx(-(20 * 0.8 + 5 * 0.64), abs=1e-12)   # drag opposes relative motion
 
 
-def test_damping_uses_velocity_at_cob():
-    # spinning about z at 1 rad/s with the CoB 0.5 m along x: the CoB moves at (0, 0.5, 0)
-    _, f, _ = _one(w=(0, 0, 1.0), cob=(0.5, 0, 0), lin=(0, 10, 0, 0, 0, 0))
-    assert np.allclose(f[0], [0, -5.0, 0], atol=TOL)
+def test_damping_uses_velocity_of_link_origin_not_cob():
+    # spinning about z at 1 rad/s, origin at rest, CoB 0.5 m along x: the CoB moves at (0, 0.5, 0)
+    # but freefloating damps the origin's velocity (0): no linear damping force, only the torque
+    lin = (10, 10, 10, 0, 0, 3)
+    quad = (4, 4, 4, 0, 0, 0)
+    p_cob, f, t = _one(w=(0, 0, 1.0), cob=(0.5, 0, 0), lin=lin, quad=quad)
+    assert np.allclose(f[0], 0, atol=TOL)                    # -D v_origin = 0, not -D (w x r_cob)
+    assert np.allclose(t[0], [0, 0, -3.0], atol=TOL)
+    assert np.allclose(p_cob[0], [0.5, 0, -10], atol=TOL)
+    # the origin moving at v: force -D_l v - D_q v|v| at the CoB, whatever the spin
+    _, f, _ = _one(v=(0, 0.2, 0), w=(0, 0, 1.0), cob=(0.5, 0, 0), lin=lin, quad=quad)
+    assert np.allclose(f[0], [0, -(10 * 0.2 + 4 * 0.04), 0], atol=TOL)
 
 
 def test_stack_scales_by_density_and_gravity():

@@ -5,8 +5,9 @@ numpy arrays in, numpy arrays out; no DART. The paper's eq. (1)-(3) as freefloat
 
 - buoyancy F_b = |g| m comp density * k along world +z, with k = 1 for d <= -r, 0 for d > r,
   cos(pi/4 (d/r + 1)) in between, d = z_cob - z_surface (a step at d = 0 when r = 0);
-- damping tau = -(D_l nu + D_q nu |nu|) * density on nu = [R^T (v_cob - v_current); w_body]
-  (the current has no angular part), force part applied at the CoB, torque part about it.
+- damping tau = -(D_l nu + D_q nu |nu|) * density on nu = [R^T (v_origin - v_current); w_body]:
+  the velocity of the link ORIGIN (Gazebo's WorldLinearVel), not of the CoB (the current has no
+  angular part); the force part is applied at the CoB, the torque part is a pure torque.
 
 Added mass is parsed (robot.Hydro.added_mass) but not simulated: physics_dart warns.
 
@@ -73,10 +74,10 @@ def link_wrenches(R: np.ndarray, p: np.ndarray, v: np.ndarray, w: np.ndarray,
         for a in range(3):
             rc[a] = R[i, a, 0] * cob[i, 0] + R[i, a, 1] * cob[i, 1] + R[i, a, 2] * cob[i, 2]
             p_cob[i, a] = p[i, a] + rc[a]
-        # velocity of the CoB relative to the water, v + w x (R cob) - v_current
-        vr[0] = v[i, 0] + w[i, 1] * rc[2] - w[i, 2] * rc[1] - current[0]
-        vr[1] = v[i, 1] + w[i, 2] * rc[0] - w[i, 0] * rc[2] - current[1]
-        vr[2] = v[i, 2] + w[i, 0] * rc[1] - w[i, 1] * rc[0] - current[2]
+        # the link origin's velocity relative to the water, as freefloating damps it (its
+        # fluid plugin reads Gazebo's WorldLinearVel, the origin's, not the CoB's)
+        for a in range(3):
+            vr[a] = v[i, a] - current[a]
         for a in range(3):   # link frame: nu = R^T vr, w_body = R^T w
             nl = R[i, 0, a] * vr[0] + R[i, 1, a] * vr[1] + R[i, 2, a] * vr[2]
             na = R[i, 0, a] * w[i, 0] + R[i, 1, a] * w[i, 1] + R[i, 2, a] * w[i, 2]
