@@ -82,10 +82,26 @@ def test_legacy_buoyancy_is_quadratic_and_both_forms_merge():
     assert h.quadratic == (40.0, 100.0, 100.0, 20.0, 50.0, 50.0) and h.linear == (0.0,) * 6
     both = spec.link("slider").hydro
     # <buoyancy> gives compensation and a linear damping; <fluid> then states its own
-    # (quadratic) drag and density, which replace the damping; compensation survives
+    # quadratic drag and density: both kinds act, as in freefloating; compensation survives
     assert both.source == "both" and both.compensation == 0.9 and both.density == 1.2
-    assert both.quadratic == (4.0, 5.0, 6.0, 7.0, 8.0, 9.0) and both.linear == (0.0,) * 6
+    assert both.quadratic == (4.0, 5.0, 6.0, 7.0, 8.0, 9.0) and both.linear == (1.0, 2.0, 3.0, 0, 0, 0)
     assert spec.joint("j").type == "prismatic"
+
+
+def test_legacy_density_and_several_drag_elements_as_freefloating():
+    from uwscene.hydro import HydroParams
+    spec, _ = _load("drag_elements.urdf")
+    hull, fin = spec.link("hull").hydro, spec.link("fin").hydro
+    # <buoyancy><density> scales buoyancy and drag, as freefloating's readDensity on that tag
+    assert (hull.source, hull.density, hull.compensation) == ("buoyancy", 1.5, 1.0)
+    assert hull.linear == (10.0, 20.0, 30.0, 1.0, 2.0, 3.0) and hull.quadratic == (0.0,) * 6
+    hp = HydroParams.stack([(hull, 10.0)], gravity=9.8)
+    assert hp.buoy[0] == pytest.approx(9.8 * 10 * 1.0 * 1.5, rel=1e-15)
+    assert np.allclose(hp.lin[0], 1.5 * np.array([10, 20, 30, 1, 2, 3]), rtol=1e-15, atol=0)
+    # each element sets the parts it states of its own kind; a part stated twice keeps the last
+    assert fin.density == 1.0
+    assert fin.linear == (1.0, 2.0, 3.0, 4.0, 5.0, 6.0)
+    assert fin.quadratic == (10.0, 11.0, 12.0, 1.0, 1.0, 1.0)
 
 
 def test_thrusters_map_fixed_by_name_and_steering():
@@ -299,7 +315,7 @@ def _same_model(a, b) -> None:
     assert a.links == b.links and a.joints == b.joints and a.thrusters == b.thrusters
 
 
-ROUND_TRIP = ["auv.urdf", "legacy.urdf", "two_link.urdf", "auv.xacro"]
+ROUND_TRIP = ["auv.urdf", "legacy.urdf", "two_link.urdf", "auv.xacro", "drag_elements.urdf"]
 
 
 @pytest.mark.parametrize("name", ROUND_TRIP)

@@ -88,8 +88,10 @@ class Hydro:
     drag and added mass; linear/quadratic: (6,) damping on (x y z roll pitch yaw) of the link
     frame, N/(m/s) or N/(m/s)^2 (N m for the angular ones); added_mass: (36,) row-major or None.
     Defaults: compensation 0, CoB at the link origin, limit 0, density 1, no damping; a legacy
-    <damping> without type="linear" is quadratic. A link with both forms: <buoyancy> is read
-    first, then <fluid> replaces each value it states itself (`source` = "both").
+    <damping> without type="linear" is quadratic. Several <damping>/<drag> elements combine
+    as in freefloating: each sets the xyz / rpy part it states of its own kind (the last one
+    wins). A link with both forms: <buoyancy> is read first, then <fluid> replaces each value
+    it states itself (`source` = "both"); density is the last one stated, for both forms.
     """
     compensation: float = 0.0
     cob: Vec3 = (0.0, 0.0, 0.0)
@@ -449,14 +451,22 @@ def _required_attr(rd: _Reader, elem, attr: str) -> float:
     return v
 
 
-def _parse_damping(rd: _Reader, elem) -> tuple[tuple[float, ...], tuple[float, ...]]:
-    """(linear, quadratic) (6,) from a <damping>/<drag xyz rpy type>; no type = quadratic."""
-    d = rd.vec3_attr(elem, "xyz", (0.0, 0.0, 0.0)) + rd.vec3_attr(elem, "rpy", (0.0, 0.0, 0.0))
-    if min(d) < 0.0:   # negative damping would feed energy into the body
-        raise rd.error(elem, f"<{elem.tag}> has a negative coefficient {d} (expected >= 0)")
-    kind = (elem.get("type") or "").strip()
-    zero = (0.0,) * 6
-    return (d, zero) if kind == "linear" else (zero, d)
+def _parse_damping(rd: _Reader, elem, out: dict) -> None:
+    """Merge one <damping>/<drag xyz rpy type> into out["linear"] / out["quadratic"] as
+    freefloating does: type="linear" is linear, anything else quadratic; xyz and rpy each
+    replace that kind's part only when stated, so a linear and a quadratic element both act
+    and a part stated twice keeps the last value (freefloating assigns, it never sums)."""
+    key = "linear" if (elem.get("type") or "").strip() == "linear" else "quadratic"
+    d = list(out.get(key, (0.0,) * 6))
+    for attr, at in (("xyz", 0), ("rpy", 3)):
+        part = rd.vec3_attr(elem, attr, None)  # type: ignore[arg-type]
+        if part is None:
+            continue
+        if min(part) < 0.0:   # negative damping would feed energy into the body
+            raise rd.error(elem, f"<{elem.tag}> has a negative coefficient {part} in {attr} "
+                           "(expected >= 0)")
+        d[at:at + 3] = part
+    out[key] = tuple(d)
 
 
 def _parse_compensation(rd: _Reader, elem) -> float:
@@ -477,13 +487,12 @@ def _parse_hydro_block(rd: _Reader, elem, out: dict) -> None:
     if o is not None:
         out["cob"] = rd.vec3_attr(o, "xyz", (0.0, 0.0, 0.0))
     buoy = elem if legacy else find_child(elem, "buoyancy")
-    if not legacy:
-        dens = find_child(elem, "density")
-        if dens is not None:
-            out["density"] = rd.elem_float(dens)
-            if out["density"] < 0.0:
-                raise rd.error(dens, f"density {out['density']} is negative (expected >= 0: a "
-                               "multiplier of buoyancy, drag and added mass)")
+    dens = find_child(elem, "density")    # <buoyancy><density> (legacy) or <fluid><density>
+    if dens is not None:
+        out["density"] = rd.elem_float(dens)
+        if out["density"] < 0.0:
+            raise rd.error(dens, f"density {out['density']} is negative (expected >= 0: a "
+                           "multiplier of buoyancy, drag and added mass)")
     if buoy is not None:
         comp = find_child(buoy, "compensation")
         if comp is not None:
@@ -497,10 +506,9 @@ def _parse_hydro_block(rd: _Reader, elem, out: dict) -> None:
     hyd = elem if legacy else find_child(elem, "hydrodynamics")
     containers = [c for c in (hyd, elem) if c is not None]
     for c in dict.fromkeys(containers):
-        for tag in ("damping", "drag"):
-            de = find_child(c, tag)
-            if de is not None:
-                out["linear"], out["quadratic"] = _parse_damping(rd, de)
+        for de in c:                      # every element, in document order, as freefloating
+            if de.tag in ("damping", "drag"):
+                _parse_damping(rd, de, out)
         am = find_child(c, "added_mass")
         if am is not None:
             out["added_mass"] = _parse_added_mass(rd, am)
@@ -815,14 +823,11 @@ def _write_geometry(parent, tag: str, g: Geometry, absolute: bool) -> None:
 
 
 def _write_hydro(parent, h: Hydro) -> None:
-    """Legacy <buoyancy> when the link used it and it says nothing <fluid>-only (density,
-    added mass); else <fluid>. One damping kind per link (the parser keeps one)."""
-    if any(h.linear) and any(h.quadratic):
-        raise ValueError("a link's hydro tags carry one damping kind, linear or quadratic")
-    drag = h.linear if any(h.linear) else h.quadratic
-    legacy = h.source == "buoyancy" and h.density == 1.0 and h.added_mass is None
+    """Legacy <buoyancy> when the link used it alone and has no added mass (the legacy form
+    written here carries no added mass); else <fluid>. One element per damping kind."""
+    legacy = h.source == "buoyancy" and h.added_mass is None
     e = etree.SubElement(parent, "buoyancy" if legacy else "fluid")
-    if not legacy:
+    if not legacy or h.density != 1.0:
         etree.SubElement(e, "density").text = _fmt(h.density)
     if h.cob != (0.0, 0.0, 0.0):
         etree.SubElement(e, "origin", xyz=_fmts(h.cob))
@@ -831,10 +836,12 @@ def _write_hydro(parent, h: Hydro) -> None:
     if h.limit_radius:
         etree.SubElement(b, "limit", radius=_fmt(h.limit_radius))
     d = e if legacy else etree.SubElement(e, "hydrodynamics")
-    if any(drag):
-        de = etree.SubElement(d, "damping" if legacy else "drag", xyz=_fmts(drag[:3]), rpy=_fmts(drag[3:]))
-        if drag is h.linear:
-            de.set("type", "linear")
+    for linear, drag in ((True, h.linear), (False, h.quadratic)):
+        if any(drag):
+            de = etree.SubElement(d, "damping" if legacy else "drag", xyz=_fmts(drag[:3]),
+                                  rpy=_fmts(drag[3:]))
+            if linear:     # no type is quadratic, in freefloating as here
+                de.set("type", "linear")
     if h.added_mass is not None:
         etree.SubElement(d, "added_mass").text = _fmts(h.added_mass)
 
