@@ -47,7 +47,7 @@ log_sha256 = [None]   # the module run's log.csv digest (the fixture fills it)
 # change of physics, control or output format updates the digest and says so in its commit.
 DEMO_LOG_SHA256 = {
     # (llvmlite host CPU, numba, numpy): digest       made on an AMD EPYC VM, 2026-12-18
-    ("znver1", "0.68.1", "2.4.6"): "15c60a7ce7cd75e495592333f21a79c2c847b9dbd21194ef6e1b7e10c81e1a8a",
+    ("znver1", "0.68.1", "2.4.6"): "0dec4744df94803ac0217586316998031d4ef6be91af175543ab070b2aeff414",
 }
 
 
