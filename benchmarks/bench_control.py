@@ -44,7 +44,7 @@ def load_vehicle():
 
 class NaiveController:
     """Baseline: same law, scipy Rotation + vectorised numpy PID (parallel position mode, scale
-    allocation). Also the numpy reference tests/test_pid.py checks the compiled tick against."""
+    allocation, the controller's wrench_clamp). Also the numpy reference tests/test_pid.py checks the compiled tick against."""
 
     def __init__(self, ctrl: VehicleController):
         al = ctrl.allocator
@@ -59,6 +59,10 @@ class NaiveController:
         self.ki = np.array([(c.position_gains or zero).i for c in chans])
         self.kd = np.array([(c.position_gains or zero).d for c in chans])
         self.umax = np.array([c.max_effort for c in chans])
+        # the output clamp: a body axis is clamped only with wrench_clamp="axis", a joint always
+        self.ymax = self.umax.copy()
+        if ctrl.wrench_clamp == "none":
+            self.ymax[:len(ctrl.body_axes)] = np.inf
         self.integral = np.zeros(len(chans))
         self.sp_pose = np.array([1.0, 2.0, -3.0, 0.0, 0.1, 0.5])
         self.sp_q = np.array([ctrl.pid_state(j).setpoint for j in ctrl.joint_names])   # as clamped
@@ -78,7 +82,7 @@ class NaiveController:
         free = ~(((y > self.umax) & (e > 0)) | ((y < -self.umax) & (e < 0)))
         self.integral = np.where(free, np.clip(self.integral + self.ki * e * dt, -self.umax, self.umax),
                                  self.integral)
-        out = np.clip(self.kp * e + self.integral - self.kd * v, -self.umax, self.umax)
+        out = np.clip(self.kp * e + self.integral - self.kd * v, -self.ymax, self.ymax)
         w = np.zeros(6)
         w[self.rows] = out[:self.nb]
         u = self.pinv @ w

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from test_allocation import REPO, UMAX, stand_in_g500
+from test_allocation import REPO, UMAX, X_AFT, X_FORE, project_g500, stand_in_g500
 from uwscene.errors import Diagnostics, SceneError
 from uwscene.frames import rpy_to_quat
 from uwscene.gains import Gains, load_gains
@@ -114,12 +114,77 @@ def test_axes_are_uncontrolled_until_their_first_command(tmp_path):
     np.testing.assert_allclose(out.body_wrench, [0, 0, 12.0, 0, 0, 0], atol=1e-9)
 
 
-def test_effort_mode_is_clamped_to_axis_maximum(tmp_path):
+@pytest.mark.parametrize("wrench_clamp,demand", [("none", 500.0), ("axis", UMAX)])
+def test_effort_mode_passes_through_unless_clamped_per_axis(tmp_path, wrench_clamp, demand):
     robot = stand_in_g500()
-    ctrl = VehicleController(robot, gains_for(robot, SIMPLE, tmp_path=tmp_path), allocation="saturate")
+    ctrl = VehicleController(robot, gains_for(robot, SIMPLE, tmp_path=tmp_path), allocation="saturate",
+                             wrench_clamp=wrench_clamp)
     ctrl.set_body_setpoint("effort", {"fy": 500.0})
     out = tick(ctrl)
-    assert out.wrench_demand[1] == UMAX and out.thruster_load[2] == 100.0
+    assert out.wrench_demand[1] == demand and out.thruster_load[2] == 100.0
+
+
+# issue 12's saturated demand on the g500 (x, y, z, pitch, yaw; roll is uncontrollable) and the
+# wrench freefloating's law (57.7 N, -1.4 N m) and the per-axis clamp (42.4 N, -10.6 N m) make of it
+SATURATED_DEMAND = {"fx": 20.0, "fy": 5.0, "fz": 630.0, "ty": -15.0, "tz": 3.0}
+ISSUE_TABLE = {"none": (57.7, -1.4), "axis": (42.4, -10.6)}
+ISSUE_TABLE_TOL = 0.05          # the issue rounds to 0.1
+SURGE_ARM, HEAVE_ARM = 0.35, 0.6   # m: the g500's surge pair yaw arm, heave pair pitch arm
+
+
+def g500_scaled_wrench(demand: np.ndarray, umax: float) -> np.ndarray:
+    """The allocated wrench under eq. 5 for the g500's square T (5 controllable axes): T+ = T^-1,
+    written out, u = T^-1 w; every u scaled by max(1, max|u| / umax); T u = w / that ratio."""
+    fx, fy, fz, _, ty, tz = demand
+    u = np.array([fx / 2 - tz / (2 * SURGE_ARM), fx / 2 + tz / (2 * SURGE_ARM), fy,
+                  fz / 2 - ty / (2 * HEAVE_ARM), fz / 2 + ty / (2 * HEAVE_ARM)])
+    return demand / max(1.0, np.abs(u).max() / umax)
+
+
+@pytest.mark.parametrize("wrench_clamp", ["none", "axis"])
+def test_saturated_g500_demand_is_shared_as_the_chosen_law_says(wrench_clamp):
+    """freefloating's law (the raw wrench into T+, then eq. 5) against the per-axis clamp first:
+    the allocated z force and pitch torque, analytic from T, T+ and umax."""
+    robot = project_g500()
+    ctrl = VehicleController(robot, Gains(), wrench_clamp=wrench_clamp)
+    al = ctrl.allocator
+    # the closed-form T^-1 below is the g500's: surge pair at +-SURGE_ARM, heave pair at -+HEAVE_ARM
+    np.testing.assert_allclose(al.T_raw, [[1, 1, 0, 0, 0], [0, 0, 1, 0, 0], [0, 0, 0, 1, 1], [0] * 5,
+                                          [0, 0, 0, -HEAVE_ARM, HEAVE_ARM], [-SURGE_ARM, SURGE_ARM, 0, 0, 0]],
+                               atol=1e-12)
+    umax = float(al.umax[0])
+    assert np.all(al.umax == umax)
+    demand = np.array([SATURATED_DEMAND.get(k, 0.0) for k in ("fx", "fy", "fz", "tx", "ty", "tz")])
+    if wrench_clamp == "axis":
+        demand = np.clip(demand, -al.max_wrench, al.max_wrench)
+    ctrl.set_body_setpoint("effort", SATURATED_DEMAND)
+    out = tick(ctrl)
+    expected = g500_scaled_wrench(demand, umax)
+    np.testing.assert_allclose(out.body_wrench, expected, atol=1e-9)
+    np.testing.assert_allclose(out.body_wrench[[2, 4]], ISSUE_TABLE[wrench_clamp], atol=ISSUE_TABLE_TOL)
+    assert np.abs(out.thruster_load).max() == pytest.approx(100.0, abs=1e-9)
+
+
+@pytest.mark.parametrize("wrench_clamp", ["none", "axis"])
+def test_pid_wrench_goes_raw_into_the_allocation_and_the_integral_stays_clamped(tmp_path, wrench_clamp):
+    """A 10 m/s heave error with p = 150: demand 1500 N (axis maximum 2 x 30 N); the integral is
+    frozen (anti-windup) and within the clamp either way."""
+    robot = stand_in_g500()
+    ctrl = VehicleController(robot, gains_for(robot, SIMPLE, tmp_path=tmp_path), wrench_clamp=wrench_clamp)
+    ctrl.set_body_setpoint("velocity", {"w": 10.0})
+    zmax = ctrl.axis_max_wrench("z")
+    for _ in range(5):
+        out = tick(ctrl)
+    assert out.wrench_demand[2] == pytest.approx(150.0 * 10.0 if wrench_clamp == "none" else zmax, rel=1e-12)
+    assert ctrl.pid_state("z").integral_velocity == 0.0     # saturated from the first tick: frozen
+    # a pure heave wrench: the fore thruster (x = 0.5, lever 0.6 to the aft one's -0.6... pitch-free
+    # split u_fore = fz |X_AFT| / (X_FORE - X_AFT)) saturates, so fz = UMAX (X_FORE - X_AFT) / |X_AFT|
+    np.testing.assert_allclose(out.body_wrench[2], UMAX * (X_FORE - X_AFT) / -X_AFT, rtol=1e-12)
+
+
+def test_unknown_wrench_clamp_is_an_error():
+    with pytest.raises(ValueError, match="none, axis"):
+        VehicleController(stand_in_g500(), wrench_clamp="per-axis")
 
 
 def test_position_hold_latches_the_measured_pose(tmp_path):
@@ -131,14 +196,20 @@ def test_position_hold_latches_the_measured_pose(tmp_path):
     np.testing.assert_allclose(out.position_error[[0, 1, 2, 4, 5]], 0, atol=TOL_ROT)
 
 
-def test_depth_alias(tmp_path):
+def test_depth_alias_is_position_on_z_roll_pitch_and_velocity_on_x_y_yaw(tmp_path):
+    """freefloating's depth mode; the g500's uncontrollable roll is skipped without a warning."""
     robot = stand_in_g500()
-    ctrl = VehicleController(robot, gains_for(robot, SIMPLE, tmp_path=tmp_path))
-    ctrl.set_depth(-7.0)
-    assert ctrl.body_mode("z") == "position"
-    assert all(ctrl.body_mode(a) == "velocity" for a in ("x", "y", "pitch", "yaw"))
-    out = tick(ctrl, pos=(0, 0, -7.0))
-    assert out.position_setpoint[2] == -7.0 and not out.velocity_setpoint[[0, 1, 4, 5]].any()
+    diag = Diagnostics()
+    ctrl = VehicleController(robot, gains_for(robot, SIMPLE, tmp_path=tmp_path), diag=diag)
+    ctrl.set_depth(-7.0, file="s.xml", line=3)
+    assert diag.warnings == []
+    assert [ctrl.body_mode(a) for a in ctrl.body_axes] == ["velocity", "velocity", "position", "position",
+                                                             "velocity"]
+    out = tick(ctrl, pos=(0, 0, -7.0), quat=rpy_to_quat(0.0, 0.2, 0.0))
+    np.testing.assert_array_equal(out.position_setpoint[[2, 4]], [-7.0, 0.0])
+    assert np.isnan(out.position_setpoint[[0, 1, 3, 5]]).all()
+    np.testing.assert_array_equal(out.velocity_setpoint[[0, 1, 5]], 0.0)
+    assert out.position_error[4] == pytest.approx(-0.2, abs=TOL_ROT)      # pitched 0.2 rad: back to 0
 
 
 def test_thruster_mode_and_steering_thrusters(tmp_path):
@@ -191,6 +262,43 @@ def test_joint_setpoint_outside_limits_is_clamped_with_a_warning(tmp_path):
     ctrl.set_joint_setpoint("position", {"Slew": 2.0})
     assert tick(ctrl).joint_setpoint[0] == 1.5
     assert any("'Slew'" in w and "clamped" in w for w in diag.warnings)
+
+
+SLEW_VEL_GAINS = "controllers:\n  Slew: {velocity: {p: 4, i: 2, d: 0}}\n"
+SLEW_VMAX = 1.0               # rad/s, stand_in_uvms' URDF velocity limit
+SLEW_LIMITS = (-1.5, 1.5)     # rad
+
+
+def test_joint_velocity_setpoint_is_clamped_to_vmax(tmp_path):
+    """freefloating clamps a joint velocity setpoint to +-vmax: 5 rad/s acts as 1 rad/s."""
+    robot = stand_in_uvms()
+    ctrl = VehicleController(robot, gains_for(robot, SIMPLE, SLEW_VEL_GAINS, tmp_path=tmp_path))
+    for sp, qd in ((5.0, 0.2), (-5.0, 0.2), (0.5, 0.2)):
+        ctrl.set_joint_setpoint("velocity", {"Slew": sp})
+        i0 = ctrl.pid_state("Slew").integral_velocity
+        e = max(-SLEW_VMAX, min(SLEW_VMAX, sp)) - qd
+        out = tick(ctrl, q=[0.0] * 5, qd=[qd] + [0.0] * 4)
+        assert out.joint_efforts[0] == pytest.approx(4.0 * e + i0 + 2.0 * e * DT, rel=1e-12), sp
+        assert ctrl.pid_state("Slew").velocity_reference == max(-SLEW_VMAX, min(SLEW_VMAX, sp))
+
+
+@pytest.mark.parametrize("q,sp,zero", [(SLEW_LIMITS[1], 0.5, True), (SLEW_LIMITS[1] + 0.01, 0.5, True),
+                                       (SLEW_LIMITS[1], -0.5, False), (SLEW_LIMITS[0], -0.5, True),
+                                       (SLEW_LIMITS[0], 0.5, False), (0.0, 0.5, False)])
+def test_joint_velocity_error_is_zero_at_a_limit_the_setpoint_pushes_beyond(tmp_path, q, sp, zero):
+    """freefloating's rule: at (or past) a limit with the setpoint pushing further, the velocity
+    error is 0: P gives nothing and the integral holds its value."""
+    robot = stand_in_uvms()
+    ctrl = VehicleController(robot, gains_for(robot, SIMPLE, SLEW_VEL_GAINS, tmp_path=tmp_path))
+    ctrl.set_joint_setpoint("velocity", {"Slew": sp})
+    tick(ctrl, q=[0.0] * 5)                                  # inside the limits: integral 2 sp DT
+    i0 = ctrl.pid_state("Slew").integral_velocity
+    assert i0 == pytest.approx(2.0 * sp * DT, rel=1e-12)
+    qd = 0.05
+    out = tick(ctrl, q=[q] + [0.0] * 4, qd=[qd] + [0.0] * 4)
+    e = 0.0 if zero else sp - qd
+    assert out.joint_efforts[0] == pytest.approx(4.0 * e + i0 + 2.0 * e * DT, rel=1e-12)
+    assert ctrl.pid_state("Slew").integral_velocity == pytest.approx(i0 + 2.0 * e * DT, rel=1e-12)
 
 
 def test_joint_effort_is_clamped_to_the_urdf_limit(tmp_path):

@@ -25,6 +25,7 @@ JOINT_MODES: tuple[str, ...] = ("position", "velocity", "effort")
 LOOPS: tuple[str, ...] = ("position", "velocity")          # the PID loops a gain belongs to
 CONTROLLERS: tuple[str, ...] = ("parallel", "cascaded")
 ALLOCATION_MODES: tuple[str, ...] = ("scale", "saturate")  # eq. (5) scaling, eq. (4) saturation
+WRENCH_CLAMPS: tuple[str, ...] = ("none", "axis")  # raw PID wrench into T+ (freefloating), or per-axis clamp first
 
 G_STD = 9.81                                  # m/s^2, freefloating's and UWSim's standard gravity
 DEFAULT_GRAVITY: tuple[float, float, float] = (0.0, 0.0, -G_STD)   # world frame, z up

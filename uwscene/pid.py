@@ -38,7 +38,8 @@ from typing import Iterable
 import numpy as np
 
 from .allocation import Allocator, allocate_into, direct_into
-from .conventions import AXES, CONTROLLER_BODY_MODES, CONTROLLERS, JOINT_MODES, LOOPS, SETPOINT_KEYS
+from .conventions import (AXES, CONTROLLER_BODY_MODES, CONTROLLERS, JOINT_MODES, LOOPS, SETPOINT_KEYS,
+                          WRENCH_CLAMPS)
 from .errors import Diagnostics, input_error
 from .gains import ChannelGains, Gains, LoopGains
 from .kernels import njit, orientation_error, quat_to_rpy, rotate_inverse, rpy_to_quat
@@ -57,9 +58,12 @@ RELAX_S = 1.0   # s, time constant of an integral initialised beyond its clamp r
 # A channel (one body axis or joint) is one row of the controller's channel table (float64), so
 # that the whole tick runs in one compiled call. Columns:
 (_C_MODE, _C_SWF, _C_IP, _C_IV, _C_VPREV, _C_HAS_VPREV, _C_SP, _C_HAS_SP, _C_VSP, _C_FSP, _C_OUT,
- _C_VREF, _C_POS, _C_HAS_POS, _C_VEL, _C_HAS_VEL, _C_UMAX, _C_VMAX, _C_CASC) = (
-    0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 15, 16, 19, 20, 21, 22)
-NCOL = 23           # _C_POS and _C_VEL hold p, i, d (3 columns each); _C_SWF is -1 for "none"
+ _C_VREF, _C_POS, _C_HAS_POS, _C_VEL, _C_HAS_VEL, _C_UMAX, _C_VMAX, _C_CASC, _C_YMAX, _C_VSPMAX,
+ _C_LO, _C_HI) = (0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 15, 16, 19, 20, 21, 22, 23, 24, 25, 26)
+NCOL = 27           # _C_POS and _C_VEL hold p, i, d (3 columns each); _C_SWF is -1 for "none"
+# _C_UMAX bounds the integral and triggers the anti-windup; _C_YMAX clamps the output (umax, or inf
+# on body axes with wrench_clamp="none"); _C_VSPMAX clamps a velocity setpoint (a joint's vmax,
+# inf on body axes); _C_LO/_C_HI: a joint's position limits (+-inf when none).
 
 
 @njit
@@ -74,9 +78,10 @@ def _closest_to_zero(target: float, pd: float, lim: float) -> float:
 
 
 @njit
-def _pid(c, g: int, e: float, deriv: float, integral: float, lim: float, dt: float, relax: bool):
-    """-> (output clamped to +-lim, new integral) of the loop whose gains start at column g of
-    row c: conditional integration + integral clamp.
+def _pid(c, g: int, e: float, deriv: float, integral: float, lim: float, ylim: float, dt: float,
+         relax: bool):
+    """-> (output clamped to +-ylim, new integral) of the loop whose gains start at column g of
+    row c: conditional integration (the output beyond +-lim) + integral clamp (+-lim).
 
     An integral beyond +-lim only exists after a bumpless initialisation that needed it (a
     large D term at the switch); from the tick after the switch (`relax`) it relaxes to the
@@ -93,15 +98,30 @@ def _pid(c, g: int, e: float, deriv: float, integral: float, lim: float, dt: flo
     elif i_new < -lim:
         i_new = -lim if integral >= -lim else max(i_new, -lim + (integral + lim) * decay)
     y = pd + i_new
-    return max(-lim, min(lim, y)), i_new
+    return max(-ylim, min(ylim, y)), i_new
 
 
 @njit
-def _bumpless(c, old: int, e: float, v: float, acc: float) -> None:
+def _velocity_error(c, vref: float, q: float, v: float) -> float:
+    """vref - v, or 0 while the channel sits at a position limit and vref pushes beyond it
+    (freefloating's joint rule; body rows have infinite limits)."""
+    if (q >= c[_C_HI] and vref > 0.0) or (q <= c[_C_LO] and vref < 0.0):
+        return 0.0
+    return vref - v
+
+
+@njit
+def _velocity_setpoint(c) -> float:
+    """The velocity mode's reference: the setpoint clamped to +-_C_VSPMAX."""
+    return max(-c[_C_VSPMAX], min(c[_C_VSPMAX], c[_C_VSP]))
+
+
+@njit
+def _bumpless(c, old: int, e: float, q: float, v: float, acc: float) -> None:
     """Integrals of row c after a switch from mode `old`: the output continues (see module doc)."""
     new = int(c[_C_MODE])
     cascaded = c[_C_CASC] != 0.0
-    umax = c[_C_UMAX]
+    ymax = c[_C_YMAX]
     keep_iv = cascaded and ((old == _POS and new == _VEL) or (old == _VEL and new == _POS))
     c[_C_IP] = 0.0
     if not keep_iv:
@@ -112,42 +132,45 @@ def _bumpless(c, old: int, e: float, v: float, acc: float) -> None:
     P, V = _C_POS, _C_VEL
     if new == _VEL:
         if not keep_iv:
-            c[_C_IV] = _closest_to_zero(y0, c[V] * (c[_C_VSP] - v) - c[V + 2] * acc, umax)
+            ev = _velocity_error(c, _velocity_setpoint(c), q, v)
+            c[_C_IV] = _closest_to_zero(y0, c[V] * ev - c[V + 2] * acc, ymax)
     elif not cascaded:
-        c[_C_IP] = _closest_to_zero(y0, c[P] * e - c[P + 2] * v, umax)
+        c[_C_IP] = _closest_to_zero(y0, c[P] * e - c[P + 2] * v, ymax)
     else:
         # the outer loop continues the previous velocity reference (or the measured velocity)
         target = c[_C_VREF] if old == _VEL else v
         c[_C_IP] = _closest_to_zero(target, c[P] * e - c[P + 2] * v, c[_C_VMAX])
         if not keep_iv:
-            c[_C_IV] = _closest_to_zero(y0, c[V] * (target - v) - c[V + 2] * acc, umax)
+            c[_C_IV] = _closest_to_zero(y0, c[V] * _velocity_error(c, target, q, v) - c[V + 2] * acc, ymax)
 
 
 @njit
-def _channel_update(c, e: float, v: float, dt: float) -> float:
-    """Effort (N, N m) of row c for position error `e` and measured velocity `v` along it."""
+def _channel_update(c, e: float, q: float, v: float, dt: float) -> float:
+    """Effort (N, N m) of row c for position error `e`, measured position `q` (joints; read only
+    against the row's limits) and measured velocity `v` along it."""
     mode = int(c[_C_MODE])
     acc = (v - c[_C_VPREV]) / dt if c[_C_HAS_VPREV] != 0.0 else 0.0
     c[_C_VPREV] = v
     c[_C_HAS_VPREV] = 1.0
     relax = c[_C_SWF] < 0.0
     if not relax:
-        _bumpless(c, int(c[_C_SWF]), e, v, acc)
+        _bumpless(c, int(c[_C_SWF]), e, q, v, acc)
         c[_C_SWF] = -1.0
-    umax = c[_C_UMAX]
+    umax, ymax, vmax = c[_C_UMAX], c[_C_YMAX], c[_C_VMAX]
     if mode == _OFF:
         out = 0.0
     elif mode == _EFF:
-        out = max(-umax, min(umax, c[_C_FSP]))
+        out = max(-ymax, min(ymax, c[_C_FSP]))
     elif mode == _VEL:
-        c[_C_VREF] = c[_C_VSP]
-        out, c[_C_IV] = _pid(c, _C_VEL, c[_C_VSP] - v, acc, c[_C_IV], umax, dt, relax)
-    elif c[_C_CASC] != 0.0:
-        vref, c[_C_IP] = _pid(c, _C_POS, e, v, c[_C_IP], c[_C_VMAX], dt, relax)
+        vref = _velocity_setpoint(c)
         c[_C_VREF] = vref
-        out, c[_C_IV] = _pid(c, _C_VEL, vref - v, acc, c[_C_IV], umax, dt, relax)
+        out, c[_C_IV] = _pid(c, _C_VEL, _velocity_error(c, vref, q, v), acc, c[_C_IV], umax, ymax, dt, relax)
+    elif c[_C_CASC] != 0.0:
+        vref, c[_C_IP] = _pid(c, _C_POS, e, v, c[_C_IP], vmax, vmax, dt, relax)
+        c[_C_VREF] = vref
+        out, c[_C_IV] = _pid(c, _C_VEL, _velocity_error(c, vref, q, v), acc, c[_C_IV], umax, ymax, dt, relax)
     else:
-        out, c[_C_IP] = _pid(c, _C_POS, e, v, c[_C_IP], umax, dt, relax)
+        out, c[_C_IP] = _pid(c, _C_POS, e, v, c[_C_IP], umax, ymax, dt, relax)
     c[_C_OUT] = out
     return out
 
@@ -203,11 +226,17 @@ class _Channel:
     umax = _column(_C_UMAX)
     vmax = _column(_C_VMAX)
     cascaded = _column(_C_CASC, bool)
+    ymax = _column(_C_YMAX)
+    vspmax = _column(_C_VSPMAX)
+    lower = _column(_C_LO)
+    upper = _column(_C_HI)
 
     def __init__(self, name: str, row: np.ndarray, gains: ChannelGains | None, umax: float, vmax: float,
-                 cascaded: bool):
+                 cascaded: bool, ymax: float, vspmax: float = _INF, lower: float = -_INF,
+                 upper: float = _INF):
         self.name = name
         self.row = row
+        self.ymax, self.vspmax, self.lower, self.upper = ymax, vspmax, lower, upper
         self.pos = [gains.position.p, gains.position.i, gains.position.d] if gains and gains.position else None
         self.vel = [gains.velocity.p, gains.velocity.i, gains.velocity.d] if gains and gains.velocity else None
         self.umax, self.vmax, self.cascaded = umax, vmax, cascaded
@@ -322,7 +351,7 @@ def _tick(fbuf, ibuf, dt):
         for k in range(nb):
             a = body_index[k]
             c = table[k]
-            res[WRENCH_DEMAND + a] = _channel_update(c, err[a], meas[V_BODY + a], dt)
+            res[WRENCH_DEMAND + a] = _channel_update(c, err[a], 0.0, meas[V_BODY + a], dt)
             if c[_C_MODE] == _POS:
                 res[POSITION_ERROR + a] = err[a]
             elif c[_C_MODE] == _VEL:
@@ -337,9 +366,9 @@ def _tick(fbuf, ibuf, dt):
                 c[_C_SP] = q
                 c[_C_HAS_SP] = 1.0
             res[CONTROL_JOINTS + nj + k] = c[_C_SP]
-            res[CONTROL_JOINTS + k] = _channel_update(c, c[_C_SP] - q, qd, dt)
+            res[CONTROL_JOINTS + k] = _channel_update(c, c[_C_SP] - q, q, qd, dt)
         else:
-            res[CONTROL_JOINTS + k] = _channel_update(c, 0.0, qd, dt)
+            res[CONTROL_JOINTS + k] = _channel_update(c, 0.0, q, qd, dt)
 
 
 # -------------------------------------------------------------------------------- the controller
@@ -403,18 +432,30 @@ def terminal_velocity(wrench: float, linear: float, quadratic: float) -> float:
     return _INF
 
 
+def _joint_limits(js) -> tuple[float, float]:
+    """(lower, upper) position limits of a joint spec; +-inf where the URDF gives none."""
+    lo = js.lower if js.lower is not None and js.type != "continuous" else -_INF
+    hi = js.upper if js.upper is not None and js.type != "continuous" else _INF
+    return float(lo), float(hi)
+
+
 class VehicleController:
     """The low-level controller of one vehicle (body axes + arm joints + thrusters), stepped by `update`.
 
     allocation: "scale" (eq. 5) or "saturate" (eq. 4); controller: "parallel" or "cascaded" (None:
-    the gains' YAML `cascaded_position` per group, default parallel). Commands take an optional
-    (file, line) for the warnings they may raise (e.g. a command on an uncontrollable axis).
+    the gains' YAML `cascaded_position` per group, default parallel); wrench_clamp: "none"
+    (freefloating: the raw PID wrench goes into T+) or "axis" (each body axis's demand clamped to
+    its maximum wrench first). Commands take an optional (file, line) for the warnings they may
+    raise (e.g. a command on an uncontrollable axis).
     """
 
     def __init__(self, robot: RobotSpec, gains: Gains | None = None, allocation: str = "scale",
-                 controller: str | None = None, diag: Diagnostics | None = None):
+                 controller: str | None = None, diag: Diagnostics | None = None, wrench_clamp: str = "none"):
         if controller is not None and controller not in CONTROLLERS:
             raise ValueError(f"controller '{controller}' unknown (expected {', '.join(CONTROLLERS)})")
+        if wrench_clamp not in WRENCH_CLAMPS:
+            raise ValueError(f"wrench_clamp '{wrench_clamp}' unknown (expected {', '.join(WRENCH_CLAMPS)})")
+        self.wrench_clamp = wrench_clamp
         gains = gains if gains is not None else Gains()
         self.robot = robot
         self.diag = diag if diag is not None else Diagnostics()
@@ -437,8 +478,9 @@ class VehicleController:
             vmax = g.max_velocity if g and g.max_velocity else terminal_velocity(
                 al.max_wrench[a], hydro.linear[a] * hydro.density if hydro else 0.0,
                 hydro.quadratic[a] * hydro.density if hydro else 0.0)
-            self._body.append(_Channel(AXES[a], self._table[len(self._body)], g, float(al.max_wrench[a]),
-                                       vmax, body_casc))
+            wmax = float(al.max_wrench[a])
+            self._body.append(_Channel(AXES[a], self._table[len(self._body)], g, wmax, vmax, body_casc,
+                                       wmax if wrench_clamp == "axis" else _INF))
         self._body_by_name = {c.name: c for c in self._body}
         self.joint_names: tuple[str, ...] = tuple(j.name for j in joints)
         self._joint_specs = {j.name: j for j in joints}
@@ -446,8 +488,11 @@ class VehicleController:
         for j in joints:
             umax = j.effort if j.effort and j.effort > 0 else _INF
             vmax = j.velocity if j.velocity and j.velocity > 0 else _INF
+            # freefloating clamps a joint's velocity setpoint to +-vmax and zeroes the velocity
+            # error at a limit the setpoint pushes beyond
             self._joints.append(_Channel(j.name, self._table[len(self._body) + len(self._joints)],
-                                         gains.joints.get(j.name), umax, vmax, joint_casc))
+                                         gains.joints.get(j.name), umax, vmax, joint_casc, umax, vmax,
+                                         *_joint_limits(j)))
         self._joint_by_name = {c.name: c for c in self._joints}
         # thrusters: fixed ones are allocated; steering ones only take direct efforts
         self.thruster_names: tuple[str, ...] = tuple(t.name for t in robot.thrusters)
@@ -559,11 +604,14 @@ class VehicleController:
             ch.command(code, float(values[keys[AXES.index(ch.name)]]))
 
     def set_depth(self, z: float, file=None, line=None) -> None:
-        """freefloating's `depth` alias: z in position mode at `z` (scene frame), every other axis
-        in velocity mode with setpoint 0."""
-        self.set_body_setpoint("position", {"z": z}, file, line)
-        rest = {SETPOINT_KEYS["velocity"][AXES.index(a)]: 0.0 for a in self.body_axes if a != "z"}
-        self.set_body_setpoint("velocity", rest, file, line)
+        """freefloating's `depth` alias: position on z (at `z`, scene frame), roll and pitch (at 0),
+        velocity 0 on x, y and yaw. Uncontrollable axes are skipped silently: the alias names
+        them all, the user did not."""
+        pos = {"z": z, "roll": 0.0, "pitch": 0.0}
+        self.set_body_setpoint("position", {a: v for a, v in pos.items() if a in self.body_axes}, file, line)
+        vel = {SETPOINT_KEYS["velocity"][AXES.index(a)]: 0.0 for a in ("x", "y", "yaw") if a in self.body_axes}
+        if vel:
+            self.set_body_setpoint("velocity", vel, file, line)
 
     def set_thruster_efforts(self, efforts: dict[str, float], file=None, line=None) -> None:
         """Direct efforts (N) per thruster name (clamped to +-effort). Naming a fixed thruster
@@ -607,9 +655,7 @@ class VehicleController:
         for ch in self._joint_channels(list(values), mode, file, line):
             val = float(values[ch.name])
             if code == _POS:
-                js = self._joint_specs[ch.name]
-                lo = js.lower if js.lower is not None and js.type != "continuous" else -_INF
-                hi = js.upper if js.upper is not None and js.type != "continuous" else _INF
+                lo, hi = _joint_limits(self._joint_specs[ch.name])
                 if not lo <= val <= hi:
                     self.diag.warn(file, line, f"joint '{ch.name}' setpoint {val:g} outside its limits "
                                    f"[{lo:g}, {hi:g}]: clamped")

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from uwscene.conventions import (ALLOCATION_MODES, AXES, CONTROLLERS, EFFORT_KEYS, JOINT_MODES,
-                                 LOOPS, SCENARIO_BODY_MODES, VELOCITY_KEYS)
+                                 LOOPS, SCENARIO_BODY_MODES, VELOCITY_KEYS, WRENCH_CLAMPS)
 from uwscene.errors import Diagnostics, SceneError
 
 DEFAULT_SCENE_DURATION = 10.0
@@ -91,6 +91,7 @@ class VehicleConfig:
     controller: str = "parallel"
     allocation: str = "scale"
     line: int = 0
+    wrench_clamp: str = "none"
 
 
 @dataclass(frozen=True)
@@ -324,7 +325,7 @@ def parse_scenario(path: str | Path, diag: Diagnostics | None = None) -> Scenari
         if not isinstance(c.tag, str):
             continue
         if c.tag == "vehicle":
-            _check_attrs(c, ("name", "gains", "controller", "allocation"), path)
+            _check_attrs(c, ("name", "gains", "controller", "allocation", "wrench_clamp"), path)
             name = _required(c, "name", path)
             if any(v.name == name for v in vehicles):
                 raise SceneError(path, c.sourceline, f"<vehicle name='{name}'> given twice")
@@ -333,7 +334,8 @@ def parse_scenario(path: str | Path, diag: Diagnostics | None = None) -> Scenari
                 if not g.is_file():
                     raise SceneError(path, c.sourceline, f"gains file '{g}' does not exist")
             vehicles.append(VehicleConfig(name, gains, _choice(c, "controller", CONTROLLERS, path, "parallel"),
-                                          _choice(c, "allocation", ALLOCATION_MODES, path, "scale"), c.sourceline or 0))
+                                          _choice(c, "allocation", ALLOCATION_MODES, path, "scale"), c.sourceline or 0,
+                                          _choice(c, "wrench_clamp", WRENCH_CLAMPS, path, "none")))
         elif c.tag == "current":
             if current is not None:
                 raise SceneError(path, c.sourceline, "a second top-level <current> (change it in an <at>)")

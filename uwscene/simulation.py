@@ -122,7 +122,8 @@ def _build_controllers(scenario: Scenario, robots: dict, diag: Diagnostics) -> d
     for vc in scenario.vehicles:
         robot = robots[vc.name]
         gains = load_gains(list(vc.gains), robot, diag) if vc.gains else None
-        out[vc.name] = VehicleController(robot, gains, allocation=vc.allocation, controller=vc.controller, diag=diag)
+        out[vc.name] = VehicleController(robot, gains, allocation=vc.allocation, controller=vc.controller, diag=diag,
+                                         wrench_clamp=vc.wrench_clamp)
     return out
 
 
