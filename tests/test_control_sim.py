@@ -44,10 +44,11 @@ class Loop:
     """One vehicle in a PhysicsWorld driven by a VehicleController; records every control tick."""
 
     def __init__(self, robot_file: Path, gain_files, current=(0.0, 0.0, 0.0), controller="parallel",
-                 allocation="scale"):
-        diag = Diagnostics()
+                 allocation="scale", orientation=(0.0, 0.0, 0.0)):
+        self.diag = diag = Diagnostics()
         self.robot = load_robot(robot_file, Resolver(robot_file.parent), diag)
-        scene = Scene(vehicles=(Vehicle(name="veh", file=robot_file.name, path=robot_file, position=START),))
+        scene = Scene(vehicles=(Vehicle(name="veh", file=robot_file.name, path=robot_file, position=START,
+                                        orientation=orientation),))
         self.world = physics_dart.PhysicsWorld(scene, {"veh": self.robot}, physics_rate=PHYSICS_RATE, diag=diag)
         self.world.set_current(current)
         self.ctrl = VehicleController(self.robot, load_gains(gain_files, self.robot, diag), allocation=allocation,
@@ -130,6 +131,25 @@ def test_depth_step_3m_saturates_without_windup():
     assert sat_s >= SATURATION_MIN_S, sat_s
     overshoot = max(0.0, (START[2] - 3.0) - z.min()) / 3.0
     assert overshoot < OVERSHOOT_MAX_FRAC, overshoot
+
+
+DEPTH_PITCH0_RAD = 0.2                  # initial pitch disturbance
+DEPTH_PITCH_TOL_RAD = math.radians(0.5)  # held from DEPTH_SETTLE_S on
+DEPTH_SETTLE_S = 8.0
+
+
+def test_depth_mode_holds_pitch_at_zero_without_a_roll_warning():
+    """freefloating's depth mode is position on roll, pitch and z: a vehicle started pitched 0.2 rad
+    is brought back to pitch 0 (uwscene used to hold pitch RATE 0, keeping the disturbance); the
+    g500's uncontrollable roll is skipped without a warning."""
+    loop = Loop(G500, [BODY_YAML], orientation=(0.0, DEPTH_PITCH0_RAD, 0.0))
+    assert abs(loop.world.entity_state("veh").rpy[1]) == pytest.approx(DEPTH_PITCH0_RAD, abs=1e-9)
+    loop.ctrl.set_depth(START[2], file="s.xml", line=1)
+    loop.run(12.0)
+    t, pitch, z = np.array(loop.t), loop.series("rpy")[:, 1], loop.series("position")[:, 2]
+    assert np.abs(pitch[t >= DEPTH_SETTLE_S]).max() <= DEPTH_PITCH_TOL_RAD, np.abs(pitch[t >= DEPTH_SETTLE_S]).max()
+    assert abs(z[-1] - START[2]) <= DEPTH_TOL_15S_M, z[-1]
+    assert loop.diag.warnings == []
 
 
 def test_velocity_to_position_switch_is_bumpless():

@@ -20,7 +20,7 @@ TOL_AUTOCORR = 0.03
 
 GOOD = """<?xml version="1.0"?>
 <scenario scene="s.xml" duration="40" physicsRate="1000" controlRate="100" logRate="30" seed="7">
-  <vehicle name="g500" controller="cascaded" allocation="saturate"/>
+  <vehicle name="g500" controller="cascaded" allocation="saturate" wrench_clamp="axis"/>
   <current x="0" y="0.1" z="0"/>
   <at iteration="0">
     <joints vehicle="g500" mode="position"><joint name="Slew" value="0"/><joint name="Elbow" value="M_PI_4"/></joints>
@@ -49,6 +49,7 @@ def test_parse_full_scenario(tmp_path):
     assert sc.scene == tmp_path / "s.xml"
     assert (sc.duration, sc.physics_rate, sc.control_rate, sc.log_rate, sc.seed) == (40, 1000, 100, 30, 7)
     assert sc.vehicles[0].controller == "cascaded" and sc.vehicles[0].allocation == "saturate"
+    assert sc.vehicles[0].wrench_clamp == "axis"
     assert sc.current == CurrentSpec((0.0, 0.1, 0.0), None, None, 4)
     times = [a.time for a in sc.timeline]
     assert times == sorted(times)
@@ -71,6 +72,11 @@ def test_parse_full_scenario(tmp_path):
     h = next(a for a in sc.timeline if a.time == 31).commands[0]
     assert h.values == {"x": 1} and h.hold == ("y", "yaw")
     assert sc.key_iterations[:2] == (0, 30)
+
+
+def test_vehicle_defaults_to_freefloatings_allocation_law(tmp_path):
+    sc = parse_scenario(write(tmp_path, '<scenario scene="s.xml"><vehicle name="g"/></scenario>'))
+    assert (sc.vehicles[0].allocation, sc.vehicles[0].wrench_clamp) == ("scale", "none")
 
 
 BAD = [
@@ -100,6 +106,7 @@ BAD = [
     ('<scenario scene="s.xml">\n<current x="nan"/></scenario>', 2, ""),
     ('<scenario scene="s.xml">\n<vehicle name="g" controller="fuzzy"/></scenario>', 2, "valid: parallel, cascaded"),
     ('<scenario scene="s.xml">\n<vehicle name="g" gains="missing.yaml"/></scenario>', 2, "does not exist"),
+    ('<scenario scene="s.xml">\n<vehicle name="g" wrench_clamp="soft"/></scenario>', 2, "valid: none, axis"),
     ('<scenario scene="s.xml">\n<at time="1">\n<gains vehicle="g" axis="z" p="-1"/></at></scenario>', 3,
      "gains must be >= 0"),
     ('<scenario scene="s.xml">\n<at time="1">\n<gains vehicle="g" axis="w" p="1"/></at></scenario>', 3,
