@@ -6,11 +6,15 @@
   Geometry (robots/STATICS.md, forward kinematics of robots/g500/g500_arm.xacro): the box's handle is
   a bar along x at z = -12.85; the hook's cup opens to the vehicle's left (+y), so a Slew swing
   slides it under the bar, and Shoulder/Elbow only lean the shank: the cup stays level under load.
+  wrench_clamp="axis" (docs/control.md, section 5): the per-axis clamp before the allocation, not
+  freefloating's law. With the raw wrench into T+ the 2.1 m lift's z demand (~630 N) scales the
+  attitude and sway demands to a tenth: the vehicle yaws to -6 deg while rising and the hook misses
+  the bar (measured: the box does not rise), so this timeline keeps the clamp it was authored with.
 -->
 <scenario scene="blackbox_recovery.xml" duration="40" physicsRate="1000" controlRate="100"
           logRate="30" seed="0">
   <vehicle name="g500" gains="../robots/g500/body.yaml ../robots/arm/joints.yaml"
-           controller="parallel" allocation="scale"/>
+           controller="parallel" allocation="scale" wrench_clamp="axis"/>
   <current x="0" y="0.1" z="0"/>
 
   <!-- 1. joint control only: the arm unfolds to its idle pose, hook low (joint upper limits) -->

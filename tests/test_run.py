@@ -471,8 +471,9 @@ def test_axes_without_values_hold_the_measured_pose(tmp_path, SCENE):
     for a in ("x", "y", "z", "yaw"):
         assert abs(log[f"g500.sp.{a}"][k] - log[f"g500.{a}"][k]) < 0.01      # held where it was
     assert np.isnan(log["g500.sp.pitch"][k])                                   # not named: untouched
-    # depth alias: z in position mode at -10.2, the other axes in velocity mode (no position setpoint)
-    assert log["g500.sp.z"][-1] == -10.2 and np.isnan(log["g500.sp.x"][-1])
+    # depth alias: z and pitch in position mode at -10.2 and 0, x, y and yaw in velocity mode
+    assert log["g500.sp.z"][-1] == -10.2 and log["g500.sp.pitch"][-1] == 0.0
+    assert all(np.isnan(log[f"g500.sp.{a}"][-1]) for a in ("x", "y", "yaw"))
 
 
 def test_example_main_control_runs(tmp_path):
