@@ -36,9 +36,7 @@ def test_check_ok_via_python_m():
 
 
 def test_console_script_exits_with_code(tmp_path):
-    exe = Path(PY).parent / "uwscene"
-    if not exe.exists():
-        pytest.skip("console script not installed in this environment")
+    exe = Path(PY).parent / "uwscene"     # make setup installs the console script beside python
     r = subprocess.run([str(exe), "check", tmp_path / "missing.xml"], capture_output=True,
                        text=True)
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "cannot read file" in r.stderr

@@ -27,7 +27,6 @@ UWSCENE = [sys.executable, "-c", "import sys; from uwscene.cli import main; sys.
 TOL_T = 1e-12              # row times are step indices / physicsRate
 SIGNAL_WAIT_S = 120.0
 
-pytestmark = pytest.mark.skipif(not all(p.is_file() for p in ROBOTS.values()), reason="project robots missing")
 
 # A small scene of the project's own robots: the g500 with its arm at 10 m depth and the black
 # box 3 m below (no terrain, so the run is fast; the black-box scene has its own test).
@@ -127,8 +126,6 @@ def test_cli_run_writes_everything_and_is_byte_identical(tmp_path, SCENE):
 def test_passive_scene_run_is_byte_identical(tmp_path, SCENE, which):
     """Issue 4: `uwscene run SCENE.xml` runs the scene without controllers, reproducibly."""
     scene = SCENE if which == "two_vehicles" else PROJECT_SCENE
-    if not scene.is_file():
-        pytest.skip("scenes/blackbox_recovery.xml missing")
     for out in ("p1", "p2"):
         r = run_cli(scene, "-o", tmp_path / out, "--duration", "0.5", "--current", "0.1,0,0")
         assert r.returncode == 0, r.stderr
@@ -362,8 +359,6 @@ def test_progress_bar_only_on_a_terminal():
 
 def test_objects_with_physics_are_logged_like_entities(tmp_path):
     scene = ROOT / "scenes" / "sync_bench_10.xml"
-    if not scene.is_file():
-        pytest.skip("scenes/sync_bench_10.xml missing")
     with Simulation.from_file(scene, tmp_path / "o", duration=0.1, plots=False) as sim:
         objects = [e for e in sim.entities if e not in sim.robots]
         sim.run()
