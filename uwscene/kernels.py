@@ -2,7 +2,8 @@
 
 numba (a dependency) compiles the 1 kHz loop's kernels in hydro, physics_dart, allocation and
 pid, and the per-log-tick pose loops of mcap_ros2; `cache=True` keeps the machine code in
-__pycache__ so only the first run after a change pays the compilation. Importing this module imports numba: modules that must start fast (scene,
+__pycache__/numba-HASH (HASH over every compiled module's source) so only the first run after a
+change pays the compilation. Importing this module imports numba: modules that must start fast (scene,
 sync, check) do not import it.
 """
 from __future__ import annotations
@@ -11,9 +12,31 @@ import numpy as np
 
 from uwscene import frames as _frames
 
+# numba's cache checks only the source file of each cached function, not the files whose compiled
+# functions it calls: a change to hydro.py or layouts.py would reuse stale machine code from
+# physics_kernels.py's cache. So the cache folder is keyed by the sources of every compiled module.
+_COMPILED_SOURCES = ("kernels.py", "frames.py", "hydro.py", "allocation.py", "layouts.py",
+                     "physics_kernels.py", "pid.py", "mcap_ros2.py", "record.py")
+
+
+def _cache_dir() -> str:
+    """`uwscene/__pycache__/numba-HASH`, HASH over the compiled modules' sources."""
+    import hashlib
+    from pathlib import Path
+    here = Path(__file__).resolve().parent
+    h = hashlib.sha256()
+    for name in _COMPILED_SOURCES:
+        f = here / name
+        h.update(name.encode() + b"\0" + (f.read_bytes() if f.is_file() else b""))
+    return str(here / "__pycache__" / f"numba-{h.hexdigest()[:16]}")
+
+
 try:
     import numba as _numba
     from numba.extending import register_jitable
+    import os as _os
+    if not _os.environ.get("NUMBA_CACHE_DIR"):    # a user's own cache folder wins
+        _numba.config.CACHE_DIR = _cache_dir()
     njit = _numba.njit(cache=True)
 except ImportError:  # pragma: no cover - numba is a dependency; plain Python, same results, slow
     def njit(f):
