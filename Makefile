@@ -34,7 +34,7 @@ demo: setup
 	$(VENV)/bin/uwscene run scenes/blackbox_recovery.scenario.xml -o out --frames
 
 test: setup
-	$(VPY) -m pytest -n 2 tests
+	$(VPY) -m pytest -n 2 --dist loadgroup tests
 
 # every benchmarks/bench_*.py, its output teed to benchmarks/out/; then its figures, machine, load and
 # versions into benchmarks/results.json, RESULTS.md's generated block and the README's Speed table

@@ -1,14 +1,23 @@
 """`uwscene sweep` on the project's black-box scenario (1 s runs): grid expansion and argument
 errors, a 2x2 local sweep, Ray vs local vs `uwscene run` byte-identical logs, a diverging run
-recorded but not fatal, Ctrl-C keeping the finished runs."""
+recorded but not fatal, Ctrl-C keeping the finished runs, the local Ray cluster listening on
+loopback only, and a joined cluster (its own `ray start`) running a relative scenario path.
+The Ray tests share one xdist group (`pytest -n 2 --dist loadgroup`), so two clusters never
+compete for the two cores."""
 from __future__ import annotations
 
 import csv
 import io
+import ipaddress
 import json
+import os
+import re
+import shutil
 import signal
+import socket
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -29,6 +38,8 @@ GAIN_KEY = "g500.Shoulder.position.p"   # the arm is commanded from iteration 0,
 GAINS = [60.0, 10.0]                     # 60: robots/arm/joints.yaml's own value
 SIGNAL_WAIT_S = 120.0
 UWSCENE = [sys.executable, "-c", "import sys; from uwscene.cli import main; sys.exit(main(sys.argv[1:]))"]
+RAY = pytest.mark.xdist_group("ray")
+RAY_WAIT_S = 120.0                       # a whole Ray sweep subprocess, or `ray start`
 
 class _Tty(io.StringIO):
     def isatty(self) -> bool:
@@ -261,6 +272,7 @@ def test_sigint_keeps_finished_runs_and_exits_130(tmp_path):
 
 
 # ------------------------------------------------------------------------------------------- Ray
+@RAY
 def test_ray_two_workers_byte_identical_to_local_and_uwscene_run(tmp_path, local_2x2):
     _, local, _ = local_2x2
     out = tmp_path / "ray"
@@ -276,3 +288,160 @@ def test_ray_two_workers_byte_identical_to_local_and_uwscene_run(tmp_path, local
     assert main(["run", str(SCENARIO), "-o", str(tmp_path / "run"), "--duration", str(DURATION_S),
                  "--seed", "1"]) == 0
     assert (tmp_path / "run" / "log.csv").read_bytes() == (results[0].outdir / "log.csv").read_bytes()
+
+
+def _descendants(pids: set[int]) -> set[int]:
+    """`pids` and every process below them (from /proc)."""
+    children: dict[int, list[int]] = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:                   # the process ended meanwhile
+            continue
+        children.setdefault(int(fields[1]), []).append(int(stat.parent.name))
+    out, stack = set(), list(pids)
+    while stack:
+        pid = stack.pop()
+        if pid not in out:
+            out.add(pid)
+            stack += children.get(pid, [])
+    return out
+
+
+def _tcp_listeners(pids: set[int]) -> set[tuple[str, str]]:
+    """(process name, local address) of the TCP sockets listening in `pids`, read from `ss`."""
+    out = set()
+    for line in subprocess.run(["ss", "-ltnpH"], capture_output=True, text=True, check=True).stdout.splitlines():
+        procs = re.findall(r'\("([^"]*)",pid=(\d+)', line)
+        out |= {(name, line.split()[3]) for name, pid in procs if int(pid) in pids}
+    return out
+
+
+def _is_loopback(local: str) -> bool:
+    """'127.0.0.1:80', '[::ffff:127.0.0.1]:80', '[::1]:80' -> True; '*:80', '0.0.0.0:80', '[::]:80',
+    '192.0.2.2:80' -> False."""
+    host = local.rpartition(":")[0].strip("[]").split("%")[0]
+    if host == "*":
+        return False
+    ip = ipaddress.ip_address(host)
+    return (getattr(ip, "ipv4_mapped", None) or ip).is_loopback
+
+
+def test_is_loopback_reads_ss_addresses():
+    assert [_is_loopback(a) for a in ("127.0.0.1:80", "[::ffff:127.0.0.1]:80", "[::1]:80", "127.0.0.1%lo:80")] == [True] * 4
+    assert [_is_loopback(a) for a in ("*:80", "0.0.0.0:80", "[::]:80", "192.0.2.2:80", "[::ffff:192.0.2.2]:80")] == [False] * 5
+
+
+def _without_ray_env() -> dict:
+    """This environment for a subprocess: this worktree's uwscene first, no RAY_ADDRESS."""
+    env = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), *filter(None, [env.get("PYTHONPATH")])])
+    return env
+
+
+@RAY
+def test_local_cluster_listens_on_loopback_only(tmp_path):
+    """During a real `uwscene sweep` on the cluster it starts itself, every TCP listener of the
+    sweep's processes (the driver, gcs_server, the raylets, the workers, the runtime-env agent)
+    is on a loopback address."""
+    out = tmp_path / "sw"
+    p = subprocess.Popen([*UWSCENE, "sweep", str(SCENARIO), "-o", str(out), "--duration", "0.5", "--seeds", "0:2",
+                          "--backend", "ray", "--workers", "2"],
+                         cwd=ROOT, env=_without_ray_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    seen: set[tuple[str, str]] = set()
+    deadline = time.monotonic() + RAY_WAIT_S
+    try:
+        while p.poll() is None and time.monotonic() < deadline:
+            seen |= _tcp_listeners(_descendants({p.pid}))
+            time.sleep(0.1)
+    finally:
+        _, err = p.communicate(timeout=RAY_WAIT_S)
+    assert p.returncode == 0, err
+    assert [r["status"] for r in json.loads((out / "sweep.json").read_text())["runs"]] == ["ok", "ok"]
+    names = {name for name, _ in seen}
+    assert {"gcs_server", "raylet"} <= names, seen          # the poll did see the cluster
+    assert [(n, a) for n, a in sorted(seen) if not _is_loopback(a)] == []
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _stop_processes_of(temp_dir: str) -> None:
+    """End the processes of the Ray cluster whose --temp-dir is `temp_dir` (those naming it on
+    their command line, and their children: the workers), SIGTERM then SIGKILL. Never `ray
+    stop`, which would end every Ray cluster on the machine."""
+    def alive(pid: int) -> bool:
+        try:
+            return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+        except OSError:
+            return False
+
+    mine = set()
+    for cmdline in Path("/proc").glob("[0-9]*/cmdline"):
+        try:
+            if temp_dir.encode() in cmdline.read_bytes():
+                mine.add(int(cmdline.parent.name))
+        except OSError:
+            continue
+    mine = _descendants(mine) - {os.getpid()}
+    for sig, wait_s in ((signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
+        for pid in mine:
+            try:
+                os.kill(pid, sig)
+            except ProcessLookupError:
+                pass
+        deadline = time.monotonic() + wait_s
+        while any(alive(pid) for pid in mine) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        mine = {pid for pid in mine if alive(pid)}
+        if not mine:
+            return
+
+
+def test_only_a_loopback_only_cluster_is_joined_as_loopback():
+    """A loopback RAY_ADDRESS whose port does not answer on the machine's network address is
+    joined as 127.0.0.1; anything else is left to Ray."""
+    from uwscene.sweep import _joins_on_loopback
+    port = _free_port()                 # nobody listens there, on any address
+    assert _joins_on_loopback(f"127.0.0.1:{port}") and _joins_on_loopback(f"localhost:{port}")
+    assert _joins_on_loopback(f"[::1]:{port}")
+    for address in ("auto", "ray://127.0.0.1:10001", f"192.0.2.77:{port}", "head.example:6379", "127.0.0.1:x"):
+        assert not _joins_on_loopback(address), address
+
+
+@RAY
+def test_joined_cluster_runs_a_relative_scenario_path(tmp_path):
+    """`ray start --head` from another folder, then, in the project folder, `RAY_ADDRESS=...
+    uwscene sweep scenes/...` (a relative path): the workers run in the cluster's folder, yet
+    every run succeeds and its log equals `uwscene run`'s byte for byte."""
+    port = _free_port()
+    temp_dir = tempfile.mkdtemp(prefix="uwray", dir="/tmp")     # short: Ray's socket paths live below it
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    env = _without_ray_env()
+    try:
+        started = subprocess.run(
+            [sys.executable, "-m", "ray.scripts.scripts", "start", "--head", "--port", str(port),
+             "--node-ip-address", "127.0.0.1", "--temp-dir", temp_dir, "--num-cpus", "2",
+             "--include-dashboard=false", "--disable-usage-stats"],
+            cwd=elsewhere, env=dict(env, RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER="0"),
+            capture_output=True, text=True, timeout=RAY_WAIT_S)
+        assert started.returncode == 0, started.stderr
+        out = tmp_path / "sw"
+        r = subprocess.run([*UWSCENE, "sweep", "scenes/blackbox_recovery.scenario.xml", "--seeds", "0:2",
+                            "--duration", str(DURATION_S), "-o", str(out)],
+                           cwd=ROOT, env=dict(env, RAY_ADDRESS=f"127.0.0.1:{port}"),
+                           capture_output=True, text=True, timeout=RAY_WAIT_S)
+    finally:
+        _stop_processes_of(temp_dir)
+        shutil.rmtree(temp_dir, ignore_errors=True)
+    data = json.loads((out / "sweep.json").read_text())
+    assert r.returncode == 0, [x["error"] for x in data["runs"]]
+    assert data["workers"] == 2 and [x["status"] for x in data["runs"]] == ["ok", "ok"]
+    for seed, run in enumerate(data["runs"]):
+        ref = tmp_path / f"run{seed}"
+        assert main(["run", str(SCENARIO), "-o", str(ref), "--duration", str(DURATION_S), "--seed", str(seed)]) == 0
+        assert (out / run["dir"] / "log.csv").read_bytes() == (ref / "log.csv").read_bytes()

@@ -9,13 +9,16 @@ parameters, status, times and summary metrics read back from its log. The whole 
 in a temp dir beside it and swapped in at the end (also after Ctrl-C, with the finished runs).
 
 On Ray each run is one task (1 CPU); it writes into a temp dir on its node and returns the files'
-bytes, so OUTDIR lives on the driver's machine even on a multi-node cluster (the nodes need
-uwscene installed and the scenario's files at the same paths). At most `workers` tasks are in
-flight. This module imports only the standard library at import time (the CLI parser uses its
-argument parsers); numpy, dartpy and ray are imported when a sweep runs.
+bytes, so OUTDIR lives on the driver's machine even on a multi-node cluster. The task names its
+inputs by absolute paths (workers do not run in the driver's folder), so the nodes need uwscene
+installed and the scenario's files at the driver's paths. At most `workers` tasks are in
+flight; the local cluster that `start_ray` starts listens on 127.0.0.1 only. This module
+imports only the standard library at import time (the CLI parser uses its argument parsers);
+numpy, dartpy and ray are imported when a sweep runs.
 """
 from __future__ import annotations
 
+import contextlib
 import csv
 import itertools
 import json
@@ -23,6 +26,7 @@ import math
 import os
 import shutil
 import signal
+import socket
 import sys
 import tempfile
 import time as _time
@@ -278,6 +282,9 @@ def execute_run_packed(job: SweepJob, spec: RunSpec) -> tuple[RunResult, dict[st
     try:
         run_dir = tmp / spec.name
         res = execute_run(job, spec, run_dir)
+        if res.status == "failed" and not job.scenario.is_file():
+            res.error = (f"{res.error} (on node {socket.gethostname()}: a Ray node needs the "
+                         "scenario's files at the driver's paths)")
         if res.outdir is None:
             return res, {}
         return res, {str(p.relative_to(run_dir)): p.read_bytes() for p in sorted(run_dir.rglob("*")) if p.is_file()}
@@ -296,10 +303,77 @@ def _run_local(job: SweepJob, specs: list[RunSpec], tmp: Path, done: Callable[[R
     return 1
 
 
+LOOPBACK = "127.0.0.1"
+_RAY_CLUSTER_ENV = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
+
+
+def _joins_on_loopback(address: str) -> bool:
+    """True when RAY_ADDRESS is HOST:PORT with HOST loopback (localhost, 127.x, ::1) and PORT
+    not reachable on this machine's network address, i.e. a cluster listening on loopback only.
+
+    Ray dials the machine's network address instead of a loopback HOST; a cluster listening on
+    every interface must be joined that way (its nodes carry that address), one listening on
+    loopback only must be joined as 127.0.0.1, else ray.init retries forever."""
+    import ipaddress
+
+    import ray
+    host, _, port = address.rpartition(":")
+    host = host.strip("[]")
+    try:
+        if not (host == "localhost" or ipaddress.ip_address(host).is_loopback):
+            return False
+        port_number = int(port)
+    except ValueError:      # a host name, 'auto', a ray:// client address: Ray's own handling
+        return False
+    machine = ray.util.get_node_ip_address()     # not initialized: the address Ray would take
+    try:
+        socket.create_connection((machine, port_number), timeout=1.0).close()
+    except OSError:
+        return True
+    return ipaddress.ip_address(machine).is_loopback
+
+
+@contextlib.contextmanager
+def _ray_node_on_loopback():
+    """While it is active, ray.init takes 127.0.0.1 as this node's address, so the processes it
+    starts listen on loopback only.
+
+    Relies on Ray 2.61 (measured with `ss -ltnp`): Ray turns an `_node_ip_address` of 127.0.0.1
+    into the machine's network address (services.resolve_ip_for_localhost -> get_node_ip_address)
+    unless ray_constants.ENABLE_RAY_CLUSTER is false, and gcs_server, the raylets, the workers and
+    the runtime-env agent listen on loopback only when the node address is 127.0.0.1 (on every
+    interface otherwise). ENABLE_RAY_CLUSTER is read from RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER when
+    ray is first imported, so setting the variable after `import ray` changes nothing in this
+    process: both are set (the variable for the processes Ray starts) and both are restored."""
+    from ray._private import ray_constants
+
+    old_env = os.environ.get(_RAY_CLUSTER_ENV)
+    had_const = hasattr(ray_constants, "ENABLE_RAY_CLUSTER")
+    old_const = getattr(ray_constants, "ENABLE_RAY_CLUSTER", None)
+    os.environ[_RAY_CLUSTER_ENV] = "0"
+    ray_constants.ENABLE_RAY_CLUSTER = False
+    try:
+        yield
+    finally:
+        if old_env is None:
+            os.environ.pop(_RAY_CLUSTER_ENV, None)
+        else:
+            os.environ[_RAY_CLUSTER_ENV] = old_env
+        if had_const:
+            ray_constants.ENABLE_RAY_CLUSTER = old_const
+        else:
+            del ray_constants.ENABLE_RAY_CLUSTER
+
+
 def start_ray(workers: int | None):
     """ray.init for a local cluster of `workers` CPUs, or join RAY_ADDRESS; nothing when Ray is
     already initialized. Returns (ray, started). SceneError (one line) when Ray cannot start or
-    the cluster cannot be joined."""
+    the cluster cannot be joined.
+
+    The local cluster listens on 127.0.0.1 only, with no dashboard (Ray has no authentication
+    unless token authentication is on, and whoever reaches its ports runs code on it). A cluster
+    joined through RAY_ADDRESS binds what its owner chose; this driver joins a loopback-only
+    one as 127.0.0.1 (`_joins_on_loopback`)."""
     import logging
 
     import ray
@@ -308,15 +382,24 @@ def start_ray(workers: int | None):
     kw = dict(include_dashboard=False, log_to_driver=False, logging_level=logging.ERROR,
               configure_logging=True)
     address = os.environ.get("RAY_ADDRESS")
+    loopback = not address or _joins_on_loopback(address)
+    if loopback:
+        kw["_node_ip_address"] = LOOPBACK
     try:
-        if address:
-            ray.init(address=address, **kw)
-        else:
-            ray.init(address="local", num_cpus=workers or os.cpu_count() or 1, **kw)   # never a stale cluster
+        with _ray_node_on_loopback() if loopback else contextlib.nullcontext():
+            if address:
+                ray.init(address=address, **kw)
+            else:
+                ray.init(address="local", num_cpus=workers or os.cpu_count() or 1, **kw)   # never a stale cluster
     except (ConnectionError, RuntimeError, ValueError, OSError) as e:
         where = f"join the Ray cluster RAY_ADDRESS={address}" if address else "start a local Ray cluster"
         raise _bad(f"cannot {where}: {str(e).splitlines()[0] if str(e) else type(e).__name__} "
                    "(or use --backend local)") from None
+    node_ip = ray.util.get_node_ip_address()
+    if not address and node_ip != LOOPBACK:    # a Ray release that resolves loopback otherwise
+        ray.shutdown()
+        raise _bad(f"the local Ray cluster would listen on {node_ip}, not on {LOOPBACK} only "
+                   f"(Ray {ray.__version__}): stopped it (use --backend local, or RAY_ADDRESS)")
     return ray, True
 
 
@@ -495,7 +578,9 @@ def sweep(scenario_path: str | Path, grid: dict, outdir: str | Path, *, workers:
     combos = expand_grid(grid)
     width = max(3, len(str(len(combos) - 1)))
     specs = [RunSpec(i, f"run_{i:0{width}d}", p) for i, p in enumerate(combos)]
-    job = SweepJob(path, duration, resolver, strict)
+    # workers run in their raylet's folder, not this one: the job names files by absolute paths
+    # (the resolver's folders are absolute once it is built)
+    job = SweepJob(Path(os.path.abspath(path)), duration, resolver, strict)
     results = {s.index: RunResult(s.index, s.name, dict(s.params)) for s in specs}
     progress = _Progress(len(specs), progress_stream)
     tmp = make_staging(outdir, "tmp")
