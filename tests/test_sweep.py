@@ -40,6 +40,7 @@ SIGNAL_WAIT_S = 120.0
 UWSCENE = [sys.executable, "-c", "import sys; from uwscene.cli import main; sys.exit(main(sys.argv[1:]))"]
 RAY = pytest.mark.xdist_group("ray")
 RAY_WAIT_S = 120.0                       # a whole Ray sweep subprocess, or `ray start`
+LISTEN_POLL_S = 0.5                      # `ss -ltnp` costs ~20 ms of CPU: not faster on 2 cores
 
 class _Tty(io.StringIO):
     def isatty(self) -> bool:
@@ -353,7 +354,7 @@ def test_local_cluster_listens_on_loopback_only(tmp_path):
     try:
         while p.poll() is None and time.monotonic() < deadline:
             seen |= _tcp_listeners(_descendants({p.pid}))
-            time.sleep(0.1)
+            time.sleep(LISTEN_POLL_S)
     finally:
         _, err = p.communicate(timeout=RAY_WAIT_S)
     assert p.returncode == 0, err
