@@ -64,7 +64,9 @@ def test_installed_versions_are_the_pinned_ones():
 def test_upper_bounds_only_on_known_majors():
     bounded = {_req_name(r): r for r in _project()["dependencies"] if "<" in r}
     assert bounded == {"numpy": "numpy>=1.24,<3", "dartpy": "dartpy>=6.14,<7",
-                       "pyopengl": "PyOpenGL>=3.1.7,<5"}
+                       "pyopengl": "PyOpenGL>=3.1.7,<5",
+                       # foxglove-sdk is 0.x: its Python API changes between minor releases
+                       "foxglove-sdk": "foxglove-sdk>=0.30,<0.31"}
 
 
 def test_setup_installs_with_the_lock_and_reinstalls_when_it_changes():
