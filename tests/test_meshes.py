@@ -304,3 +304,22 @@ def test_obj_object_is_placed_as_osg_shows_it(tmp_path):
     assert np.allclose(np.ptp(orig.positions, 0), [2.0, 0.3, 0.3], atol=1e-3)   # y up in the file
     turned = orig.positions @ OSG_OBJ_ROTATION.T
     assert np.allclose(np.ptp(world[0], 0)[2], np.ptp(turned, 0)[2], atol=TOL_BOUNDS_M)
+
+
+def test_cache_key_is_memoised_until_a_file_changes(tmp_path, monkeypatch):
+    """The key is computed once per file while it and its references are unchanged; a rewrite
+    of a referenced texture with the same size (a new mtime) computes it again."""
+    import uwscene.meshes as meshes
+    osg, png = _textured_quad(tmp_path)
+    reads = []
+    real = Path.read_bytes
+    monkeypatch.setattr(Path, "read_bytes", lambda self: reads.append(self.name) or real(self))
+    key = osg_cache_key(osg, OSGCONV)
+    n = len(reads)
+    assert n >= 2 and osg_cache_key(osg, OSGCONV) == key and len(reads) == n
+    data = real(png)
+    png.write_bytes(data[:-1] + bytes([data[-1] ^ 1]))     # same size, other bytes
+    st = png.stat()
+    os.utime(png, ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000))
+    assert osg_cache_key(osg, OSGCONV) != key and len(reads) > n
+    meshes._keys.clear()

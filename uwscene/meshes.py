@@ -16,6 +16,7 @@ import re
 import shutil
 import subprocess
 import tempfile
+from contextlib import suppress
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -135,14 +136,35 @@ def _references(path: Path, seen: set[Path] | None = None) -> list[tuple[str, Pa
     return out
 
 
+def _stat_id(path: Path) -> tuple:
+    st = path.stat()
+    return st.st_mtime_ns, st.st_size, st.st_ino
+
+
+# (osgconv, resolved path) -> (stat ids of the file and every reference, key): a scene names the
+# same terrain from physics, rendering and sync, and hashing a large .ive each time costs more
+# than the conversion lookup itself
+_keys: dict[tuple[str, Path], tuple[tuple, tuple, str]] = {}
+
+
 def osg_cache_key(path: Path, osgconv: str) -> str:
     """SHA-256 over the recipe, the converter's version, the file's bytes and the name and bytes
-    of every file it references (`_references`): any change to one of them is a new entry."""
+    of every file it references (`_references`): any change to one of them is a new entry.
+    Memoised per file while its and its references' mtime, size and inode stay the same."""
+    memo = _keys.get((osgconv, path.resolve()))
+    if memo is not None:
+        with suppress(OSError):
+            if memo[0] == tuple(_stat_id(p) for p in memo[1]):
+                return memo[2]
     h = hashlib.sha256(_RECIPE + b"\0" + osgconv_version(osgconv).encode() + b"\0")
     h.update(hashlib.sha256(path.read_bytes()).digest())
-    for name, ref in _references(path):
+    refs = _references(path)
+    for name, ref in refs:
         h.update(name.encode("utf-8", "surrogateescape") + b"\0" + hashlib.sha256(ref.read_bytes()).digest())
-    return h.hexdigest()
+    files = (path, *(ref for _, ref in refs))
+    key = h.hexdigest()
+    _keys[(osgconv, path.resolve())] = (tuple(_stat_id(p) for p in files), files, key)
+    return key
 
 
 def osg_converted(path: Path) -> Path | None:
