@@ -125,7 +125,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="seconds (default: the scenario's duration, 10 s for a scene)")
     r.add_argument("--current", type=_vec3, default=None, metavar="X,Y,Z",
                    help="water current, world frame, m/s")
-    r.add_argument("--frames", action="store_true", help="render camera frames (PNG + MP4)")
+    r.add_argument("--frames", action="store_true", help="render camera frames (PNG + MP4; their "
+                   "images also go to log.mcap unless --no-mcap-images)")
+    r.add_argument("--mcap-images", action=argparse.BooleanOptionalAction, default=None,
+                   help="camera images and camera_info in log.mcap (default: with --frames)")
     r.add_argument("--seed", type=_seed, default=None, metavar="N")
 
     d = sub.add_parser("render", parents=[common], help="render one camera image")
@@ -184,14 +187,15 @@ def sync_command(args: argparse.Namespace, resolver, diag: Diagnostics) -> int:
 
 
 def run_command(args: argparse.Namespace, resolver, diag: Diagnostics) -> int:
-    """`uwscene run FILE [-o OUTDIR] [--duration S] [--current X,Y,Z] [--frames] [--seed N]`.
+    """`uwscene run FILE [-o OUTDIR] [--duration S] [--current X,Y,Z] [--frames]
+    [--[no-]mcap-images] [--seed N]`.
 
     A run that stopped early says so in one stderr line: interrupted (records in OUTDIR, exit
     130), diverged (the SimulationError, log up to that step in OUTDIR, exit 3), or an output
     that failed mid-run (the rows written kept in the staging folder it names, exit 2)."""
     simulation = _domain("uwscene.simulation")
     options = simulation.RunOptions(duration=args.duration, current=args.current, seed=args.seed,
-                                    frames=args.frames)
+                                    frames=args.frames, mcap_images=args.mcap_images)
     s = simulation.run(args.file, args.output, options, resolver, diag)
     if s.exit_code == ExitCode.INTERRUPTED:
         print(f"uwscene run: interrupted at t={s.sim_time:.3f} s; records in {s.outdir}", file=sys.stderr)

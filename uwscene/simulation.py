@@ -170,6 +170,29 @@ def check_scenario(scenario: Scenario, robots: dict, diag: Diagnostics) -> None:
 _DEFAULT_CAMERA_RATE = 10.0  # Hz, UWSim's VirtualCameraToROSImage default
 
 
+class _Camera:
+    """One virtual camera in the run loop: its spec (uwscene.camera.CameraSpec), rate (Hz) and
+    topics, its consumers (a FrameWriter, MCAP images, on_image callbacks) and what its last tick
+    kept: the link poses (world frame), time and current it renders from, and the image once
+    rendered. `ticks` counts the ticks done; tick k is due at t = k / rate."""
+    __slots__ = ("vehicle", "spec", "rate", "image_topic", "info_topic", "frames", "mcap", "callbacks",
+                 "ticks", "tick_time", "poses", "current", "image")
+
+    def __init__(self, vehicle: str, spec, rate: float, image_topic: str, info_topic: str):
+        self.vehicle, self.spec, self.rate = vehicle, spec, rate
+        self.image_topic, self.info_topic = image_topic, info_topic
+        self.frames = None
+        self.mcap = False
+        self.callbacks: list = []
+        self.ticks = 0
+        self.tick_time = 0.0
+        self.poses = self.current = self.image = None
+
+    def keep(self, t: float, poses: dict, current: tuple) -> None:
+        self.tick_time, self.poses, self.current, self.image = t, poses, current, None
+        self.ticks += 1
+
+
 class Simulation:
     """A running scenario (or a passive scene). Model vs state: the Scenario, Scene and RobotSpecs
     are immutable; this object owns the DART world, the controllers and the open records.
@@ -178,12 +201,17 @@ class Simulation:
     controllers' update, then physics up to the next tick, writing log rows on the way).
     Setpoints, modes and gains can also be set from Python between ticks, like the paper's
     `main_control` node. Poses are in the scene frame; body velocities in the base-link frame.
+
+    Cameras in the loop: `image(vehicle, camera)`, `camera_info(...)`, `on_image(..., fn)`. A
+    virtual camera renders only when consumed (frames, MCAP images, image(), on_image); each tick
+    keeps its poses, so image() renders lazily what the camera saw at that tick.
     """
 
     def __init__(self, scenario: Scenario, scene, robots: dict, *, outdir: str | Path | None = None,
                  current: tuple[float, float, float] | None = None, seed: int | None = None,
                  frames: bool = False, mcap: bool = True, plots: bool = True, resolver=None,
-                 diag: Diagnostics | None = None, validated: bool = False):
+                 diag: Diagnostics | None = None, validated: bool = False,
+                 mcap_images: bool | None = None):
         from uwscene.physics_dart import PhysicsWorld
 
         self.diag = diag if diag is not None else Diagnostics()
@@ -222,11 +250,13 @@ class Simulation:
         self._plots = plots
         self._renderer = None
         self._frame_writers: dict = {}
+        self._resolver = resolver
+        self._cameras = self._camera_registry()
+        self._next_cam_step = 0
         if self.outdir is not None:
             from uwscene.record import Recorder
             self.recorder = Recorder(self.outdir, self.layouts, mcap=mcap)
-            if frames:
-                self._open_frames(resolver)
+            self._open_camera_outputs(frames, frames if mcap_images is None else mcap_images and mcap)
 
     # ---------------------------------------------------------------- construction helpers
     @classmethod
@@ -268,19 +298,42 @@ class Simulation:
             tf_edges=tuple((j.parent, j.child, j.type == "fixed") for j in robot.joints),
             robot_description=robot.urdf_xml)
 
-    def _open_frames(self, resolver) -> None:
-        from uwscene.video import FrameWriter
-        from uwscene.render_osmesa import Renderer  # lazy: a run without --frames never imports GL
-        self._renderer = Renderer(self.scene, self.robots, resolver=resolver, seed=self.scenario.seed,
-                                  diag=self.diag)
-        self._cams = []
+    def _camera_registry(self) -> dict:
+        """(vehicle, camera) -> _Camera for every virtual camera of the scene (numpy only: no GL)."""
+        from uwscene.camera import scene_cameras
+        specs = scene_cameras(self.scene, self.robots, diag=Diagnostics())  # the renderer warns
+        cams = {}
         for v in self.scene.vehicles:
             for cam in v.virtual_cameras:
-                rate, image_topic, info_topic = self._camera_interface(v.name, cam.name)
-                self._frame_writers[cam.name] = FrameWriter(self.outdir / "frames", cam.name, rate)
-                self._cams.append([cam.name, rate, image_topic, info_topic, 0])
-        if not self._cams:
-            self.diag.warn(self.scene.path, 0, "--frames: the scene has no virtualCamera: no frames written")
+                spec = specs.get(cam.name)
+                if spec is not None and spec.kind == "virtual":
+                    cams[(v.name, cam.name)] = _Camera(v.name, spec, *self._camera_interface(v.name, cam.name))
+        return cams
+
+    def _open_camera_outputs(self, frames: bool, mcap_images: bool) -> None:
+        """Consumers named at construction (--frames: PNG + MP4; MCAP images): the renderer is made
+        now, so a missing libOSMesa fails before the run starts."""
+        if not (frames or mcap_images):
+            return
+        if not self._cameras:
+            flag = "--frames" if frames else "--mcap-images"
+            self.diag.warn(self.scene.path, 0, f"{flag}: the scene has no virtualCamera: no frames written")
+            return
+        self._ensure_renderer()
+        if frames:
+            from uwscene.video import FrameWriter
+            for cam in self._cameras.values():
+                cam.frames = self._frame_writers[cam.spec.name] = FrameWriter(
+                    self.outdir / "frames", cam.spec.name, cam.rate)
+        for cam in self._cameras.values():
+            cam.mcap = mcap_images
+
+    def _ensure_renderer(self):
+        if self._renderer is None:
+            from uwscene.render_osmesa import Renderer  # lazy: a run with no camera consumer never imports GL
+            self._renderer = Renderer(self.scene, self.robots, resolver=self._resolver, seed=self.scenario.seed,
+                                      diag=self.diag)
+        return self._renderer
 
     def _camera_interface(self, vehicle: str, camera: str) -> tuple[float, str, str]:
         """(rate Hz, image topic, info topic) from the scene's VirtualCameraToROSImage for the
@@ -386,28 +439,87 @@ class Simulation:
             self.outputs[name] = out
             for link, f in out.link_forces.items():
                 world.set_link_force(name, link, f)
-        if self._renderer is not None:
+        if s >= self._next_cam_step and self._cameras:
             t0 = _time.perf_counter()
-            self._render_due(s)
+            self._camera_ticks(s)
             self._render_wall += _time.perf_counter() - t0
 
-    def _render_due(self, s: int) -> None:
+    # ---------------------------------------------------------------------------- cameras
+    def _camera_ticks(self, s: int) -> None:
+        """Every camera due at step s keeps this step's poses (physics moves on); those with
+        consumers render now: frames, MCAP images, then the on_image callbacks."""
         poses = None
-        for cam in self._cams:
-            name, rate, image_topic, info_topic, k = cam
-            if s < _step_of(k / rate, self.rate):
-                continue
-            if poses is None:
-                poses = self.world.link_poses()
-            t = s / self.rate
-            img = self._renderer.render(name, poses, time=t, current=tuple(self.current.value))
-            self._frame_writers[name].write(img)
-            if self.recorder is not None:
-                info = self._renderer.camera_info(name)
-                self.recorder.write_camera(image_topic, info_topic, t, img, np.asarray(info.K).ravel(),
-                                           np.asarray(info.P).ravel(), info.frame_id,
-                                           np.asarray(info.D).ravel())
-            cam[4] = k + 1
+        nxt = math.inf
+        for cam in self._cameras.values():
+            due = _step_of(cam.ticks / cam.rate, self.rate)
+            if s >= due:
+                if poses is None:
+                    poses = self.world.link_poses()
+                cam.keep(s / self.rate, poses, tuple(self.current.value))
+                if cam.frames is not None or cam.mcap or cam.callbacks:
+                    self._camera_output(cam)
+                due = _step_of(cam.ticks / cam.rate, self.rate)
+            nxt = min(nxt, due)
+        self._next_cam_step = nxt
+
+    def _camera_output(self, cam: "_Camera") -> None:
+        img = self._camera_image(cam)
+        t = cam.tick_time
+        if cam.frames is not None:
+            cam.frames.write(img)
+        if cam.mcap and self.recorder is not None:
+            info = cam.spec.info()
+            self.recorder.write_camera(cam.image_topic, cam.info_topic, t, img, info.K.ravel(),
+                                       info.P.ravel(), info.frame_id, info.D.ravel())
+        for fn in tuple(cam.callbacks):
+            fn(self, t, img)
+
+    def _camera_image(self, cam: "_Camera") -> np.ndarray:
+        """The image of the camera's last tick, rendered once from that tick's kept poses."""
+        if cam.image is None:
+            img = self._ensure_renderer().render(cam.spec.name, cam.poses, time=cam.tick_time,
+                                                 current=cam.current)
+            img.flags.writeable = False   # shared by the writers, the callbacks and sim.image
+            cam.image = img
+        return cam.image
+
+    def _camera(self, vehicle: str, camera: str) -> "_Camera":
+        cam = self._cameras.get((vehicle, camera))
+        if cam is None:
+            valid = ", ".join(f"({v!r}, {c!r})" for v, c in self._cameras) or "none (the scene has no virtualCamera)"
+            raise KeyError(f"unknown camera ({vehicle!r}, {camera!r}) (valid (vehicle, camera): {valid})")
+        return cam
+
+    @property
+    def cameras(self) -> tuple[tuple[str, str], ...]:
+        """The (vehicle, camera) names of the scene's virtual cameras."""
+        return tuple(self._cameras)
+
+    def image(self, vehicle: str, camera: str) -> np.ndarray | None:
+        """The latest frame of a virtual camera: (h, w, 3) uint8 RGB ((h, w) for a grayscale
+        camera), row 0 at the top, read-only; the same pixels as frames/ and the MCAP. It is
+        rendered from the poses of the camera's last tick (at its rate), once per tick; None
+        before the camera's first tick. KeyError naming the valid (vehicle, camera) pairs."""
+        cam = self._camera(vehicle, camera)
+        if cam.poses is None:
+            return None
+        t0 = _time.perf_counter()
+        img = self._camera_image(cam)
+        self._render_wall += _time.perf_counter() - t0
+        return img
+
+    def camera_info(self, vehicle: str, camera: str):
+        """uwscene.camera.CameraInfo (K (3,3), D, R, P (3,4), frame_id, width, height; top-left
+        image origin) of a virtual camera. No rendering, no OpenGL."""
+        return self._camera(vehicle, camera).spec.info()
+
+    def on_image(self, vehicle: str, camera: str, fn) -> None:
+        """Call fn(sim, t, image) at each later tick of the camera, after it is rendered and
+        before the next control tick; fn may call the setpoint, mode and gains methods (they act
+        from the next control tick). t: s, the tick's simulated time; image as `image()`."""
+        if not callable(fn):
+            raise ValueError(f"on_image: {fn!r} is not callable (expected fn(sim, t, image))")
+        self._camera(vehicle, camera).callbacks.append(fn)
 
     def _sample(self):
         from uwscene.record import EntitySample, Sample
@@ -552,12 +664,14 @@ class RunOptions:
 
     duration: s, replaces the scenario's (None: the scenario's, 10 s for a scene); current: (3,)
     m/s world frame, a constant current replacing the scenario's `<current>`; seed: >= 0,
-    replaces the scenario's; frames: render the cameras (PNG + MP4); progress: a progress line
-    on a terminal (stdout)."""
+    replaces the scenario's; frames: render the cameras (PNG + MP4, and their images in the MCAP
+    unless mcap_images is False); mcap_images: the cameras' images and camera_info in log.mcap
+    (None: as frames); progress: a progress line on a terminal (stdout)."""
     duration: float | None = None
     current: tuple[float, float, float] | None = None
     seed: int | None = None
     frames: bool = False
+    mcap_images: bool | None = None
     progress: bool = True
 
     def __post_init__(self) -> None:
@@ -649,7 +763,8 @@ def run(path: str | Path, outdir: str | Path = "out", options: RunOptions = RunO
     sim = None
     error = None
     try:
-        sim = Simulation(scenario, scene, robots, outdir=tmp, frames=options.frames, resolver=res, diag=diag)
+        sim = Simulation(scenario, scene, robots, outdir=tmp, frames=options.frames, resolver=res, diag=diag,
+                         mcap_images=options.mcap_images)
         progress = Progress(scenario.duration) if options.progress else None
         try:
             with _StopOnSignal(sim):
