@@ -161,3 +161,152 @@ def test_a_run_without_camera_consumer_never_imports_opengl(scenario_file, tmp_p
     assert r.returncode == 0, r.stderr
     assert json.loads(r.stdout.strip().splitlines()[-1]) is False
     assert IMAGE_TOPIC not in _mcap_topics(tmp_path / "o" / "log.mcap")
+
+
+# --------------------------------------------------------------------------------------------
+# MCAP images: their own option
+# --------------------------------------------------------------------------------------------
+def _cli_run(*argv) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "uwscene", "run", *map(str, argv)], capture_output=True,
+                          text=True, cwd=ROOT, timeout=300)
+
+
+@pytest.mark.parametrize("flags, frames, images", [
+    (["--mcap-images"], False, N_TICKS),
+    (["--frames", "--no-mcap-images"], True, 0),
+    (["--frames"], True, N_TICKS),            # --frames alone: PNG + MP4 and the MCAP images
+])
+def test_mcap_images_and_frames_are_separate_options(scenario_file, tmp_path, flags, frames, images):
+    out = tmp_path / "o"
+    r = _cli_run(scenario_file, "-o", out, *flags)
+    assert r.returncode == 0, r.stderr
+    assert (out / "frames").is_dir() == frames
+    if frames:
+        assert len(list((out / "frames" / "cam").glob("*.png"))) == N_TICKS
+    topics = _mcap_topics(out / "log.mcap")
+    assert topics.get(IMAGE_TOPIC, 0) == topics.get("/g500/cam/camera_info", 0) == images
+    run = json.loads((out / "run.json").read_text())
+    assert run["real_time_factor"] == pytest.approx(run["sim_time"] / run["wall_time"])
+    assert 0 <= run["encoder_drain_time"] < run["wall_time"]
+
+
+# --------------------------------------------------------------------------------------------
+# The off-thread encoder
+# --------------------------------------------------------------------------------------------
+def test_worker_outputs_are_byte_identical_to_the_synchronous_path(scenario_file, tmp_path):
+    """The same run with the encoder's worker thread and inline: every PNG, the MP4, log.mcap
+    (images included, in the same order) and log.csv are the same bytes."""
+    files = {}
+    for threaded in (True, False):
+        out = tmp_path / ("thread" if threaded else "inline")
+        with Simulation.from_file(scenario_file, out, frames=True, plots=False, encode_thread=threaded) as sim:
+            assert (sim._encoder is not None) == threaded
+            sim.run()
+        files[threaded] = {p.relative_to(out).as_posix(): p.read_bytes()
+                           for p in sorted(out.rglob("*")) if p.is_file() and p.name != "run.json"}
+    names = sorted(files[True])
+    assert names == sorted(files[False])
+    assert {"frames/cam.mp4", "log.mcap", "log.csv", "frames/cam/000000.png",
+            f"frames/cam/{N_TICKS - 1:06d}.png"} <= set(names) and len(names) == N_TICKS + 3
+    for name in names:
+        assert files[True][name] == files[False][name], name
+
+
+def test_encoder_runs_calls_in_order_and_waits_when_full():
+    import threading
+    from uwscene.encoder import Encoder
+    gate = threading.Event()
+    seen: list[int] = []
+    enc = Encoder(maxsize=2)
+    enc.submit(gate.wait)                      # the worker blocks: the queue fills
+    enc.submit(seen.append, 0)
+    enc.submit(seen.append, 1)
+    t = threading.Thread(target=enc.submit, args=(seen.append, 2))
+    t.start()
+    t.join(0.2)
+    assert t.is_alive() and seen == []         # a full queue makes the caller wait: nothing dropped
+    gate.set()
+    t.join(10)
+    for i in range(3, 50):
+        enc.submit(seen.append, i)
+    assert enc.drain() >= 0.0 and seen == list(range(50))
+    enc.close()
+    enc.close()
+
+
+def test_encoder_error_surfaces_in_the_caller_then_runs_inline(tmp_path):
+    from uwscene.encoder import Encoder
+    from uwscene.errors import OutputError
+
+    class Writer:
+        def __init__(self):
+            self.calls, self.salvaged = [], 0
+
+        def write(self, i):
+            if i == 3:
+                raise OSError(28, "No space left on device")
+            self.calls.append(i)
+
+        def salvage(self):
+            self.salvaged += 1
+
+    w = Writer()
+    enc = Encoder()
+    d = enc.defer(w, tmp_path / "x.bin", on_error=w.salvage)
+    for i in range(6):
+        d.write(i)                              # 4 and 5 are dropped: the worker stopped at 3
+    with pytest.raises(OutputError, match=r"cannot write .*x\.bin: No space left on device"):
+        enc.drain()
+    assert w.calls == [0, 1, 2] and w.salvaged == 1 and not enc.threaded
+    d.write(7)                                  # after the error: inline, in this thread
+    assert w.calls == [0, 1, 2, 7] and d.calls == [0, 1, 2, 7]
+    enc.drain()
+
+
+def test_mcap_disk_full_on_the_worker_is_one_error_line_and_keeps_staging(scenario_file, tmp_path,
+                                                                           monkeypatch, capsys):
+    """log.mcap written by the encoder's worker on a disk that fills up: the run stops with one
+    `cannot write .../log.mcap` line (exit 2), the staging folder keeps a complete CSV and a
+    valid MCAP cut to its last complete chunk, OUTDIR is not created."""
+    import errno
+    import os
+    from uwscene import cli, mcap_ros2
+
+    class Full:
+        def __init__(self, f, free):
+            self.f, self.free = f, free
+
+        def write(self, data):
+            if self.free <= 0:
+                raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+            n = self.f.write(bytes(data[: self.free]))
+            self.free -= n
+            return n
+
+        def truncate(self, size):
+            self.free += self.f.seek(0, os.SEEK_END) - size
+            return self.f.truncate(size)
+
+        def seek(self, *a):
+            return self.f.seek(*a)
+
+        def close(self):
+            self.f.close()
+
+    real = mcap_ros2.open_mcap
+    free = 60_000                                        # a few 16 KiB chunks, less than the images
+    monkeypatch.setattr(mcap_ros2, "open_mcap", lambda path: Full(real(path), free))
+    monkeypatch.setattr(mcap_ros2, "MCAP_CHUNK_SIZE", 16 << 10)
+    out = tmp_path / "out"
+    assert cli.main(["run", str(scenario_file), "-o", str(out), "--mcap-images"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    [staging] = tmp_path.glob(".out.tmp-*")
+    assert err[0].startswith(f"uwscene run: error: cannot write {staging / 'log.mcap'}: "
+                             f"{os.strerror(errno.ENOSPC)}; the run stopped at t=")
+    assert not out.exists()
+    lines = (staging / "log.csv").read_text().splitlines()
+    assert len(lines) > 1 and all(len(x.split(",")) == len(lines[0].split(",")) for x in lines)
+    with open(staging / "log.mcap", "rb") as f:
+        clock = [m.log_time for _, ch, m in make_reader(f).iter_messages(topics=["/clock"])]
+    assert 1 <= len(clock) <= len(lines) - 1 and (staging / "log.mcap").stat().st_size <= free

@@ -146,9 +146,14 @@ class Recorder:
 
     A write that fails (disk full, ...) raises OutputError naming the file, after keeping what is
     complete: log.csv cut to its last complete row, log.mcap cut to its last complete chunk
-    (`McapLog.salvage`). The recorder is then closed (`failed`)."""
+    (`McapLog.salvage`). The recorder is then closed (`failed`).
 
-    def __init__(self, outdir: str | Path, layouts: Sequence[EntityLayout], *, mcap: bool = True):
+    With an `encoder` (uwscene.encoder.Encoder) log.mcap is written by its worker thread (samples
+    and images handed over must not change afterwards); its errors surface as OutputError at a
+    later write or at the encoder's drain."""
+
+    def __init__(self, outdir: str | Path, layouts: Sequence[EntityLayout], *, mcap: bool = True,
+                 encoder=None):
         self.outdir = Path(outdir)
         self.layouts = list(layouts)
         self.columns = csv_columns(self.layouts)
@@ -165,6 +170,8 @@ class Recorder:
             with self._guard(self.mcap_path):
                 self._mcap = McapLog(self.mcap_path, self.layouts)
                 self._mcap.start()
+            if encoder is not None:   # an encoder.Encoder: EVERY MCAP call through its FIFO, in order
+                self._mcap = encoder.defer(self._mcap, self.mcap_path, on_error=self._mcap.salvage)
 
     @property
     def csv_path(self) -> Path:

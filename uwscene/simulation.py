@@ -211,7 +211,7 @@ class Simulation:
                  current: tuple[float, float, float] | None = None, seed: int | None = None,
                  frames: bool = False, mcap: bool = True, plots: bool = True, resolver=None,
                  diag: Diagnostics | None = None, validated: bool = False,
-                 mcap_images: bool | None = None):
+                 mcap_images: bool | None = None, encode_thread: bool = True):
         from uwscene.physics_dart import PhysicsWorld
 
         self.diag = diag if diag is not None else Diagnostics()
@@ -253,10 +253,16 @@ class Simulation:
         self._resolver = resolver
         self._cameras = self._camera_registry()
         self._next_cam_step = 0
+        self._encoder = None
+        self._drain_wall = 0.0      # waiting, at close, for the encoder to finish
         if self.outdir is not None:
             from uwscene.record import Recorder
-            self.recorder = Recorder(self.outdir, self.layouts, mcap=mcap)
-            self._open_camera_outputs(frames, frames if mcap_images is None else mcap_images and mcap)
+            mcap_images = frames if mcap_images is None else mcap_images and mcap
+            if (frames or mcap_images) and self._cameras and encode_thread:
+                from uwscene.encoder import Encoder
+                self._encoder = Encoder()
+            self.recorder = Recorder(self.outdir, self.layouts, mcap=mcap, encoder=self._encoder)
+            self._open_camera_outputs(frames, mcap_images)
 
     # ---------------------------------------------------------------- construction helpers
     @classmethod
@@ -323,8 +329,10 @@ class Simulation:
         if frames:
             from uwscene.video import FrameWriter
             for cam in self._cameras.values():
-                cam.frames = self._frame_writers[cam.spec.name] = FrameWriter(
-                    self.outdir / "frames", cam.spec.name, cam.rate)
+                fw = FrameWriter(self.outdir / "frames", cam.spec.name, cam.rate)
+                if self._encoder is not None:     # PNG + H.264 on the encoder's worker thread
+                    fw = self._encoder.defer(fw, fw.dir)
+                cam.frames = self._frame_writers[cam.spec.name] = fw
         for cam in self._cameras.values():
             cam.mcap = mcap_images
 
@@ -616,6 +624,8 @@ class Simulation:
         info = None
         try:
             if self.recorder is not None and self.output_error is not None:
+                if self._encoder is not None:
+                    self._encoder.abort()      # what is queued is dropped; the closes run inline
                 for w in (self.recorder, *self._frame_writers.values()):
                     with suppress(OutputError):
                         w.close()
@@ -625,20 +635,27 @@ class Simulation:
                 self.recorder.close()
                 for fw in self._frame_writers.values():
                     fw.close()
+                if self._encoder is not None:
+                    self._drain_wall = self._encoder.drain()
                 if self._plots and self.recorder.rows:
                     write_plots(self.outdir / "log.csv", self.outdir / "plots", self.layouts,
                                 self.scenario.key_iterations)
                 extra = {"error": self.error} if self.error else {}
+                wall = self._wall + self._drain_wall   # deferred work is not hidden from the speed
+                if self._encoder is not None:
+                    extra["encoder_drain_time"] = self._drain_wall
                 if self._frame_writers:   # what the run costs without its frames, for comparison
-                    extra["frames_wall_time"] = self._render_wall
-                    rest = self._wall - self._render_wall
+                    extra["frames_wall_time"] = frames_wall = self._render_wall + self._drain_wall
+                    rest = wall - frames_wall
                     extra["real_time_factor_without_frames"] = self.time / rest if rest > 0 else None
                 info = write_run_json(
                     self.outdir / "run.json", scene=str(self.scene.path),
                     scenario=str(self.scenario.path) if self.scenario.path != self.scenario.scene else None,
                     seed=self.scenario.seed, steps=self.world.steps, sim_time=self.time,
-                    wall_time=self._wall, interrupted=self.interrupted, warnings=self.diag.warnings, extra=extra)
+                    wall_time=wall, interrupted=self.interrupted, warnings=self.diag.warnings, extra=extra)
         finally:
+            if self._encoder is not None:
+                self._encoder.close()
             if self._renderer is not None:
                 self._renderer.close()
                 self._renderer = None

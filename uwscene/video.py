@@ -10,6 +10,9 @@ import numpy as np
 from uwscene.errors import OutputError, writing
 
 
+X264_PRESET = "veryfast"
+
+
 class FrameWriter:
     """frames/CAMERA/000000.png ... and frames/CAMERA.mp4 (H.264, yuv420p, PyAV) for one camera."""
 
@@ -48,6 +51,10 @@ class FrameWriter:
             self._pad = (h % 2, w % 2)
             self._stream.width, self._stream.height = w + self._pad[1], h + self._pad[0]
             self._stream.pix_fmt = "yuv420p"
+            # veryfast: about half medium's (the default) time a frame at 320x240, a smaller file
+            # for these noisy frames; one thread, so the bytes do not depend on the core count
+            self._stream.options = {"preset": X264_PRESET}
+            self._stream.codec_context.thread_count = 1
         if any(self._pad):
             rgb = np.pad(rgb, ((0, self._pad[0]), (0, self._pad[1]), (0, 0)), mode="edge")
         frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(rgb), format="rgb24")
