@@ -7,6 +7,10 @@ control, 30 Hz logs to CSV + MCAP, no frames) against its baselines, in one proc
 - the same run without records (`record_ms_per_row` is the difference per log row);
 - the same run with the terrain's visual mesh (19,602 triangles) as its collision mesh instead of
   scenes/seabed/seabed_collision.obj (`rtf_visual_mesh`);
+- the same run with `--frames` (`make demo`: the 320x240 eye-in-hand camera at 10 Hz to PNG, H.264
+  and the MCAP): `frames_rtf` = simulated s / (stepping wall s + the wait at close for the
+  encoder's queue to drain), run.json's `real_time_factor`; `frames_rtf_inline` the same with the
+  encoding done inline, on the simulation thread (the encoder's worker off);
 - what a user waits for (`process_rtf`): the whole `uwscene run SCENARIO -o OUT` process, imports,
   scene and world build, numba's cache load, the loop, close and plots included: simulated
   seconds / process wall seconds (`process_s`).
@@ -16,7 +20,9 @@ Medians over REPEATS runs; within each repeat the variants run one after the oth
 of load on this shared machine hits all of them alike. CPU time (process_time) is the steadier
 measure when other jobs share the cores. Prints, as its last line:
   bench_run: rtf=... rtf_cpu=... rtf_no_records=... rtf_visual_mesh=... dart_rtf=...
-  loop_over_dart=... record_ms_per_row=... process_rtf=... process_s=...
+  loop_over_dart=... record_ms_per_row=... process_rtf=... process_s=... frames_rtf=...
+  frames_rtf_inline=...
+Goal (issue 13): `frames_rtf` >= 8x real time.
 """
 from __future__ import annotations
 
@@ -72,6 +78,17 @@ def run(records: bool, visual_mesh: bool = False, duration: float | None = None)
     return out
 
 
+def run_frames(duration: float | None, encode_thread: bool = True) -> dict:
+    """One run with frames (PNG + MP4 + MCAP images): its run.json (real_time_factor counts the
+    encoder's drain at close)."""
+    scenario, scene, robots, res = load_run_inputs(SCENARIO, duration=duration)
+    with tempfile.TemporaryDirectory() as d:
+        sim = Simulation(scenario, scene, robots, outdir=Path(d) / "out", frames=True, plots=False,
+                         resolver=res, encode_thread=encode_thread)
+        sim.run()
+        return sim.close()
+
+
 def run_process(duration: float | None) -> float:
     """Wall seconds of one whole `uwscene run` process of the demo, no frames."""
     with tempfile.TemporaryDirectory() as d:
@@ -86,13 +103,15 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=REPEATS)
     ap.add_argument("--duration", type=float, default=None, help="simulated seconds (default: the scenario's)")
     args = ap.parse_args()
-    runs: dict[str, list[dict]] = {"full": [], "norec": [], "visual": []}
+    runs: dict[str, list[dict]] = {"full": [], "norec": [], "visual": [], "frames": [], "inline": []}
     process: list[float] = []
     for _ in range(args.repeats):
         process.append(run_process(args.duration))
         runs["full"].append(run(True, duration=args.duration))
         runs["norec"].append(run(False, duration=args.duration))
         runs["visual"].append(run(True, visual_mesh=True, duration=args.duration))
+        runs["frames"].append(run_frames(args.duration))
+        runs["inline"].append(run_frames(args.duration, encode_thread=False))
 
     def med(kind: str, key: str) -> float:
         return statistics.median(r[key] for r in runs[kind])
@@ -107,11 +126,18 @@ def main() -> None:
     w_proc = statistics.median(process)
     print(f"uwscene run : {w_proc:.3f} s wall, the whole process (all: {', '.join(f'{x:.2f}' for x in process)})")
     print(f"run.json real_time_factor (full runs): {[round(r['run_json_rtf'], 2) for r in runs['full']]}")
+    fr = runs["frames"][0]
+    print(f"with frames : {fr['sim_time']:g} s simulated; stepping {med('frames', 'wall_time') - med('frames', 'encoder_drain_time'):.3f} s "
+          f"+ encoder drain {med('frames', 'encoder_drain_time'):.3f} s (rendering and handing over "
+          f"{med('frames', 'frames_wall_time') - med('frames', 'encoder_drain_time'):.3f} s of it); "
+          f"inline encoding: {med('inline', 'wall_time'):.3f} s")
     print(f"bench_run: rtf={sim_s / w_full:.2f} rtf_cpu={sim_s / med('full', 'cpu'):.2f} "
           f"rtf_no_records={sim_s / w_norec:.2f} rtf_visual_mesh={sim_s / w_vis:.2f} "
           f"dart_rtf={sim_s / w_dart:.2f} loop_over_dart={w_full / w_dart:.2f} "
           f"record_ms_per_row={(w_full - w_norec) / max(rows, 1) * 1e3:.3f} "
-          f"process_rtf={sim_s / w_proc:.2f} process_s={w_proc:.2f}")
+          f"process_rtf={sim_s / w_proc:.2f} process_s={w_proc:.2f} "
+          f"frames_rtf={med('frames', 'real_time_factor'):.2f} "
+          f"frames_rtf_inline={med('inline', 'real_time_factor'):.2f}")
 
 
 if __name__ == "__main__":

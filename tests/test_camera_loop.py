@@ -166,20 +166,15 @@ def test_a_run_without_camera_consumer_never_imports_opengl(scenario_file, tmp_p
 # --------------------------------------------------------------------------------------------
 # MCAP images: their own option
 # --------------------------------------------------------------------------------------------
-def _cli_run(*argv) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "uwscene", "run", *map(str, argv)], capture_output=True,
-                          text=True, cwd=ROOT, timeout=300)
-
-
 @pytest.mark.parametrize("flags, frames, images", [
     (["--mcap-images"], False, N_TICKS),
     (["--frames", "--no-mcap-images"], True, 0),
     (["--frames"], True, N_TICKS),            # --frames alone: PNG + MP4 and the MCAP images
 ])
-def test_mcap_images_and_frames_are_separate_options(scenario_file, tmp_path, flags, frames, images):
+def test_mcap_images_and_frames_are_separate_options(scenario_file, tmp_path, flags, frames, images, capsys):
+    from uwscene import cli
     out = tmp_path / "o"
-    r = _cli_run(scenario_file, "-o", out, *flags)
-    assert r.returncode == 0, r.stderr
+    assert cli.main(["run", str(scenario_file), "-o", str(out), *flags]) == 0, capsys.readouterr().err
     assert (out / "frames").is_dir() == frames
     if frames:
         assert len(list((out / "frames" / "cam").glob("*.png"))) == N_TICKS

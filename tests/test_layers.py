@@ -15,7 +15,7 @@ LAYERS = {
     6: {"simulation"},
     5: {"scenario", "servo"},
     4: {"physics_dart", "physics_kernels", "render_osmesa", "render_backend_osmesa", "pid", "sensors",
-        "record", "mcap_ros2", "plots", "video", "sync"},
+        "record", "mcap_ros2", "plots", "video", "sync", "encoder"},
     3: {"placement", "hydro", "allocation", "water", "camera", "gains", "check"},
     2: {"scene", "robot", "meshes"},
     1: {"resolve", "xmlutil"},
