@@ -12,7 +12,10 @@ hand over arrays they do not change afterwards (the run loop's samples and image
 Errors: the worker's first exception (an OSError is turned into OutputError naming the writer's
 path) is raised in the calling thread by the next `submit` or `drain`; the worker then drops what
 is queued and stops, and later calls run inline, so closing and salvaging work as without it.
-The libraries doing the work (OpenCV's PNG, libx264 through PyAV, zstd) release the GIL.
+The libraries doing the work (OpenCV's PNG, libx264 through PyAV, zstd, Mesa's llvmpipe)
+release the GIL. `call` runs a function on the worker and waits for its result: the run loop's
+renderer lives on the worker's thread (its GL context is current there), and `later` queues a
+render whose image (a `Later`) the writers' calls queued after it receive.
 """
 from __future__ import annotations
 
@@ -25,6 +28,37 @@ from pathlib import Path
 from uwscene.errors import OutputError, os_reason
 
 QUEUE_SIZE = 32   # calls waiting at most: a few seconds of 10 Hz frames (each about 0.2 MB)
+
+
+class Later:
+    """A value an earlier call in the FIFO computes (e.g. the image a queued render makes):
+    writers' calls queued after it get the value in its place (Deferred resolves it), and
+    `value()` waits for it in any thread."""
+    __slots__ = ("_done", "_value", "_error")
+
+    def __init__(self) -> None:
+        self._done = threading.Event()
+        self._value = self._error = None
+
+    def run(self, fn, args, kw) -> None:
+        """Compute the value (in the worker); an exception is kept for `value()`."""
+        try:
+            self._value = fn(*args, **kw)
+        except BaseException as e:
+            self._error = e
+        finally:
+            self._done.set()
+
+    def cancel(self, why: BaseException) -> None:
+        if not self._done.is_set():
+            self._error = why
+            self._done.set()
+
+    def value(self):
+        self._done.wait()
+        if self._error is not None:
+            raise self._error
+        return self._value
 
 
 class Encoder:
@@ -49,12 +83,14 @@ class Encoder:
             try:
                 if job is None:
                     return
+                fn, args, kw = job
                 if self._error is None and not self._discard:
-                    fn, args, kw = job
                     try:
                         fn(*args, **kw)
                     except BaseException as e:   # raised in the caller's thread: see _raise
                         self._error = e
+                elif isinstance(getattr(fn, "__self__", None), Later):   # dropped: nobody waits forever
+                    fn.__self__.cancel(RuntimeError("the encoder stopped on an earlier error"))
             finally:
                 self._queue.task_done()
 
@@ -73,6 +109,23 @@ class Encoder:
             fn(*args, **kw)
         else:
             self._queue.put((fn, args, kw))
+
+    def later(self, fn, *args, **kw) -> Later:
+        """Queue fn(*args, **kw); its result is the returned Later's value (computed now when
+        not threaded)."""
+        out = Later()
+        self.submit(out.run, fn, args, kw)
+        return out
+
+    def call(self, fn, *args, **kw):
+        """fn(*args, **kw) run by the worker, in FIFO order, and its result (or its exception),
+        waited for: for objects that belong to the worker's thread (the renderer's GL context)."""
+        out = self.later(fn, *args, **kw)
+        try:
+            return out.value()
+        except RuntimeError:
+            self._raise()          # dropped after an earlier error: that error is the news
+            raise
 
     def drain(self) -> float:
         """Wait until every queued call has run; raise the first error of one. Returns the
@@ -106,7 +159,8 @@ class Deferred:
 
     An OSError in a call becomes OutputError(path, the OS's reason), after `on_error()` (e.g.
     McapLog.salvage: the writer is cut back to what is complete in the thread that owns it).
-    Reading a data attribute waits for the queue first."""
+    Reading a data attribute waits for the queue first. A Later among the arguments is replaced
+    by its value when the call runs."""
 
     def __init__(self, writer, encoder: Encoder, path: str | Path, on_error=None):
         self._writer, self._encoder, self._path, self._on_error = writer, encoder, path, on_error
@@ -123,6 +177,7 @@ class Deferred:
         return call
 
     def _call(self, fn, args, kw) -> None:
+        args = tuple(a.value() if isinstance(a, Later) else a for a in args)
         try:
             fn(*args, **kw)
         except OSError as exc:

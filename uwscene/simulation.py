@@ -170,6 +170,13 @@ def check_scenario(scenario: Scenario, robots: dict, diag: Diagnostics) -> None:
 _DEFAULT_CAMERA_RATE = 10.0  # Hz, UWSim's VirtualCameraToROSImage default
 
 
+def _render_frozen(renderer, camera: str, poses: dict, t: float, current: tuple) -> np.ndarray:
+    """One camera image, read-only: it is shared by the writers, the callbacks and sim.image."""
+    img = renderer.render(camera, poses, time=t, current=current)
+    img.flags.writeable = False
+    return img
+
+
 class _Camera:
     """One virtual camera in the run loop: its spec (uwscene.camera.CameraSpec), rate (Hz) and
     topics, its consumers (a FrameWriter, MCAP images, on_image callbacks) and what its last tick
@@ -262,7 +269,12 @@ class Simulation:
                 from uwscene.encoder import Encoder
                 self._encoder = Encoder()
             self.recorder = Recorder(self.outdir, self.layouts, mcap=mcap, encoder=self._encoder)
-            self._open_camera_outputs(frames, mcap_images)
+            try:
+                self._open_camera_outputs(frames, mcap_images)
+            except BaseException:
+                if self._encoder is not None:
+                    self._encoder.abort()
+                raise
 
     # ---------------------------------------------------------------- construction helpers
     @classmethod
@@ -337,11 +349,18 @@ class Simulation:
             cam.mcap = mcap_images
 
     def _ensure_renderer(self):
+        """The renderer, made on first use; with the encoder's worker it is made (and used) on
+        that thread, where its GL context is current."""
         if self._renderer is None:
             from uwscene.render_osmesa import Renderer  # lazy: a run with no camera consumer never imports GL
-            self._renderer = Renderer(self.scene, self.robots, resolver=self._resolver, seed=self.scenario.seed,
-                                      diag=self.diag)
+            args = (self.scene, self.robots)
+            kw = dict(resolver=self._resolver, seed=self.scenario.seed, diag=self.diag)
+            self._renderer = self._encoder.call(Renderer, *args, **kw) if self._threaded else Renderer(*args, **kw)
         return self._renderer
+
+    @property
+    def _threaded(self) -> bool:
+        return self._encoder is not None and self._encoder.threaded
 
     def _camera_interface(self, vehicle: str, camera: str) -> tuple[float, str, str]:
         """(rate Hz, image topic, info topic) from the scene's VirtualCameraToROSImage for the
@@ -471,7 +490,7 @@ class Simulation:
         self._next_cam_step = nxt
 
     def _camera_output(self, cam: "_Camera") -> None:
-        img = self._camera_image(cam)
+        img = self._camera_image(cam)      # with the worker: a Later, rendered there (see encoder)
         t = cam.tick_time
         if cam.frames is not None:
             cam.frames.write(img)
@@ -479,17 +498,29 @@ class Simulation:
             info = cam.spec.info()
             self.recorder.write_camera(cam.image_topic, cam.info_topic, t, img, info.K.ravel(),
                                        info.P.ravel(), info.frame_id, info.D.ravel())
-        for fn in tuple(cam.callbacks):
-            fn(self, t, img)
+        if cam.callbacks:
+            img = self._image_now(cam)
+            for fn in tuple(cam.callbacks):
+                fn(self, t, img)
 
-    def _camera_image(self, cam: "_Camera") -> np.ndarray:
-        """The image of the camera's last tick, rendered once from that tick's kept poses."""
+    def _camera_image(self, cam: "_Camera"):
+        """The image of the camera's last tick, rendered once from that tick's kept poses: an
+        array, or with the encoder's worker the Later of the render queued there."""
         if cam.image is None:
-            img = self._ensure_renderer().render(cam.spec.name, cam.poses, time=cam.tick_time,
-                                                 current=cam.current)
-            img.flags.writeable = False   # shared by the writers, the callbacks and sim.image
-            cam.image = img
+            renderer = self._ensure_renderer()
+            args = (renderer, cam.spec.name, cam.poses, cam.tick_time, cam.current)
+            cam.image = self._encoder.later(_render_frozen, *args) if self._threaded else _render_frozen(*args)
         return cam.image
+
+    def _image_now(self, cam: "_Camera") -> np.ndarray:
+        img = self._camera_image(cam)
+        if isinstance(img, np.ndarray):
+            return img
+        try:
+            return img.value()
+        except RuntimeError:
+            self._encoder.drain()          # dropped after a writer's error: raise that one
+            raise
 
     def _camera(self, vehicle: str, camera: str) -> "_Camera":
         cam = self._cameras.get((vehicle, camera))
@@ -512,7 +543,7 @@ class Simulation:
         if cam.poses is None:
             return None
         t0 = _time.perf_counter()
-        img = self._camera_image(cam)
+        img = self._image_now(cam)
         self._render_wall += _time.perf_counter() - t0
         return img
 
@@ -654,11 +685,14 @@ class Simulation:
                     seed=self.scenario.seed, steps=self.world.steps, sim_time=self.time,
                     wall_time=wall, interrupted=self.interrupted, warnings=self.diag.warnings, extra=extra)
         finally:
+            renderer, self._renderer = self._renderer, None
+            if renderer is not None and self._threaded:
+                with suppress(Exception):          # an encoder error was raised above already
+                    self._encoder.call(renderer.close)
             if self._encoder is not None:
                 self._encoder.close()
-            if self._renderer is not None:
-                self._renderer.close()
-                self._renderer = None
+            if renderer is not None:
+                renderer.close()                   # safe twice; inline when the worker stopped
             close = getattr(self.world, "close", None)
             if close is not None:
                 close()
