@@ -191,14 +191,20 @@ def test_mcap_images_and_frames_are_separate_options(scenario_file, tmp_path, fl
 def test_worker_outputs_are_byte_identical_to_the_synchronous_path(scenario_file, tmp_path):
     """The same run with the encoder's worker thread and inline: every PNG, the MP4, log.mcap
     (images included, in the same order) and log.csv are the same bytes."""
-    files = {}
+    files, seen = {}, {}
     for threaded in (True, False):
         out = tmp_path / ("thread" if threaded else "inline")
         with Simulation.from_file(scenario_file, out, frames=True, plots=False, encode_thread=threaded) as sim:
             assert (sim._encoder is not None) == threaded
+            # a callback needs its image now: with the worker it waits for the render queued there
+            seen[threaded] = []
+            sim.on_image("g500", "cam", lambda s, t, img, got=seen[threaded]: got.append(img))
             sim.run()
         files[threaded] = {p.relative_to(out).as_posix(): p.read_bytes()
                            for p in sorted(out.rglob("*")) if p.is_file() and p.name != "run.json"}
+        pngs = _pngs(out / "frames" / "cam")
+        assert len(seen[threaded]) == len(pngs) == N_TICKS
+        assert all(np.array_equal(img, png) for img, png in zip(seen[threaded], pngs))
     names = sorted(files[True])
     assert names == sorted(files[False])
     assert {"frames/cam.mp4", "log.mcap", "log.csv", "frames/cam/000000.png",
