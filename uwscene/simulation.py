@@ -212,6 +212,10 @@ class Simulation:
     Cameras in the loop: `image(vehicle, camera)`, `camera_info(...)`, `on_image(..., fn)`. A
     virtual camera renders only when consumed (frames, MCAP images, image(), on_image); each tick
     keeps its poses, so image() renders lazily what the camera saw at that tick.
+
+    frames: PNG + MP4 of every virtual camera; mcap_images: their images in log.mcap (None: as
+    frames). encode_thread: with either, rendering and the PNG, H.264 and MCAP writing run on a
+    worker thread (uwscene.encoder; False: on this thread, the same bytes).
     """
 
     def __init__(self, scenario: Scenario, scene, robots: dict, *, outdir: str | Path | None = None,
