@@ -21,6 +21,7 @@ LAYERS = {
     1: {"resolve", "xmlutil"},
     0: {"errors", "conventions", "frames", "kernels", "outdir", "layouts", "__init__"},
 }
+LAYERS[4] |= {"raycast", "ray_sensors"}   # issue 14: ray casts and the ray/GL sensor models
 LAYER_OF = {m: k for k, ms in LAYERS.items() for m in ms}
 RENDERER = {"render_osmesa", "render_backend_osmesa"}
 

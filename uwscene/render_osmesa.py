@@ -521,6 +521,11 @@ class Renderer:
             raise SceneError(self.scene.path, 0, f"unknown camera '{name}' (valid: {valid})")
         return self._cameras[name]
 
+    def add_camera(self, spec: CameraSpec) -> None:
+        """Render one more camera, e.g. a multibeam's depth cameras (uwscene.ray_sensors); a
+        spec with the name of an existing camera replaces it."""
+        self._cameras[spec.name] = spec
+
     def initial_link_poses(self) -> dict[str, dict[str, np.ndarray]]:
         """entity -> link -> (4,4) world at the scene's initial state (cached)."""
         if self._initial_poses is None:
