@@ -92,6 +92,14 @@
       <fovy>60</fovy>
       <std>0.005</std>
     </virtualCamera>
+    <!-- a down-looking altimeter under the lower hull: local +X turned down by pitch pi/2 -->
+    <rangeSensor>
+      <name>altimeter</name>
+      <relativeTo>base_link</relativeTo>
+      <range>30</range>
+      <position><x>0.3</x><y>0</y><z>-0.46</z></position>
+      <orientation><r>0</r><p>M_PI_2</p><y>0</y></orientation>
+    </rangeSensor>
     <!-- a depth camera beside it, on the same axis -->
     <virtualRangeImage underwaterParticles="false">
       <name>eye_range</name>
@@ -103,6 +111,19 @@
       <frameId>g500/eye_range</frameId>
       <fovy>60</fovy>
     </virtualRangeImage>
+    <!-- a forward multibeam at the bow: UWSim's fan (0, sin a, -cos a) lies in the sensor's y-z
+         plane about its -Z, here turned to point forward and 30 degrees down (pitch -60 deg), so
+         its 120-degree fan sweeps the seabed ahead from port to starboard -->
+    <multibeamSensor underwaterParticles="false">
+      <name>multibeam</name>
+      <relativeTo>base_link</relativeTo>
+      <position><x>0.76</x><y>0</y><z>-0.3</z></position>
+      <orientation><r>0</r><p>-1.0471975511965976</p><y>0</y></orientation>
+      <initAngle>-60</initAngle>
+      <finalAngle>60</finalAngle>
+      <angleIncr>1</angleIncr>
+      <range>20</range>
+    </multibeamSensor>
   </vehicle>
 
   <vehicle>
@@ -151,11 +172,21 @@
       <infoTopic>/g500/eye_in_hand/camera_info</infoTopic>
       <rate>10</rate>
     </VirtualCameraToROSImage>
+    <RangeSensorToROSRange>
+      <name>altimeter</name>
+      <topic>/g500/altimeter</topic>
+      <rate>10</rate>
+    </RangeSensorToROSRange>
     <RangeImageSensorToROSImage>
       <cameraName>eye_range</cameraName>
       <imageTopic>/g500/eye_range/image_raw</imageTopic>
       <infoTopic>/g500/eye_range/camera_info</infoTopic>
       <rate>10</rate>
     </RangeImageSensorToROSImage>
+    <multibeamSensorToLaserScan>
+      <name>multibeam</name>
+      <topic>/g500/multibeam</topic>
+      <rate>10</rate>
+    </multibeamSensorToLaserScan>
   </rosInterfaces>
 </UWSimScene>

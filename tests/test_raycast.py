@@ -25,6 +25,9 @@ HULL_HALF_H = 0.2              # probe.urdf's box hull, 0.4 m high about base_li
 TOL_RAY_M = 2e-5               # Embree works in float32 about each BVH's centre
 TOL_BACKENDS_M = 1e-4          # Embree (float32) against ray_triangle (float64), up to 30 m
 TOL_DEPTH_VS_RAY_FLAT_M = 1e-4 # depth buffer (float32, 1/z interpolated) vs rays, flat seabed
+# the demo terrain's relief between two depth pixels (1 degree apart) is interpolated, not cast:
+TOL_DEPTH_VS_RAY_RELIEF_MEDIAN_M = 0.01    # measured 1.6 to 6 mm
+TOL_DEPTH_VS_RAY_RELIEF_P90_M = 0.05       # measured 11 to 32 mm (silhouettes are the rest)
 PITCHES = (0.0, 0.3, -0.5, 0.8)
 
 
@@ -186,6 +189,13 @@ def renderer(flat):
         yield r
 
 
+@pytest.fixture(scope="module")
+def demo_renderer(demo):
+    from uwscene.render_osmesa import Renderer
+    with Renderer(demo[0], demo[1]) as r:
+        yield r
+
+
 def _depth_multibeam(renderer, mb, entity, poses) -> np.ndarray:
     g = MultibeamGeometry.of(mb)
     specs = g.camera_specs(mb, entity)
@@ -202,6 +212,23 @@ def test_multibeam_from_depth_buffers_agrees_with_the_ray_cast(flat, renderer, r
     rays = MultibeamGeometry.of(mb).from_rays(mb, poses["probe"], _caster(rs, poses), exclude="probe")
     depth = _depth_multibeam(renderer, mb, "probe", poses)
     assert depth == pytest.approx(rays, abs=TOL_DEPTH_VS_RAY_FLAT_M)
+
+
+@pytest.mark.parametrize("yaw", [0.0, 0.8, -1.5])
+def test_forward_multibeam_over_the_demo_relief_agrees_with_its_depth_buffers(demo, demo_renderer, yaw):
+    """The demo's forward multibeam, turned about the vehicle's vertical: rays against UWSim's
+    1-pixel depth cameras (both see the vehicle itself here, as the depth cameras do)."""
+    scene, robots, rs, poses = demo
+    mb = scene.vehicles[0].multibeam_sensors[0]
+    base = poses["g500"]["base_link"][:3, 3]
+    turn = homogeneous(np.eye(3), base) @ homogeneous(rpy_rotation((0.0, 0.0, yaw)), (0, 0, 0)) @ homogeneous(np.eye(3), -base)
+    moved = {**poses, "g500": {k: turn @ m for k, m in poses["g500"].items()}}
+    rays = MultibeamGeometry.of(mb).from_rays(mb, moved["g500"], _caster(rs, moved))
+    depth = _depth_multibeam(demo_renderer, mb, "g500", moved)
+    err = np.abs(depth - rays)
+    assert np.median(err) < TOL_DEPTH_VS_RAY_RELIEF_MEDIAN_M
+    assert np.percentile(err, 90) < TOL_DEPTH_VS_RAY_RELIEF_P90_M
+    assert (rays < mb.range).sum() > 100          # the fan does see the seabed
 
 
 # ------------------------------------------------------------------------------ range image

@@ -100,24 +100,19 @@ class RayScene:
         self.scene = scene
         self._files: dict[str, list] = {}
         self.parts: list[_Part] = []
-        static_v, static_f, n = [], [], 0
+        groups: dict = {}            # source -> (entity, link, [vertices], [faces], count)
         for entity, link, source, T, meshes in self._geometry(scene, robots):
-            vs, fs, k = [], [], 0
+            ent, lk, vs, fs, k = groups.setdefault(source, [entity, link, [], [], 0])
             for md in meshes:
-                p = np.asarray(md.positions, float) @ T[:3, :3].T + T[:3, 3]
-                vs.append(p)
+                vs.append(np.asarray(md.positions, float) @ T[:3, :3].T + T[:3, 3])
                 fs.append(np.asarray(md.indices, np.int64) + k)
-                k += len(p)
-            if not vs:
-                continue
-            if source is None:        # static: merged into the one world BVH
-                static_v.extend(vs)
-                static_f.extend(f + n for f in fs)
-                n += k
-                continue
-            self.parts.append(self._part(entity, link, source, np.vstack(vs), np.vstack(fs)))
-        if static_v:
-            self.parts.append(self._part(None, None, None, np.vstack(static_v), np.vstack(static_f)))
+                k += len(vs[-1])
+            groups[source][4] = k
+        # one BVH per link or moving object, and one for every static object (merged)
+        for source, (entity, link, vs, fs, _) in groups.items():
+            if vs:
+                self.parts.append(self._part(None if source is None else entity, link, source,
+                                             np.vstack(vs), np.vstack(fs)))
         self.n_triangles = sum(len(p.faces) for p in self.parts)
 
     def _part(self, entity, link, source, v, f) -> _Part:
@@ -218,7 +213,8 @@ class RayScene:
         cand = np.flatnonzero(near_part.any(axis=0))
         cand = cand[np.argsort(np.where(near_part[:, cand], tc[:, cand], np.inf).min(axis=0))]
         best = np.full(n, np.inf)
-        for k in cand:
+        inv = np.linalg.inv(M[cand]) if len(cand) else M[:0]        # one call for every part
+        for j, k in enumerate(cand):
             live = np.flatnonzero(near_part[:, k] & (t0 <= np.minimum(t1, best)))
             if not len(live):
                 continue
@@ -227,9 +223,8 @@ class RayScene:
             if part.source is None:
                 t = _first_hits(part.bvh, self.backend, lo, ld, a0, a1)
             else:
-                inv = np.linalg.inv(M[k])
-                lo = lo @ inv[:3, :3].T + inv[:3, 3]
-                ld = ld @ inv[:3, :3].T
+                lo = lo @ inv[j, :3, :3].T + inv[j, :3, 3]
+                ld = ld @ inv[j, :3, :3].T
                 s = np.sqrt(np.einsum("ij,ij->i", ld, ld))     # local length of a world metre
                 t = _first_hits(part.bvh, self.backend, lo, ld / s[:, None], a0 * s, a1 * s) / s
             best[live] = np.minimum(best[live], t)
