@@ -92,6 +92,37 @@
       <fovy>60</fovy>
       <std>0.005</std>
     </virtualCamera>
+    <!-- navigation sensors (docs/sensors.md), std as UWSim's cirs.xml: an IMU at the hull's centre,
+         a pressure sensor on the aft deck, a GPS antenna on the top, a DVL under the hull (its
+         frame is the vehicle's: x forward, z up) -->
+    <imu>
+      <name>imu</name>
+      <relativeTo>base_link</relativeTo>
+      <position><x>0</x><y>0</y><z>0</z></position>
+      <orientation><r>0</r><p>0</p><y>0</y></orientation>
+      <std>0.00000001</std>
+    </imu>
+    <pressureSensor>
+      <name>pressure</name>
+      <relativeTo>base_link</relativeTo>
+      <position><x>-0.3</x><y>0</y><z>0.2</z></position>
+      <orientation><r>0</r><p>0</p><y>0</y></orientation>
+      <std>0.02</std>
+    </pressureSensor>
+    <gpsSensor>
+      <name>gps</name>
+      <relativeTo>base_link</relativeTo>
+      <position><x>-0.4</x><y>0</y><z>0.35</z></position>
+      <orientation><r>0</r><p>0</p><y>0</y></orientation>
+      <std>0.00005</std>
+    </gpsSensor>
+    <dvlSensor>
+      <name>dvl</name>
+      <relativeTo>base_link</relativeTo>
+      <position><x>-0.2</x><y>0</y><z>-0.3</z></position>
+      <orientation><r>0</r><p>0</p><y>0</y></orientation>
+      <std>0.0015</std>
+    </dvlSensor>
     <!-- a depth camera beside it, on the same axis -->
     <virtualRangeImage underwaterParticles="false">
       <name>eye_range</name>
@@ -151,6 +182,26 @@
       <infoTopic>/g500/eye_in_hand/camera_info</infoTopic>
       <rate>10</rate>
     </VirtualCameraToROSImage>
+    <ImuToROSImu>
+      <name>imu</name>
+      <topic>/g500/imu</topic>
+      <rate>20</rate>
+    </ImuToROSImu>
+    <PressureSensorToROS>
+      <name>pressure</name>
+      <topic>/g500/pressure</topic>
+      <rate>5</rate>
+    </PressureSensorToROS>
+    <GPSSensorToROS>
+      <name>gps</name>
+      <topic>/g500/gps</topic>
+      <rate>1</rate>
+    </GPSSensorToROS>
+    <DVLSensorToROS>
+      <name>dvl</name>
+      <topic>/g500/dvl</topic>
+      <rate>5</rate>
+    </DVLSensorToROS>
     <RangeImageSensorToROSImage>
       <cameraName>eye_range</cameraName>
       <imageTopic>/g500/eye_range/image_raw</imageTopic>

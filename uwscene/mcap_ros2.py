@@ -25,6 +25,10 @@ MCAP topics (one message per log row unless said) and the CSV columns they carry
   /clock                    rosgraph_msgs/Clock      t
   image/info topics of the scene's VirtualCameraToROSImage (default /E/CAM/image_raw, camera_info):
                             sensor_msgs/Image + CameraInfo at the camera rate, with --frames
+  the topics of the scene's sensor rosInterfaces (ImuToROSImu, PressureSensorToROS, GPSSensorToROS,
+  DVLSensorToROS, ForceSensorROS, contactSensorToROS): UWSim's types at the sensor's rate, one
+  message per sample, header frame_id = the sensor frame 'E/S' (in /tf_static), fields = the
+  E.sensor.S.* columns (docs/sensors.md, section 3): write_sensor
 Not in the MCAP: E.err.* and E.L.contacts (no freefloating topic carries them).
 """
 from __future__ import annotations
@@ -87,6 +91,32 @@ _MSG = {
     "tf2_msgs/TFMessage": "geometry_msgs/TransformStamped[] transforms",
     "rosgraph_msgs/Clock": "builtin_interfaces/Time clock",
 }
+# The sensors' types (uwscene/sensors.py): sensor_msgs from the ROS 2 interfaces;
+# underwater_sensor_msgs (UWSim's package, BSD) written from its .msg files as ROS 2 msgdefs
+_SENSOR_MSG = {
+    "std_msgs/Bool": "bool data",
+    "sensor_msgs/Imu": "std_msgs/Header header\ngeometry_msgs/Quaternion orientation\n"
+                       "float64[9] orientation_covariance\ngeometry_msgs/Vector3 angular_velocity\n"
+                       "float64[9] angular_velocity_covariance\ngeometry_msgs/Vector3 linear_acceleration\n"
+                       "float64[9] linear_acceleration_covariance",
+    "sensor_msgs/FluidPressure": "std_msgs/Header header\nfloat64 fluid_pressure\nfloat64 variance",
+    "sensor_msgs/NavSatStatus": "int8 status\nuint16 service",
+    "sensor_msgs/NavSatFix": "std_msgs/Header header\nsensor_msgs/NavSatStatus status\nfloat64 latitude\n"
+                             "float64 longitude\nfloat64 altitude\nfloat64[9] position_covariance\n"
+                             "uint8 position_covariance_type",
+    "underwater_sensor_msgs/Pressure": "std_msgs/Header header\nfloat32 pressure",
+    "underwater_sensor_msgs/DVL": "std_msgs/Header header\nstring header_dvl\nstring date\n" + "".join(
+        f"{t} {n}\n" for t, n in (
+            *(("float64", n) for n in ("salinity", "temperature", "depth", "sound_speed")), ("int32", "test"),
+            *((t, f"{p}_{a}") for p, axes in (("wi", "x_axis y_axis z_axis error"), ("bi", "x_axis y_axis z_axis error"),
+                                              ("ws", "transverse longitudinal normal"),
+                                              ("bs", "transverse longitudinal normal"),
+                                              ("we", "east north upwards"), ("be", "east north upwards"))
+              for t, a in [*(("float64", a) for a in axes.split()), ("string", "status")]),
+            *(("float64", f"{p}_{a}") for p in ("wd", "bd") for a in ("east", "north", "upwards", "range", "time")),
+        )) + "string raw_data",
+}
+_MSG.update(_SENSOR_MSG)
 _SEP = "=" * 80
 
 
@@ -180,6 +210,12 @@ class _Cdr:
         self.u32(len(data))
         self.b += data
 
+    def prim(self, code: str, value) -> None:
+        """One primitive of struct format `code` ('<b', '<H', '<i', '<f', '<d', ...), aligned to its size."""
+        st = _PRIM_STRUCTS[code]
+        self._align(st.size)
+        self.b += st.pack(value)
+
 
 class _Fill:
     """Stands in for _Cdr once a topic's first message has fixed its layout: the same builder
@@ -222,11 +258,66 @@ class _Fill:
     u32 = string = strings = u8
 
 
+# ROS 2 primitive -> struct format (CDR: little endian, each aligned to its size)
+_PRIMS = {"bool": "<?", "byte": "<B", "char": "<B", "uint8": "<B", "int8": "<b", "uint16": "<H",
+          "int16": "<h", "uint32": "<I", "int32": "<i", "uint64": "<Q", "int64": "<q", "float32": "<f",
+          "float64": "<d"}
+_PRIM_STRUCTS = {c: struct.Struct(c) for c in set(_PRIMS.values())}
 _U32 = struct.Struct("<I")
 _TIME = struct.Struct("<iI")
 WORLD_FRAME = "world"
 _ZERO36 = np.zeros(36)
 _IDENTITY9 = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+
+
+def _fields(datatype: str) -> list[tuple[str, int | None, str]]:
+    """(type, array length (-1: unbounded sequence, None: scalar), name) of each field of `datatype`."""
+    out = []
+    for line in _MSG[datatype].splitlines():
+        ftype, name = line.split()[:2]
+        n = None
+        if "[" in ftype:
+            ftype, _, rest = ftype.partition("[")
+            n = int(rest[:-1]) if rest[:-1] else -1
+        out.append((ftype, n, name))
+    return out
+
+
+def _encode(c: _Cdr, datatype: str, msg, stamp: tuple[int, int], frame_id: str) -> None:
+    """Any message of _MSG, generically from its msgdef (the sensors' types, at sensor rates):
+    `msg` is a dict of field values, or for a struct a flat sequence in field order; a missing
+    field is its zero (0, '', zeros, an empty sequence); every std_msgs/Header gets (stamp,
+    frame_id)."""
+    fields = _fields(datatype)
+    if not isinstance(msg, dict):
+        msg = dict(zip((f[2] for f in fields), msg if msg is not None else ()))
+    for ftype, n, name in fields:
+        v = msg.get(name)
+        if ftype == "std_msgs/Header":
+            c.header(stamp, frame_id)
+        elif ftype == "string":
+            if n is None:
+                c.string("" if v is None else str(v))
+            else:
+                c.strings(list(v or ()))
+        elif ftype in _PRIMS:
+            code = _PRIMS[ftype]
+            if n is None:
+                c.prim(code, 0 if v is None else v)
+                continue
+            vals = list(v) if v is not None else ([0] * n if n > 0 else [])
+            if n > 0 and len(vals) != n:
+                raise ValueError(f"{datatype}.{name}: {len(vals)} values (expected {n})")
+            if n < 0:
+                c.u32(len(vals))
+            for x in vals:
+                c.prim(code, x)
+        else:                                  # a nested message
+            items = list(v) if (n is not None and v is not None) else ([None] * max(n or 0, 0) if n else [v])
+            if n is not None and n < 0:
+                c.u32(len(items))
+            for item in items:
+                _encode(c, ftype, item, stamp, frame_id)
 
 
 def _transforms(c: _Cdr, stamp, items: Sequence[tuple[str, str, np.ndarray | None, np.ndarray]]) -> None:
@@ -480,6 +571,14 @@ class McapLog:
             c.u32(0)
         c.u8(0)
         self._put(info_topic, "sensor_msgs/CameraInfo", c, ns)
+
+    def write_sensor(self, topic: str, datatype: str, t: float, frame_id: str, msg: dict) -> None:
+        """One sensor message (uwscene/sensors.py: Sensor.ros_message) on `topic` at sim time t (s),
+        encoded from its msgdef; its header's frame_id is the sensor frame."""
+        ns = int(round(t * 1e9))
+        c = _Cdr()
+        _encode(c, datatype, msg, divmod(ns, 1_000_000_000), frame_id)
+        self._put(topic, datatype, c, ns)
 
     def close(self) -> None:
         """Finalize (summary, index) and close. Safe twice."""

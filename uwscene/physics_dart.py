@@ -811,6 +811,37 @@ class PhysicsWorld:
                     out[own[0]][own[1]] = out[own[0]].get(own[1], 0) + 1
         return out
 
+    def contact_wrenches(self, entity: str) -> dict[str, np.ndarray]:
+        """collision link -> (6,) [force (3,); torque about the link origin (3,)], world frame, N
+        and N m: the wrench of the contacts on that link during the last step (the ForceSensor).
+
+        DART 6.20 leaves Contact.force at zero and does not bind the bodies' constraint impulses,
+        so the entity's total contact wrench comes from its root's equations of motion: the root
+        rows of M ddq + h - tau (ddq includes the constraint velocity change over the step,
+        joint-limit and joint-friction impulses do not reach the root rows; M and h are read after
+        the step: O(dt) off while the configuration moves, exact at rest). That total is a link's
+        when all the entity's contact points are on that link; with contacts on several links the
+        split is not observable from the root, and those links read NaN."""
+        ent = self._ent(entity)
+        counts = self.contact_counts().get(entity, {})
+        out = {lk: np.zeros(6) for lk in ent.collision_links}
+        touching = [lk for lk, n in counts.items() if n > 0]
+        if not touching:
+            return out
+        if len(touching) > 1:
+            for lk in touching:
+                out[lk] = np.full(6, np.nan)
+            return out
+        skel = ent.skel
+        tau_c = (skel.getMassMatrix() @ skel.getAccelerations() + skel.getCoriolisAndGravityForces()
+                 - skel.getForces())[:6]
+        torque_root, force = tau_c[:3], tau_c[3:]   # FreeJoint rows: [torque about the origin; force], world
+        lk = touching[0]
+        i = ent.links.index(lk) + ent.body0
+        r = self._p[i] - self._p[ent.body0]       # body0: the root (bodies are breadth first)
+        out[lk] = np.concatenate((force, torque_root - np.cross(r, force)))
+        return out
+
     def snapshot(self):
         """Opaque copy of the dynamic state and the held inputs."""
         return (self.world.getTime(), self.steps,

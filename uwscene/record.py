@@ -76,6 +76,7 @@ class Sample:
     iteration: int
     entities: list                  # EntitySample per layout, same order
     current: np.ndarray             # (3,) m/s, world frame, as given to the physics
+    sensors: Sequence[float] = ()   # the sensor columns' values (sensor_columns order), latest samples
 
 
 def csv_columns(layouts: Sequence[EntityLayout]) -> list[str]:
@@ -92,6 +93,12 @@ def csv_columns(layouts: Sequence[EntityLayout]) -> list[str]:
             cols += [f"{n}.joint.{j}.{k}" for k in ("pos", "vel", "sp", "effort", "effort_limit")]
         cols += [f"{n}.{lk}.contacts" for lk in e.contact_links]
     return cols
+
+
+def sensor_columns(sensors: Sequence[tuple[str, str, Sequence[str]]]) -> list[str]:
+    """`E.sensor.S.FIELD` per field of each (vehicle E, sensor S, fields), after the entity columns
+    (docs/sensors.md, section 3)."""
+    return [f"{e}.sensor.{s}.{f}" for e, s, fields in sensors for f in fields]
 
 
 def _csv_row(sample: Sample, layouts: Sequence[EntityLayout]) -> str:
@@ -111,6 +118,7 @@ def _csv_row(sample: Sample, layouts: Sequence[EntityLayout]) -> str:
             sp = s.joint_setpoint if s.joint_setpoint is not None else np.full(len(lay.joints), np.nan)
             vals += np.column_stack((s.q, s.qd, sp, s.effort, s.effort_limit)).ravel().tolist()
         vals += [int(c) for c in s.contacts]
+    vals += [float(v) for v in sample.sensors]
     return ",".join(map(repr, vals)) + "\n"
 
 
@@ -148,10 +156,11 @@ class Recorder:
     complete: log.csv cut to its last complete row, log.mcap cut to its last complete chunk
     (`McapLog.salvage`). The recorder is then closed (`failed`)."""
 
-    def __init__(self, outdir: str | Path, layouts: Sequence[EntityLayout], *, mcap: bool = True):
+    def __init__(self, outdir: str | Path, layouts: Sequence[EntityLayout], *, mcap: bool = True,
+                 sensors: Sequence[tuple[str, str, Sequence[str]]] = ()):
         self.outdir = Path(outdir)
         self.layouts = list(layouts)
-        self.columns = csv_columns(self.layouts)
+        self.columns = csv_columns(self.layouts) + sensor_columns(sensors)
         self.rows = 0
         self.failed = False
         self._csv = self._mcap = None
@@ -222,6 +231,13 @@ class Recorder:
             return
         with self._guard(self.mcap_path):
             self._mcap.write_camera(image_topic, info_topic, t, image, k, p, frame_id, d)
+
+    def write_sensor(self, topic: str, datatype: str, t: float, frame_id: str, msg: dict) -> None:
+        """One sensor message on log.mcap (none without it): McapLog.write_sensor."""
+        if self._mcap is None:
+            return
+        with self._guard(self.mcap_path):
+            self._mcap.write_sensor(topic, datatype, t, frame_id, msg)
 
     def close(self) -> None:
         """Flush and close the CSV and finalize the MCAP (summary, index). Safe twice."""

@@ -15,6 +15,7 @@ import numpy as np
 from uwscene.conventions import (ALLOCATION_MODES, AXES, CONTROLLERS, EFFORT_KEYS, JOINT_MODES,
                                  LOOPS, SCENARIO_BODY_MODES, VELOCITY_KEYS, WRENCH_CLAMPS)
 from uwscene.errors import Diagnostics, SceneError
+from uwscene.sensors import MODELS as SENSOR_MODELS, SensorOptions
 
 DEFAULT_SCENE_DURATION = 10.0
 
@@ -106,6 +107,7 @@ class Scenario:
     vehicles: tuple[VehicleConfig, ...] = ()
     current: CurrentSpec | None = None
     timeline: tuple[TimedCommands, ...] = ()
+    sensors: SensorOptions = SensorOptions()
 
     def vehicle(self, name: str) -> VehicleConfig | None:
         return next((v for v in self.vehicles if v.name == name), None)
@@ -190,6 +192,16 @@ def _parse_current(elem, file: Path) -> CurrentSpec:
     if sigma is not None and sigma < 0.0:
         raise SceneError(file, elem.sourceline, f"sigma={sigma:g} must be >= 0 m/s")
     return CurrentSpec(mean, tau, sigma, elem.sourceline or 0)
+
+
+def _parse_sensors(elem, file: Path) -> SensorOptions:
+    """`<sensors model="uwsim|realistic" noise="on|off"/>`: the sensor model of the run
+    (docs/sensors.md); noise="off" zeroes every noise and bias (analytic checks)."""
+    _check_attrs(elem, ("model", "noise"), file)
+    if len(elem):
+        raise SceneError(file, elem.sourceline, "<sensors> takes no children (attributes: model, noise)")
+    model = _choice(elem, "model", SENSOR_MODELS, file, "uwsim")
+    return SensorOptions(model=model, noise=_choice(elem, "noise", ("on", "off"), file, "on") == "on")
 
 
 def _parse_body(elem, file: Path) -> BodyCommand:
@@ -321,6 +333,7 @@ def parse_scenario(path: str | Path, diag: Diagnostics | None = None) -> Scenari
                              f"{name}={rate:g} exceeds physicsRate={physics_rate:g} (expected <= physicsRate)")
     seed = _int(root, "seed", path, 0)
     vehicles, current, timeline = [], None, []
+    sensors = None
     for c in root:
         if not isinstance(c.tag, str):
             continue
@@ -340,6 +353,10 @@ def parse_scenario(path: str | Path, diag: Diagnostics | None = None) -> Scenari
             if current is not None:
                 raise SceneError(path, c.sourceline, "a second top-level <current> (change it in an <at>)")
             current = _parse_current(c, path)
+        elif c.tag == "sensors":
+            if sensors is not None:
+                raise SceneError(path, c.sourceline, "a second <sensors> (one per scenario)")
+            sensors = _parse_sensors(c, path)
         elif c.tag == "at":
             at = _parse_at(c, path, log_rate)
             if at.time > duration:
@@ -348,10 +365,10 @@ def parse_scenario(path: str | Path, diag: Diagnostics | None = None) -> Scenari
             timeline.append(at)
         else:
             raise SceneError(path, c.sourceline, f"unknown element <{c.tag}> in <scenario> "
-                             "(valid: vehicle, current, at)")
+                             "(valid: vehicle, current, sensors, at)")
     timeline.sort(key=lambda a: a.time)  # stable: same-time entries keep file order
     return Scenario(path, scene, duration, physics_rate, control_rate, log_rate, seed,
-                    tuple(vehicles), current, tuple(timeline))
+                    tuple(vehicles), current, tuple(timeline), sensors or SensorOptions())
 
 
 def passive_scenario(scene_path: str | Path, duration: float | None = None) -> Scenario:

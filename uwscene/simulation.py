@@ -222,9 +222,13 @@ class Simulation:
         self._plots = plots
         self._renderer = None
         self._frame_writers: dict = {}
+        self._init_sensors()
         if self.outdir is not None:
             from uwscene.record import Recorder
-            self.recorder = Recorder(self.outdir, self.layouts, mcap=mcap)
+            self.recorder = Recorder(self.outdir, self.layouts, mcap=mcap,
+                                     sensors=[(x.vehicle, x.name, x.fields) for x in self.sensors])
+            self.recorder.add_static_transforms([(f"{x.vehicle}/{x.link}", x.frame_id, x.mount)
+                                                 for x in self.sensors if x.link])
             if frames:
                 self._open_frames(resolver)
 
@@ -289,6 +293,89 @@ class Simulation:
             if getattr(ri, "kind", "") == "VirtualCameraToROSImage" and getattr(ri, "camera_name", None) == camera:
                 return float(ri.rate or _DEFAULT_CAMERA_RATE), ri.image_topic, ri.info_topic
         return _DEFAULT_CAMERA_RATE, f"/{vehicle}/{camera}/image_raw", f"/{vehicle}/{camera}/camera_info"
+
+    # -------------------------------------------------------------------------- sensors
+    def _init_sensors(self) -> None:
+        """The scene's non-ray sensors (uwscene/sensors.py) under the scenario's model, scheduled
+        at their own rates; contact sensors only on dynamic entities (the physics counts their
+        contacts)."""
+        from uwscene.sensors import SensorSchedule, build_sensors
+        links = {name: tuple(lk.name for lk in r.links) for name, r in self.robots.items()}
+        sensors = []
+        for x in build_sensors(self.scene, self.scenario.sensors, self.scenario.seed, links=links,
+                               diag=self.diag):
+            if x.kind == "contact" and x.vehicle not in self.entities:
+                self.diag.warn(self.scene.path, x.line, f"contactSensorToROS '{x.vehicle}': not a dynamic "
+                               f"entity (dynamic: {', '.join(self.entities) or 'none'}): no contact data")
+                continue
+            sensors.append(x)
+        self.sensors = sensors
+        self._sensor_schedule = SensorSchedule(sensors, self.rate)
+        self._sensor_latest: dict = {}
+        self._sensor_prev = None            # (step, StateView) read by sensors due one step later
+        self._next_sensor_stop = 0 if sensors else math.inf
+        self._sensor_cast = None            # a ray-cast function (sensors.py docstring), when one exists
+
+    def _sensor_view(self, s: int, previous=None):
+        from uwscene.sensors import StateView
+        world = self.world
+        cache: dict = {}
+
+        def wrench(entity: str, link: str):
+            if entity not in cache:
+                cache[entity] = world.contact_wrenches(entity)
+            return cache[entity].get(link, np.zeros(6))
+
+        def in_contact(entity: str) -> bool:
+            return any(world.contact_counts().get(entity, {}).values())
+
+        sfw = self._scene_from_world if self._scene_from_world is not None else np.eye(4)
+        return StateView(t=s / self.rate, poses=world.link_poses(), twists=world.link_twists(),
+                         scene_from_world=sfw, gravity=np.asarray(world.gravity, float),
+                         current=np.asarray(self.current.value, float), surface_z=world.surface_z,
+                         dt=1.0 / self.rate, contact_wrench=wrench, in_contact=in_contact,
+                         cast=self._sensor_cast, previous=previous)
+
+    def _sensors_at(self, s: int) -> None:
+        """Sample the sensors due at physics step s from that step's state (their MCAP messages
+        go out now); keep the state of s when a sensor due at s + 1 reads its previous step."""
+        if s < self._next_sensor_stop:
+            return
+        sched = self._sensor_schedule
+        due = sched.due(s)
+        view = None
+        if due:
+            prev = self._sensor_prev[1] if self._sensor_prev is not None and self._sensor_prev[0] == s - 1 else None
+            view = self._sensor_view(s, prev)
+            t = view.t
+            for x in due:
+                sample = x.sample(view, t)
+                self._sensor_latest[x.key] = sample
+                if x.topic and self.recorder is not None:
+                    msg = x.ros_message(sample)
+                    if msg is not None:
+                        self.recorder.write_sensor(x.topic, x.msg_type, t, x.frame_id, msg)
+        if sched.wants_previous(s):
+            self._sensor_prev = (s, self._sensor_view(s) if view is None else replace(view, previous=None))
+        self._next_sensor_stop = sched.next_stop(s)
+
+    def _sensor_values(self) -> list[float]:
+        """The sensor columns of a log row: each sensor's latest sample, NaN before its first."""
+        out: list[float] = []
+        for x in self.sensors:
+            sample = self._sensor_latest.get(x.key)
+            out.extend(x.nan_values() if sample is None else x.values(sample))
+        return out
+
+    def sensor(self, vehicle: str, name: str):
+        """The latest sample of sensor `name` on `vehicle` (a frozen dataclass: stamp, frame_id and
+        the sensor's fields, docs/sensors.md), None before its first tick. A contactSensorToROS is
+        sensor 'contact' of the entity it names."""
+        key = (vehicle, name)
+        if not any(x.key == key for x in self.sensors):
+            names = ", ".join(f"{v}/{n}" for v, n in (x.key for x in self.sensors)) or "none"
+            raise KeyError(f"no sensor '{name}' on '{vehicle}' (sensors: {names})")
+        return self._sensor_latest.get(key)
 
     # ---------------------------------------------------------------------------- state
     @property
@@ -441,7 +528,9 @@ class Simulation:
 
     def _log(self) -> None:
         if self.recorder is not None:
-            self.recorder.write(self._sample())
+            sample = self._sample()
+            sample.sensors = self._sensor_values()
+            self.recorder.write(sample)
         self._log_index += 1
         self._next_log_step = _step_of(self._log_index / self.scenario.log_rate, self.rate)
 
@@ -453,13 +542,15 @@ class Simulation:
         t0 = _time.perf_counter()
         world = self.world
         try:
+            self._sensors_at(world.steps)
             self._control_tick()
             if world.steps == self._next_log_step:
                 self._log()
             self._ctl_index += 1
             target = min(_step_of(self._ctl_index / self.scenario.control_rate, self.rate), self.total_steps)
             while world.steps < target:
-                world.step(min(target, self._next_log_step) - world.steps)
+                world.step(min(target, self._next_log_step, self._next_sensor_stop) - world.steps)
+                self._sensors_at(world.steps)   # stepping chunks end at sensor ticks too
                 if world.steps == self._next_log_step and world.steps < target:
                     self._log()
             if world.steps >= self.total_steps and world.steps == self._next_log_step:
