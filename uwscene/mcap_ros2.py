@@ -117,6 +117,14 @@ _SENSOR_MSG = {
         )) + "string raw_data",
 }
 _MSG.update(_SENSOR_MSG)
+# the ray-cast sensors' types (uwscene/ray_sensors.py), from the ROS 2 sensor_msgs interfaces
+_MSG.update({
+    "sensor_msgs/Range": "std_msgs/Header header\nuint8 radiation_type\nfloat32 field_of_view\n"
+                         "float32 min_range\nfloat32 max_range\nfloat32 range",
+    "sensor_msgs/LaserScan": "std_msgs/Header header\nfloat32 angle_min\nfloat32 angle_max\n"
+                             "float32 angle_increment\nfloat32 time_increment\nfloat32 scan_time\n"
+                             "float32 range_min\nfloat32 range_max\nfloat32[] ranges\nfloat32[] intensities",
+})
 _SEP = "=" * 80
 
 
@@ -543,12 +551,16 @@ class McapLog:
     def write_camera(self, image_topic: str, info_topic: str, t: float, image: np.ndarray,
                      k: Sequence[float], p: Sequence[float], frame_id: str,
                      d: Sequence[float] = (0.0,) * 5) -> None:
-        """sensor_msgs/Image on `image_topic` (rgb8 (h,w,3) or mono8 (h,w), top row first) and
-        sensor_msgs/CameraInfo on `info_topic` (K (9,), P (12,), D plumb_bob; optical frame)."""
+        """sensor_msgs/Image on `image_topic` (rgb8 (h,w,3) or mono8 (h,w) uint8, or 32FC1 (h,w)
+        float32 for a range image; top row first) and sensor_msgs/CameraInfo on `info_topic` (K
+        (9,), P (12,), D plumb_bob; optical frame)."""
         ns = int(round(t * 1e9))
         st = divmod(ns, 1_000_000_000)
         h, w = image.shape[:2]
-        enc, ch = ("rgb8", 3) if image.ndim == 3 else ("mono8", 1)
+        if image.dtype == np.float32:      # a range image: 4 little-endian bytes per pixel
+            enc, ch, image = "32FC1", 4, np.ascontiguousarray(image, "<f4").view(np.uint8)
+        else:
+            enc, ch = ("rgb8", 3) if image.ndim == 3 else ("mono8", 1)
         c = _Cdr()
         c.header(st, frame_id)
         c.u32(h)

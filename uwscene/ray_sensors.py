@@ -2,7 +2,10 @@
 
 Pure models (numpy + uwscene.camera): the simulation hands them a ray cast (uwscene.raycast,
 `cast(origins, directions, far, near=, exclude=)` in the world frame) or depth images (the
-renderer's `render_depth`); they never import the renderer or the physics.
+renderer's `render_depth`); they never import the renderer or the physics. `RangeFinder` and
+`Multibeam` are uwscene.sensors `Sensor`s (built by `build_ray_sensors`, scheduled, logged and
+published by the simulation like the others); range images are cameras of the run loop
+(`Simulation.image` serves them, `DepthFrames` writes them with --frames).
 
 Frames (notes/uwsim-sensors.md, sections 0 and 2): a sensor hangs from its `relativeTo` link
 frame at its `position`, turned by its `orientation` (URDF RPY, R = Rz Ry Rx).
@@ -22,8 +25,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pathlib import Path
+
 from .camera import CameraSpec, perspective
+from .errors import writing
 from .frames import axis_rotation, homogeneous, rpy_rotation
+from .sensors import DEFAULT_RATE_HZ, FIELDS, MODELS, Sensor, SensorOptions, SensorSample, StateView
 
 #: UWSim's multibeam depth cameras: near plane (m) and far plane as a multiple of `range`
 #: (src/MultibeamSensor.cpp; notes/uwsim-sensors.md, section 2).
@@ -144,3 +151,122 @@ def camera_near(spec: CameraSpec) -> float:
     """Near plane (m) of a camera from its GL projection (m22, m23 of gluPerspective)."""
     a, b = float(spec.projection[2, 2]), float(spec.projection[2, 3])
     return b / (a - 1.0)
+
+
+# ------------------------------------------------------------------- the run loop's sensors
+#: ROS interface tag -> sensor kind (UWSim matches them to sensors by name, across vehicles)
+RAY_INTERFACE_KIND = {"RangeSensorToROSRange": "range", "multibeamSensorToLaserScan": "multibeam"}
+RANGE_ULTRASOUND = 0       # sensor_msgs/Range radiation_type, what UWSim sends
+for _m in MODELS:          # the CSV fields of the kinds this module adds (uwscene.sensors.FIELDS)
+    FIELDS.setdefault(("range", _m), ("range",))
+    FIELDS.setdefault(("multibeam", _m), ())          # the multibeam goes to the MCAP only
+#: the multibeam's scan frame: the sensor frame turned by Ry(pi/2), so beam a lies along
+#: (cos a, sin a, 0) as LaserScan expects (UWSim's TF does the same)
+SCAN_FROM_SENSOR = homogeneous(axis_rotation(1, math.pi / 2), np.zeros(3))
+
+
+class RangeFinder(Sensor):
+    """rangeSensor: the range (m) along the sensor's +X to the first visual triangle, `range`
+    when none is nearer; its own vehicle is not hit unless SensorOptions.self_hits (UWSim's
+    behaviour). No noise (UWSim has none). sensor_msgs/Range (ULTRASOUND, fov 0, min 0)."""
+    kind, msg_type = "range", "sensor_msgs/Range"
+
+    def __init__(self, *a, max_range: float, self_hits: bool = False, **kw):
+        super().__init__(*a, **kw)
+        self.max_range = float(max_range)
+        self.exclude = None if self_hits else self.vehicle
+
+    def _measure(self, view: StateView) -> dict:
+        T = self._pose(view)
+        d = float(view.cast(T[None, :3, 3], T[None, :3, 0], self.max_range, exclude=self.exclude)[0])
+        return {"range": min(d, self.max_range)}
+
+    def ros_message(self, s) -> dict:
+        return {"radiation_type": RANGE_ULTRASOUND, "field_of_view": 0.0, "min_range": 0.0,
+                "max_range": self.max_range, "range": s.range}
+
+
+@dataclass(frozen=True)
+class MultibeamSample(SensorSample):
+    """A multibeam scan: ranges (n,) m, slant, clamped to the sensor's range, at angles (n,) rad
+    (beam a along (0, sin a, -cos a) of the sensor frame). No CSV columns (FIELDS empty)."""
+    angles: tuple = ()
+    ranges: tuple = ()
+    FIELDS = ()
+
+
+class Multibeam(Sensor):
+    """multibeamSensor by ray casts (MultibeamGeometry.from_rays; the renderer's depth buffers,
+    UWSim's way, agree with it and cost more: docs/sensors.md). Its frame (header and
+    /tf_static) is the scan frame, SCAN_FROM_SENSOR. sensor_msgs/LaserScan with UWSim's
+    angle_min/max/increment and range_max, range_min = the 0.8 m near clip (UWSim sends an
+    uninitialised value)."""
+    kind, msg_type = "multibeam", "sensor_msgs/LaserScan"
+
+    def __init__(self, vehicle, name, link, spec, *, self_hits: bool = False, **kw):
+        super().__init__(vehicle, name, link, sensor_local(spec) @ SCAN_FROM_SENSOR, **kw)
+        self.spec = spec
+        self.geometry = MultibeamGeometry.of(spec)
+        self.exclude = None if self_hits else vehicle
+        self._angles = tuple(self.geometry.angles.tolist())
+
+    def sample(self, view: StateView, t: float) -> MultibeamSample:
+        r = self.geometry.from_rays(self.spec, view.poses[self.vehicle], view.cast, self.exclude)
+        return MultibeamSample(stamp=float(t), frame_id=self.frame_id, angles=self._angles,
+                               ranges=tuple(r.tolist()))
+
+    def ros_message(self, s: MultibeamSample) -> dict:
+        mb = self.spec
+        return {"angle_min": math.radians(mb.init_angle), "angle_max": math.radians(mb.final_angle),
+                "angle_increment": math.radians(mb.angle_incr), "time_increment": 0.0, "scan_time": 0.0,
+                "range_min": MULTIBEAM_NEAR, "range_max": float(mb.range), "ranges": s.ranges}
+
+
+def build_ray_sensors(scene, options: SensorOptions = SensorOptions(), seed: int = 0, *,
+                      links: dict[str, tuple[str, ...]] | None = None, diag=None) -> list[Sensor]:
+    """The rangeSensor and multibeamSensor of every vehicle, in scene order, at their
+    rosInterface's rate (UWSim's 10 Hz without one). links: vehicle -> its link names (a sensor
+    on an unknown link is dropped with a warning, as UWSim does); None: not checked."""
+    ifaces = {}
+    for ri in getattr(scene, "ros_interfaces", ()):
+        kind = RAY_INTERFACE_KIND.get(getattr(ri, "kind", ""))
+        if kind is not None:
+            ifaces.setdefault((kind, ri.name), ri)
+    out: list[Sensor] = []
+    for v in scene.vehicles:
+        for kind, items in (("range", v.range_sensors), ("multibeam", v.multibeam_sensors)):
+            for s in items:
+                if links is not None and s.relative_to not in links.get(v.name, ()):
+                    if diag is not None:
+                        diag.warn(scene.path, s.line, f"{kind} sensor '{s.name}' of vehicle '{v.name}': no "
+                                  f"link '{s.relative_to}' (links: {', '.join(links.get(v.name, ())) or 'none'}): dropped")
+                    continue
+                ri = ifaces.get((kind, s.name))
+                kw = dict(rate=float(ri.rate) if ri is not None and ri.rate else DEFAULT_RATE_HZ,
+                          topic=ri.topic if ri is not None else None, model=options.model, noise=False,
+                          seed=seed, line=s.line, self_hits=options.self_hits)
+                if kind == "range":
+                    out.append(RangeFinder(v.name, s.name, s.relative_to, sensor_local(s),
+                                           max_range=s.range, **kw))
+                else:
+                    out.append(Multibeam(v.name, s.name, s.relative_to, s, **kw))
+    return out
+
+
+class DepthFrames:
+    """frames/CAMERA/000000.npy ...: a range image's float32 (h,w) z-depth frames (--frames)."""
+
+    def __init__(self, frames_dir: str | Path, camera: str):
+        self.dir = Path(frames_dir) / camera
+        with writing(self.dir):
+            self.dir.mkdir(parents=True, exist_ok=True)
+        self.count = 0
+
+    def write(self, image: np.ndarray) -> None:
+        path = self.dir / f"{self.count:06d}.npy"
+        with writing(path):
+            np.save(path, np.asarray(image, np.float32))
+        self.count += 1
+
+    def close(self) -> None:
+        """Nothing is held open (the same interface as video.FrameWriter)."""

@@ -195,13 +195,19 @@ def _parse_current(elem, file: Path) -> CurrentSpec:
 
 
 def _parse_sensors(elem, file: Path) -> SensorOptions:
-    """`<sensors model="uwsim|realistic" noise="on|off"/>`: the sensor model of the run
-    (docs/sensors.md); noise="off" zeroes every noise and bias (analytic checks)."""
-    _check_attrs(elem, ("model", "noise"), file)
+    """`<sensors model="uwsim|realistic" noise="on|off" selfHits="off|on" gl="on|off"/>`: the
+    sensor model of the run (docs/sensors.md); noise="off" zeroes every noise and bias (analytic
+    checks); selfHits="on" lets a range sensor or multibeam hit its own vehicle (UWSim's
+    behaviour); gl="off" turns every GL-rendered sensor (range images) off."""
+    _check_attrs(elem, ("model", "noise", "selfHits", "gl"), file)
     if len(elem):
-        raise SceneError(file, elem.sourceline, "<sensors> takes no children (attributes: model, noise)")
+        raise SceneError(file, elem.sourceline, "<sensors> takes no children (attributes: model, noise, "
+                         "selfHits, gl)")
     model = _choice(elem, "model", SENSOR_MODELS, file, "uwsim")
-    return SensorOptions(model=model, noise=_choice(elem, "noise", ("on", "off"), file, "on") == "on")
+    on = ("on", "off")
+    return SensorOptions(model=model, noise=_choice(elem, "noise", on, file, "on") == "on",
+                         self_hits=_choice(elem, "selfHits", on, file, "off") == "on",
+                         gl=_choice(elem, "gl", on, file, "on") == "on")
 
 
 def _parse_body(elem, file: Path) -> BodyCommand:

@@ -60,10 +60,12 @@ WGS84_A, WGS84_F = 6378137.0, 1.0 / 298.257223563
 @dataclass(frozen=True)
 class SensorOptions:
     """model: 'uwsim' (default) or 'realistic'; noise False turns every noise and bias off (the
-    analytic checks); self_hits is for the ray sensors (UWSim's own-hull hits)."""
+    analytic checks); self_hits is for the ray sensors (UWSim's own-hull hits); gl False turns
+    every GL-rendered sensor (range images) off, for nodes without libOSMesa."""
     model: str = "uwsim"
     noise: bool = True
     self_hits: bool = False
+    gl: bool = True
 
     def __post_init__(self) -> None:
         if self.model not in MODELS:

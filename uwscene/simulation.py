@@ -261,6 +261,7 @@ class Simulation:
             self.recorder.add_static_transforms([(f"{x.vehicle}/{x.link}", x.frame_id, x.mount)
                                                  for x in self.sensors if x.link])
             self._open_camera_outputs(frames, frames if mcap_images is None else mcap_images and mcap)
+            self._open_range_image_outputs(frames, mcap)
 
     # ---------------------------------------------------------------- construction helpers
     @classmethod
@@ -312,24 +313,26 @@ class Simulation:
                 spec = specs.get(cam.name)
                 if spec is not None and spec.kind == "virtual":
                     cams[(v.name, cam.name)] = _Camera(v.name, spec, *self._camera_interface(v.name, cam.name))
+        cams.update(self._range_image_registry(specs))
         return cams
 
     def _open_camera_outputs(self, frames: bool, mcap_images: bool) -> None:
         """Consumers named at construction (--frames: PNG + MP4; MCAP images): the renderer is made
         now, so a missing libOSMesa fails before the run starts."""
+        rgb = [cam for cam in self._cameras.values() if cam.spec.kind == "virtual"]
         if not (frames or mcap_images):
             return
-        if not self._cameras:
+        if not rgb:
             flag = "--frames" if frames else "--mcap-images"
             self.diag.warn(self.scene.path, 0, f"{flag}: the scene has no virtualCamera: no frames written")
             return
         self._ensure_renderer()
         if frames:
             from uwscene.video import FrameWriter
-            for cam in self._cameras.values():
+            for cam in rgb:
                 cam.frames = self._frame_writers[cam.spec.name] = FrameWriter(
                     self.outdir / "frames", cam.spec.name, cam.rate)
-        for cam in self._cameras.values():
+        for cam in rgb:
             cam.mcap = mcap_images
 
     def _ensure_renderer(self):
@@ -347,6 +350,69 @@ class Simulation:
                 return float(ri.rate or _DEFAULT_CAMERA_RATE), ri.image_topic, ri.info_topic
         return _DEFAULT_CAMERA_RATE, f"/{vehicle}/{camera}/image_raw", f"/{vehicle}/{camera}/camera_info"
 
+    # ----------------------------------------------- ray-cast sensors and range images (issue 14)
+    def _ray_sensors(self, links: dict) -> list:
+        """The scene's rangeSensor and multibeamSensor (uwscene/ray_sensors.py), and the BVH of the
+        visual triangles they cast against (`self._rays`), built when a sensor casts rays (they,
+        or a realistic DVL's bottom lock)."""
+        from uwscene.ray_sensors import build_ray_sensors
+        opts = self.scenario.sensors
+        out = build_ray_sensors(self.scene, opts, self.scenario.seed, links=links, diag=self.diag)
+        self._rays, self._cast_poses = None, (-1, None)
+        if out or (opts.model == "realistic" and any(v.dvl_sensors for v in self.scene.vehicles)):
+            from uwscene.raycast import RayScene
+            self._rays = RayScene(self.scene, self.robots, diag=self.diag)
+        return out
+
+    def _ray_cast(self, origins, directions, far, near=0.0, exclude=None):
+        """StateView.cast: (n,) distances (m, inf: no hit) against the visual triangles at this
+        physics step's link poses (uwscene.raycast.RayScene.cast)."""
+        if self._cast_poses[0] != self.world.steps:
+            self._cast_poses = (self.world.steps, self.world.link_poses())
+        return self._rays.cast(origins, directions, far, self._cast_poses[1], near=near, exclude=exclude)
+
+    def _range_image_registry(self, specs: dict) -> dict:
+        """(vehicle, range image) -> _Camera of each virtualRangeImage, at its
+        RangeImageSensorToROSImage's rate and topics (UWSim's 10 Hz without one); none when the
+        scenario turns the GL sensors off (`<sensors gl="off"/>`)."""
+        cams = {}
+        for v in self.scene.vehicles:
+            for cam in v.range_images:
+                spec = specs.get(cam.name)
+                if spec is None:
+                    continue
+                ri = next((r for r in getattr(self.scene, "ros_interfaces", ())
+                           if getattr(r, "kind", "") == "RangeImageSensorToROSImage"
+                           and getattr(r, "camera_name", None) == cam.name), None)
+                if not self.scenario.sensors.gl:
+                    self.diag.warn(self.scene.path, cam.line, f"range image '{cam.name}' is off "
+                                   "(<sensors gl=\"off\"/>): not rendered")
+                    continue
+                rate = float(ri.rate or _DEFAULT_CAMERA_RATE) if ri is not None else _DEFAULT_CAMERA_RATE
+                c = _Camera(v.name, spec, rate, ri.image_topic if ri is not None else None,
+                            ri.info_topic if ri is not None else None)
+                cams[(v.name, cam.name)] = c
+        return cams
+
+    def _open_range_image_outputs(self, frames: bool, mcap: bool) -> None:
+        """Range images are sensors: each with a RangeImageSensorToROSImage goes to the MCAP
+        (32FC1) at its rate; with --frames every one writes frames/CAMERA/NNNNNN.npy."""
+        from uwscene.ray_sensors import DepthFrames
+        cams = [c for c in self._cameras.values() if c.spec.kind == "range"]
+        for cam in cams:
+            cam.mcap = mcap and cam.image_topic is not None
+            if frames:
+                cam.frames = self._frame_writers[cam.spec.name] = DepthFrames(self.outdir / "frames", cam.spec.name)
+        if any(c.mcap or c.frames is not None for c in cams):
+            self._ensure_renderer()           # a missing libOSMesa fails before the run starts
+
+    def _render_range_image(self, camera: str, poses: dict, time: float, current) -> np.ndarray:
+        """(h,w) float32 z-depth of a virtualRangeImage (uwscene.ray_sensors.range_image)."""
+        from uwscene.ray_sensors import camera_near, range_image
+        r = self._ensure_renderer()
+        depth = r.render_depth(camera, poses, time=time, current=current)
+        return range_image(depth, camera_near(r._camera(camera)))
+
     # -------------------------------------------------------------------------- sensors
     def _init_sensors(self) -> None:
         """The scene's non-ray sensors (uwscene/sensors.py) under the scenario's model, scheduled
@@ -362,12 +428,13 @@ class Simulation:
                                f"entity (dynamic: {', '.join(self.entities) or 'none'}): no contact data")
                 continue
             sensors.append(x)
+        sensors.extend(self._ray_sensors(links))     # range, multibeam: uwscene/ray_sensors.py
         self.sensors = sensors
         self._sensor_schedule = SensorSchedule(sensors, self.rate)
         self._sensor_latest: dict = {}
         self._sensor_prev = None            # (step, StateView) read by sensors due one step later
         self._next_sensor_stop = 0 if sensors else math.inf
-        self._sensor_cast = None            # a ray-cast function (sensors.py docstring), when one exists
+        self._sensor_cast = self._ray_cast if self._rays is not None else None
 
     def _sensor_view(self, s: int, previous=None):
         from uwscene.sensors import StateView
@@ -564,8 +631,8 @@ class Simulation:
     def _camera_image(self, cam: "_Camera") -> np.ndarray:
         """The image of the camera's last tick, rendered once from that tick's kept poses."""
         if cam.image is None:
-            img = self._ensure_renderer().render(cam.spec.name, cam.poses, time=cam.tick_time,
-                                                 current=cam.current)
+            render = self._render_range_image if cam.spec.kind == "range" else self._ensure_renderer().render
+            img = render(cam.spec.name, cam.poses, time=cam.tick_time, current=cam.current)
             img.flags.writeable = False   # shared by the writers, the callbacks and sim.image
             cam.image = img
         return cam.image
