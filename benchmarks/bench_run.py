@@ -9,14 +9,16 @@ control, 30 Hz logs to CSV + MCAP, no frames) against its baselines, in one proc
   scenes/seabed/seabed_collision.obj (`rtf_visual_mesh`);
 - what a user waits for (`process_rtf`): the whole `uwscene run SCENARIO -o OUT` process, imports,
   scene and world build, numba's cache load, the loop, close and plots included: simulated
-  seconds / process wall seconds (`process_s`).
+  seconds / process wall seconds (`process_s`);
+- the loop with every sensor on (`sensors_rtf`, issue 14's goal >= 10x: the ray-cast altimeter
+  and multibeam and the depth-only range image at 10 Hz) and the cost of one ray (`ray_us`).
 
 Goal (issue 6): the whole run, control and logging included, at >= 12x real time.
 Medians over REPEATS runs; within each repeat the variants run one after the other, so a change
 of load on this shared machine hits all of them alike. CPU time (process_time) is the steadier
 measure when other jobs share the cores. Prints, as its last line:
   bench_run: rtf=... rtf_cpu=... rtf_no_records=... rtf_visual_mesh=... dart_rtf=...
-  loop_over_dart=... record_ms_per_row=... process_rtf=... process_s=...
+  loop_over_dart=... record_ms_per_row=... process_rtf=... process_s=... sensors_rtf=... ray_us=...
 """
 from __future__ import annotations
 
@@ -72,6 +74,49 @@ def run(records: bool, visual_mesh: bool = False, duration: float | None = None)
     return out
 
 
+def sensors_run(duration: float | None = None) -> float:
+    """sensors_rtf: the demo's loop with every sensor of its scene on (IMU, pressure, GPS, DVL, the
+    altimeter and the forward multibeam by ray casts, the eye_range range image rendered as a
+    depth-only pass at 10 Hz into the MCAP), CSV + MCAP records, no frames: sim s / wall s."""
+    scenario, scene, robots, res = load_run_inputs(SCENARIO, duration=duration)
+    scenario = replace(scenario, sensors=replace(scenario.sensors, gl=True))
+    with tempfile.TemporaryDirectory() as d:
+        sim = Simulation(scenario, scene, robots, outdir=Path(d) / "out", plots=False, resolver=res)
+        kinds = {x.kind for x in sim.sensors}
+        ranged = [c for c in sim.cameras if c[1] in {r.name for v in scene.vehicles for r in v.range_images}]
+        if not {"range", "multibeam"} <= kinds or not ranged:
+            raise SystemExit(f"bench_run: the demo lacks its ray sensors or range image ({sorted(kinds)}, {ranged})")
+        t0 = time.perf_counter()
+        sim.run()
+        wall = time.perf_counter() - t0
+        sim.close()
+    return sim.time / wall
+
+
+def ray_cost_us(repeats: int = 300) -> float:
+    """ray_us: microseconds per ray of the demo's forward multibeam (UWSim's 121 beams) cast
+    against the scene's visual triangles at the start state (Embree BVHs, the vehicle itself
+    excluded), median over `repeats` casts, divided by the beams."""
+    from uwscene.check import check_scene
+    from uwscene.placement import initial_link_poses
+    from uwscene.ray_sensors import MultibeamGeometry
+    from uwscene.raycast import RayScene
+    scene, robots = check_scene(ROOT / "scenes" / "blackbox_recovery.xml")
+    rays, poses = RayScene(scene, robots), initial_link_poses(scene, robots)
+    g500 = scene.vehicles[0]
+    mb = g500.multibeam_sensors[0]
+    geo = MultibeamGeometry.of(mb)
+
+    def cast(o, d, far, near=0.0, exclude=None):
+        return rays.cast(o, d, far, poses, near=near, exclude=exclude)
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        geo.from_rays(mb, poses[g500.name], cast, exclude=g500.name)
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times) / len(geo.angles) * 1e6
+
+
 def run_process(duration: float | None) -> float:
     """Wall seconds of one whole `uwscene run` process of the demo, no frames."""
     with tempfile.TemporaryDirectory() as d:
@@ -88,8 +133,10 @@ def main() -> None:
     args = ap.parse_args()
     runs: dict[str, list[dict]] = {"full": [], "norec": [], "visual": []}
     process: list[float] = []
+    sensors: list[float] = []
     for _ in range(args.repeats):
         process.append(run_process(args.duration))
+        sensors.append(sensors_run(args.duration))
         runs["full"].append(run(True, duration=args.duration))
         runs["norec"].append(run(False, duration=args.duration))
         runs["visual"].append(run(True, visual_mesh=True, duration=args.duration))
@@ -111,7 +158,8 @@ def main() -> None:
           f"rtf_no_records={sim_s / w_norec:.2f} rtf_visual_mesh={sim_s / w_vis:.2f} "
           f"dart_rtf={sim_s / w_dart:.2f} loop_over_dart={w_full / w_dart:.2f} "
           f"record_ms_per_row={(w_full - w_norec) / max(rows, 1) * 1e3:.3f} "
-          f"process_rtf={sim_s / w_proc:.2f} process_s={w_proc:.2f}")
+          f"process_rtf={sim_s / w_proc:.2f} process_s={w_proc:.2f} "
+          f"sensors_rtf={statistics.median(sensors):.2f} ray_us={ray_cost_us():.3f}")
 
 
 if __name__ == "__main__":

@@ -116,6 +116,15 @@ ROWS = (
         "demo, whole process (Ray start-up, cold workers)", "`--workers {workers:.0f}`: {ray_cli_s:.1f} s",
         "`--backend local`: {local_cli_s:.1f} s", "speedup {cli_speedup:.2f}"),
 )
+# issue 14: the demo's loop with every sensor on, and the cost of one ray
+ROWS += (
+    Row("bench_run", "the demo's loop with every sensor on (IMU, pressure, GPS, DVL; ray-cast altimeter and "
+        "121-beam multibeam and the depth-only 160x120 range image at 10 Hz), CSV + MCAP, no frames",
+        "{sensors_rtf:.1f}x real time", "-", "-",
+        (Goal("sensors_rtf", ">=", 10.0, ">= 10x real time"),)),
+    Row("bench_run", "one ray of the multibeam against the demo's visual triangles (Embree BVHs, moving links "
+        "in their own frames)", "{ray_us:.2f} us a ray", "-", "-"),
+)
 
 
 # ---------------------------------------------------------------------------- parsing

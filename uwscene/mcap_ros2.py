@@ -318,8 +318,9 @@ def _encode(c: _Cdr, datatype: str, msg, stamp: tuple[int, int], frame_id: str) 
                 raise ValueError(f"{datatype}.{name}: {len(vals)} values (expected {n})")
             if n < 0:
                 c.u32(len(vals))
-            for x in vals:
-                c.prim(code, x)
+            if vals:   # one aligned pack for the whole array (a 121-beam LaserScan: 121 values)
+                c._align(_PRIM_STRUCTS[code].size)
+                c.b += struct.pack(f"<{len(vals)}{code[1:]}", *vals)
         else:                                  # a nested message
             items = list(v) if (n is not None and v is not None) else ([None] * max(n or 0, 0) if n else [v])
             if n is not None and n < 0:

@@ -35,7 +35,6 @@ from .placement import object_mesh_transform, world_pose
 
 BACKENDS = ("embree", "numpy")
 _F32 = np.float32
-_IDENTITY = np.eye(4)
 
 
 @dataclass
@@ -114,6 +113,8 @@ class RayScene:
                 self.parts.append(self._part(None if source is None else entity, link, source,
                                              np.vstack(vs), np.vstack(fs)))
         self.n_triangles = sum(len(p.faces) for p in self.parts)
+        self._static = next((p for p in self.parts if p.source is None), None)
+        self._moving = [p for p in self.parts if p.source is not None]
 
     def _part(self, entity, link, source, v, f) -> _Part:
         centre = 0.5 * (v.min(axis=0) + v.max(axis=0))
@@ -185,47 +186,49 @@ class RayScene:
         """
         o = np.atleast_2d(np.asarray(origins, float))
         d = np.atleast_2d(np.asarray(directions, float))
-        d = d / np.sqrt(np.einsum("ij,ij->i", d, d))[:, None]
+        d = d / np.sqrt((d * d).sum(axis=1))[:, None]
         n = len(o)
         t0 = np.broadcast_to(np.asarray(near, float), (n,))
         t1 = np.broadcast_to(np.asarray(far, float), (n,))
+        # the static BVH first (no transform): its hits cut the moving parts' far limits
+        best = np.full(n, np.inf)
+        if self._static is not None:
+            best = _first_hits(self._static.bvh, self.backend, o, d, t0, t1)
         initial = initial or {}
         parts, mats = [], []
-        for part in self.parts:
-            if exclude is not None and part.entity == exclude:
-                continue
-            M = _IDENTITY if part.source is None else self._pose(part, link_poses, initial)
-            if M is not None:
-                parts.append(part)
-                mats.append(M)
+        for part in self._moving:
+            if part.entity != exclude:
+                M = self._pose(part, link_poses, initial)
+                if M is not None:
+                    parts.append(part)
+                    mats.append(M)
         if not parts:
-            return np.full(n, np.inf)
+            return best
         # one numpy pass: which rays pass within which part's bounding sphere (world frame)
-        M = np.asarray(mats, float)                                      # (P,4,4)
+        M = np.array(mats, float)                                        # (P,4,4)
         R = M[:, :3, :3]
-        centres = np.einsum("pij,pj->pi", R, np.array([p.centre for p in parts])) + M[:, :3, 3]
-        radii = np.array([p.radius for p in parts]) * np.sqrt(np.einsum("pij,pij->pj", R, R)).max(axis=1)
+        centres = (R @ np.array([p.centre for p in parts])[:, :, None])[:, :, 0] + M[:, :3, 3]
+        radii = np.array([p.radius for p in parts]) * np.sqrt((R * R).sum(axis=1)).max(axis=1)
         rel = centres[None, :, :] - o[:, None, :]                        # (n,P,3)
-        tc = np.clip(np.einsum("npi,ni->np", rel, d), t0[:, None], t1[:, None])
-        gap2 = np.einsum("npi,npi->np", rel, rel) - 2 * tc * np.einsum("npi,ni->np", rel, d) + tc * tc
-        near_part = gap2 <= (radii * radii)[None, :]
-        # nearest candidate parts first, so later ones can cut their rays' far limit
+        along = (rel * d[:, None, :]).sum(axis=2)                        # (n,P)
+        tc = np.clip(along, t0[:, None], np.minimum(t1, best)[:, None])
+        gap2 = (rel * rel).sum(axis=2) - 2 * tc * along + tc * tc
+        near_part = gap2 <= radii * radii
         cand = np.flatnonzero(near_part.any(axis=0))
+        if not len(cand):
+            return best
+        # nearest candidate parts first, so later ones can cut their rays' far limit
         cand = cand[np.argsort(np.where(near_part[:, cand], tc[:, cand], np.inf).min(axis=0))]
-        best = np.full(n, np.inf)
-        inv = np.linalg.inv(M[cand]) if len(cand) else M[:0]        # one call for every part
+        inv = np.linalg.inv(M[cand])                                     # one call for every part
         for j, k in enumerate(cand):
             live = np.flatnonzero(near_part[:, k] & (t0 <= np.minimum(t1, best)))
             if not len(live):
                 continue
-            part = parts[k]
-            lo, ld, a0, a1 = o[live], d[live], t0[live], np.minimum(t1[live], best[live])
-            if part.source is None:
-                t = _first_hits(part.bvh, self.backend, lo, ld, a0, a1)
-            else:
-                lo = lo @ inv[j, :3, :3].T + inv[j, :3, 3]
-                ld = ld @ inv[j, :3, :3].T
-                s = np.sqrt(np.einsum("ij,ij->i", ld, ld))     # local length of a world metre
-                t = _first_hits(part.bvh, self.backend, lo, ld / s[:, None], a0 * s, a1 * s) / s
+            A = inv[j, :3, :3]
+            lo = o[live] @ A.T + inv[j, :3, 3]
+            ld = d[live] @ A.T
+            sc = np.sqrt((ld * ld).sum(axis=1))            # local length of a world metre
+            a1 = np.minimum(t1[live], best[live])
+            t = _first_hits(parts[k].bvh, self.backend, lo, ld / sc[:, None], t0[live] * sc, a1 * sc) / sc
             best[live] = np.minimum(best[live], t)
         return best
