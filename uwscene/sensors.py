@@ -200,7 +200,13 @@ class StateView:
     def point_velocity(self, entity: str, link: str, point_world) -> np.ndarray:
         """(3,) world-frame velocity of a point fixed to the link: v + w x r."""
         w, v = self.twists[entity][link]
-        return v + np.cross(w, np.asarray(point_world) - self.poses[entity][link][:3, 3])
+        r = np.asarray(point_world) - self.poses[entity][link][:3, 3]
+        return v + _cross(w, r)
+
+
+def _cross(a, b) -> np.ndarray:
+    """a x b of two (3,) arrays (np.cross costs about 10x this for single vectors)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def _seed_rng(seed: int, vehicle: str, name: str) -> np.random.Generator:
@@ -398,7 +404,7 @@ class Gps(Sensor):
         if math.isnan(lat):
             return None
         cov = tuple(np.diag([self.m_std ** 2] * 3).ravel())
-        return {"status": 0, "service": 1, "latitude": lat, "longitude": lon, "altitude": 0.0,
+        return {"status": {"status": 0, "service": 1}, "latitude": lat, "longitude": lon, "altitude": 0.0,
                 "position_covariance": cov, "position_covariance_type": 2}
 
 
@@ -461,7 +467,7 @@ class Force(Sensor):
         return dict(zip(self.fields, map(float, (*f, *t))))
 
     def ros_message(self, s) -> dict:
-        return {"force": (s.fx, s.fy, s.fz), "torque": (s.tx, s.ty, s.tz)}
+        return {"wrench": {"force": (s.fx, s.fy, s.fz), "torque": (s.tx, s.ty, s.tz)}}
 
 
 class Contact(Sensor):
