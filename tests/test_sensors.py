@@ -502,3 +502,24 @@ def test_scenario_sensors_element(tmp_path):
     with pytest.raises(SceneError, match=r"model='exact' is not valid \(valid: uwsim, realistic\)") as e:
         parse_scenario(f)
     assert e.value.line == 2
+
+
+@pytest.mark.parametrize("model", ["uwsim", "realistic"])
+def test_plot_series_depth_and_dvl_against_truth(probe_runs, model, tmp_path):
+    """plots/: depth from the pressure sensor against the true depth, DVL against the true
+    velocity of its point, from the CSV alone (both models)."""
+    from uwscene.plots import sensor_series, write_sensor_plots
+    scene, sim, _ = probe_runs[model]
+    log = read_log(sim.outdir / "log.csv")
+    W = sim.world.world_from_scene
+    chosen = [x for x in sim.sensors if x.vehicle in ("tilted", "spinner") and x.kind in ("pressure", "dvl")]
+    for x in chosen:
+        measured, true = sensor_series(log, x, W, 0.0, G)
+        np.testing.assert_allclose(measured, true, atol=TOL_MOTION)
+    pressure = next(x for x in chosen if x.kind == "pressure")
+    assert sensor_series(log, pressure, W, 0.0, G)[1] == pytest.approx(
+        -(VEHICLES[pressure.vehicle][0][2] + (rpy_rotation(VEHICLES[pressure.vehicle][1], "vehicle")
+                                             @ np.array(PRESSURE_MOUNT[0]))[2]), abs=TOL_MOTION)
+    files = write_sensor_plots(sim.outdir / "log.csv", tmp_path, chosen, sim.layouts, W, 0.0, G)
+    assert sorted(f.name for f in files) == sorted(f"{x.vehicle}_{x.name}_{'depth' if x.kind == 'pressure' else 'velocity'}.png"
+                                                   for x in chosen)

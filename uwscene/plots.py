@@ -85,3 +85,85 @@ def write_plots(csv_path: str | Path, plots_dir: str | Path, layouts: Sequence[E
             finish(fig, ax, f"{n}_joints.png", "joint position (rad)",
                    f"{n}: joint positions (plain) and setpoints (dotted)")
     return written
+
+
+def _sensor_points(log: dict, entity: str, mount: np.ndarray):
+    """Per log row, the true scene-frame (R (rows,3,3), p (rows,3)) of a sensor mounted on the
+    entity's root link, from the logged pose."""
+    from uwscene.frames import quaternion_matrix
+    q = np.column_stack([log[f"{entity}.q{a}"] for a in "xyzw"])
+    R = np.array([quaternion_matrix(r) @ mount[:3, :3] for r in q])
+    p = np.column_stack([log[f"{entity}.{a}"] for a in "xyz"])
+    p = p + np.einsum("nij,j->ni", R @ mount[:3, :3].T, mount[:3, 3])
+    return R, p
+
+
+def sensor_series(log: dict, s, world_from_scene: np.ndarray, surface_z: float, gravity: float):
+    """(measured, true) of a pressure sensor (depth, m: (rows,) each) or a DVL (bottom track in its
+    frame, m/s: (rows, 3) each) from log.csv columns, for a sensor on its entity's root link
+    (`s` a uwscene.sensors.Sensor). UWSim's 'pressure' is the sensor's scene-frame z: with its true
+    x, y, world_from_scene (4,4) and the surface it becomes a depth; the realistic model's Pa
+    through its datasheet's atmosphere and density. The DVL's truth is R^T (v + w x r), all from the
+    logged scene-frame pose and velocities (a rotation of both frames leaves it unchanged)."""
+    col = f"{s.vehicle}.sensor.{s.name}"
+    R, p = _sensor_points(log, s.vehicle, s.mount)
+    if s.kind == "pressure":
+        world_z = p @ world_from_scene[2, :3] + world_from_scene[2, 3]
+        if s.model == "realistic":
+            depth = (log[f"{col}.pressure"] - s.ds.atmosphere_pa) / (s.ds.water_density * gravity)
+        else:
+            ps = np.column_stack((p[:, :2], log[f"{col}.pressure"]))
+            depth = surface_z - (ps @ world_from_scene[2, :3] + world_from_scene[2, 3])
+        return depth, surface_z - world_z
+    v = np.column_stack([log[f"{s.vehicle}.v{a}"] for a in "xyz"])
+    w = np.column_stack([log[f"{s.vehicle}.w{a}"] for a in "xyz"])
+    origin = np.column_stack([log[f"{s.vehicle}.{a}"] for a in "xyz"])
+    true = np.einsum("nji,nj->ni", R, v + np.cross(w, p - origin))
+    return np.column_stack([log[f"{col}.v{a}"] for a in "xyz"]), true
+
+
+def write_sensor_plots(csv_path: str | Path, plots_dir: str | Path, sensors: Sequence, layouts: Sequence[EntityLayout],
+                       world_from_scene: np.ndarray, surface_z: float, gravity: float) -> list[Path]:
+    """E_S_depth.png (depth from each pressure sensor and the sensor's true depth) and
+    E_S_velocity.png (each DVL's bottom track and the true velocity of its point, its frame), for
+    the sensors on an entity's root link (sensor_series). Returns the files written."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    log = read_log(csv_path)
+    t = log["t"]
+    roots = {lay.name: lay.root_link for lay in layouts}
+    out = Path(plots_dir)
+    written = []
+    for s in sensors:
+        if s.kind not in ("pressure", "dvl") or roots.get(s.vehicle) != s.link:
+            continue
+        measured, true = sensor_series(log, s, world_from_scene, surface_z, gravity)
+        fig, ax = plt.subplots(figsize=(8, 4))
+        if s.kind == "pressure":
+            ax.plot(t, true, color="0.3", linewidth=3, alpha=0.5, label="true depth")
+            ax.plot(t, measured, color="tab:blue", label=f"from {s.name} ({s.model})")
+            name, ylabel, title = f"{s.vehicle}_{s.name}_depth.png", "depth (m)", \
+                f"{s.vehicle}: depth from pressure sensor '{s.name}' and true depth"
+        else:
+            for k, (a, c) in enumerate(zip("xyz", ("tab:blue", "tab:green", "tab:red"))):
+                ax.plot(t, true[:, k], color=c, linewidth=3, alpha=0.35, label=f"true v{a}")
+                ax.plot(t, measured[:, k], color=c, linewidth=1, label=f"{s.name} v{a}")
+            name, ylabel, title = f"{s.vehicle}_{s.name}_velocity.png", "velocity (m/s, sensor frame)", \
+                f"{s.vehicle}: DVL '{s.name}' bottom track and true velocity of its point"
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel(ylabel)
+        ax.set_title(title)
+        ax.grid(alpha=0.3)
+        ax.legend(loc="best", fontsize=8)
+        fig.tight_layout()
+        path = out / name
+        try:
+            with writing(path):
+                out.mkdir(parents=True, exist_ok=True)
+                fig.savefig(path, dpi=100)
+        finally:
+            plt.close(fig)
+        written.append(path)
+    return written

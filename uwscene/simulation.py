@@ -367,6 +367,13 @@ class Simulation:
             out.extend(x.nan_values() if sample is None else x.values(sample))
         return out
 
+    def _write_sensor_plots(self) -> None:
+        if any(x.kind in ("pressure", "dvl") for x in self.sensors):
+            from uwscene.plots import write_sensor_plots
+            write_sensor_plots(self.outdir / "log.csv", self.outdir / "plots", self.sensors, self.layouts,
+                               self.world.world_from_scene, self.world.surface_z,
+                               float(np.linalg.norm(self.world.gravity)))
+
     def sensor(self, vehicle: str, name: str):
         """The latest sample of sensor `name` on `vehicle` (a frozen dataclass: stamp, frame_id and
         the sensor's fields, docs/sensors.md), None before its first tick. A contactSensorToROS is
@@ -607,6 +614,7 @@ class Simulation:
                 if self._plots and self.recorder.rows:
                     write_plots(self.outdir / "log.csv", self.outdir / "plots", self.layouts,
                                 self.scenario.key_iterations)
+                    self._write_sensor_plots()
                 extra = {"error": self.error} if self.error else {}
                 if self._frame_writers:   # what the run costs without its frames, for comparison
                     extra["frames_wall_time"] = self._render_wall
