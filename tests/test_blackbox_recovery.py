@@ -47,7 +47,10 @@ log_sha256 = [None]   # the module run's log.csv digest (the fixture fills it)
 # change of physics, control or output format updates the digest and says so in its commit.
 DEMO_LOG_SHA256 = {
     # (llvmlite host CPU, numba, numpy): digest       made on an AMD EPYC VM, 2026-12-18
-    ("znver1", "0.68.1", "2.4.6"): "0dec4744df94803ac0217586316998031d4ef6be91af175543ab070b2aeff414",
+    # Output-format change (issue 14): the g500's IMU, pressure, GPS and DVL add 13
+    # g500.sensor.S.FIELD columns at the end of each row. The physics is unchanged: the log
+    # without those columns still hashes to the previous digest 0dec4744...aeff414.
+    ("znver1", "0.68.1", "2.4.6"): "0fdff4bb9998f9cec69d88d7f41b70057bf3fb3dd0bd4114ac6da52b7e5983cd",
 }
 
 

@@ -523,3 +523,13 @@ def test_plot_series_depth_and_dvl_against_truth(probe_runs, model, tmp_path):
     files = write_sensor_plots(sim.outdir / "log.csv", tmp_path, chosen, sim.layouts, W, 0.0, G)
     assert sorted(f.name for f in files) == sorted(f"{x.vehicle}_{x.name}_{'depth' if x.kind == 'pressure' else 'velocity'}.png"
                                                    for x in chosen)
+
+
+def test_sensor_on_an_unknown_link_is_dropped_with_a_warning():
+    from uwscene.errors import Diagnostics
+    diag = Diagnostics()
+    scene = Scene(path=Path("s.xml"), vehicles=(Vehicle("v", "v.urdf", imus=(Imu("ok", "base"), Imu("lost", "arm"))),
+                                                ))
+    built = build_sensors(scene, links={"v": ("base",)}, diag=diag)
+    assert [x.name for x in built] == ["ok"]
+    assert len(diag.warnings) == 1 and "no link 'arm' (links: base): dropped" in diag.warnings[0]

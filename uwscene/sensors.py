@@ -31,7 +31,7 @@ simulation (`Simulation._init_sensors`) schedules every built sensor, logs its f
 generically) and hands `StateView.cast` from `Simulation._sensor_cast`.
 
 Two models (`SensorOptions.model`, the scenario's `<sensors model=.../>`): `uwsim` reproduces
-UWSim's values (notes/uwsim-sensors.md), `realistic` measures what the real instruments do, with
+UWSim's values (docs/sensors.md, section 4), `realistic` measures what the real instruments do, with
 defaults from the datasheet classes below. Each sensor has its own numpy generator seeded from
 (scenario seed, vehicle, sensor name) (UWSim shares one static generator per class).
 """
