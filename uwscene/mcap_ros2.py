@@ -34,6 +34,7 @@ Not in the MCAP: E.err.* and E.L.contacts (no freefloating topic carries them).
 from __future__ import annotations
 
 import errno
+import functools
 import os
 import struct
 from contextlib import suppress
@@ -270,6 +271,7 @@ _ZERO36 = np.zeros(36)
 _IDENTITY9 = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
 
 
+@functools.lru_cache(maxsize=None)
 def _fields(datatype: str) -> list[tuple[str, int | None, str]]:
     """(type, array length (-1: unbounded sequence, None: scalar), name) of each field of `datatype`."""
     out = []
@@ -291,8 +293,15 @@ def _encode(c: _Cdr, datatype: str, msg, stamp: tuple[int, int], frame_id: str) 
     fields = _fields(datatype)
     if not isinstance(msg, dict):
         msg = dict(zip((f[2] for f in fields), msg if msg is not None else ()))
+    run: list = []          # consecutive float64 scalars: contiguous in CDR, packed as one run
     for ftype, n, name in fields:
         v = msg.get(name)
+        if ftype == "float64" and n is None:
+            run.append(0.0 if v is None else v)
+            continue
+        if run:
+            c.f64(run)
+            run = []
         if ftype == "std_msgs/Header":
             c.header(stamp, frame_id)
         elif ftype == "string":
@@ -310,6 +319,10 @@ def _encode(c: _Cdr, datatype: str, msg, stamp: tuple[int, int], frame_id: str) 
                 raise ValueError(f"{datatype}.{name}: {len(vals)} values (expected {n})")
             if n < 0:
                 c.u32(len(vals))
+            if ftype == "float64":
+                if vals:
+                    c.f64(vals)
+                continue
             for x in vals:
                 c.prim(code, x)
         else:                                  # a nested message
@@ -318,6 +331,8 @@ def _encode(c: _Cdr, datatype: str, msg, stamp: tuple[int, int], frame_id: str) 
                 c.u32(len(items))
             for item in items:
                 _encode(c, ftype, item, stamp, frame_id)
+    if run:
+        c.f64(run)
 
 
 def _transforms(c: _Cdr, stamp, items: Sequence[tuple[str, str, np.ndarray | None, np.ndarray]]) -> None:

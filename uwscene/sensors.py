@@ -261,6 +261,11 @@ class Sensor:
         raise NotImplementedError
 
 
+def _diag3(v: float) -> tuple[float, ...]:
+    """A 3x3 covariance v I, row-major (ROS float64[9])."""
+    return (v, 0.0, 0.0, 0.0, v, 0.0, 0.0, 0.0, v)
+
+
 def _noisy_rotation(R: np.ndarray, n: np.ndarray) -> np.ndarray:
     """UWSim's IMU noise: N R with N = Rz(n3) Ry(n2) Rx(n1), on the reference (world) side."""
     return rpy_rotation(n) @ R if n.any() else R
@@ -318,17 +323,13 @@ class Imu(Sensor):
         return {k: float(v) for k, v in out.items()}
 
     def ros_message(self, s) -> dict:
-        z9 = (0.0,) * 9
-        ocov = tuple(np.diag([self.q_std ** 2] * 3).ravel())
-        if self.model != "realistic":
-            return {"orientation": (s.qx, s.qy, s.qz, s.qw), "orientation_covariance": ocov,
-                    "angular_velocity": (0.0, 0.0, 0.0), "angular_velocity_covariance": z9,
-                    "linear_acceleration": (0.0, 0.0, 0.0), "linear_acceleration_covariance": z9}
-        return {"orientation": (s.qx, s.qy, s.qz, s.qw), "orientation_covariance": ocov,
-                "angular_velocity": (s.wx, s.wy, s.wz),
-                "angular_velocity_covariance": tuple(np.diag([self.g_std ** 2] * 3).ravel()),
-                "linear_acceleration": (s.ax, s.ay, s.az),
-                "linear_acceleration_covariance": tuple(np.diag([self.a_std ** 2] * 3).ravel())}
+        # UWSim: orientation covariance std^2, the rest (and its covariances) 0
+        msg = {"orientation": (s.qx, s.qy, s.qz, s.qw), "orientation_covariance": _diag3(self.q_std ** 2)}
+        if self.model == "realistic":
+            msg.update(angular_velocity=(s.wx, s.wy, s.wz), angular_velocity_covariance=_diag3(self.g_std ** 2),
+                       linear_acceleration=(s.ax, s.ay, s.az),
+                       linear_acceleration_covariance=_diag3(self.a_std ** 2))
+        return msg
 
 
 class Pressure(Sensor):
@@ -403,9 +404,8 @@ class Gps(Sensor):
         lat, lon = getattr(s, a), getattr(s, b)
         if math.isnan(lat):
             return None
-        cov = tuple(np.diag([self.m_std ** 2] * 3).ravel())
         return {"status": {"status": 0, "service": 1}, "latitude": lat, "longitude": lon, "altitude": 0.0,
-                "position_covariance": cov, "position_covariance_type": 2}
+                "position_covariance": _diag3(self.m_std ** 2), "position_covariance_type": 2}
 
 
 class Dvl(Sensor):
