@@ -533,3 +533,13 @@ def test_sensor_on_an_unknown_link_is_dropped_with_a_warning():
     built = build_sensors(scene, links={"v": ("base",)}, diag=diag)
     assert [x.name for x in built] == ["ok"]
     assert len(diag.warnings) == 1 and "no link 'arm' (links: base): dropped" in diag.warnings[0]
+
+
+def test_samples_are_frozen_and_pickle():
+    import dataclasses
+    import pickle
+    p = build_sensors(_noise_scene(0.0), SensorOptions())[1]
+    s = p.sample(_view(), 0.0)
+    assert pickle.loads(pickle.dumps(s)) == s and s.pressure == -5.0 and s.stamp == 0.0 and s.frame_id == "v/s"
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        s.pressure = 1.0

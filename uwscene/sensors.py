@@ -164,6 +164,7 @@ def sample_class(kind: str, model: str, fields: tuple[str, ...] | None = None) -
         cls = make_dataclass(name, [(f, float) for f in fields], bases=(SensorSample,), frozen=True,
                              namespace={"FIELDS": fields, "__module__": __name__})
         _SAMPLE_CLASSES[key] = cls
+        globals()[name] = cls    # a module attribute, so that samples pickle (sweeps' workers)
     return cls
 
 

@@ -542,8 +542,9 @@ class Simulation:
         self._next_log_step = _step_of(self._log_index / self.scenario.log_rate, self.rate)
 
     def step(self) -> bool:
-        """One control tick: due commands, controller update, physics to the next tick (log rows
-        on the way). Returns False once the duration is reached (nothing more to do)."""
+        """One control tick: due sensors, due commands, controller update, physics to the next
+        tick (sensor samples and log rows on the way). Returns False once the duration is
+        reached (nothing more to do)."""
         if self.done:
             return False
         t0 = _time.perf_counter()
