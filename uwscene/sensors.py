@@ -31,7 +31,7 @@ simulation (`Simulation._init_sensors`) schedules every built sensor, logs its f
 generically) and hands `StateView.cast` from `Simulation._sensor_cast`.
 
 Two models (`SensorOptions.model`, the scenario's `<sensors model=.../>`): `uwsim` reproduces
-UWSim's values (notes/uwsim-sensors.md), `realistic` measures what the real instruments do, with
+UWSim's values (docs/sensors.md, section 4), `realistic` measures what the real instruments do, with
 defaults from the datasheet classes below. Each sensor has its own numpy generator seeded from
 (scenario seed, vehicle, sensor name) (UWSim shares one static generator per class).
 """
@@ -166,6 +166,7 @@ def sample_class(kind: str, model: str, fields: tuple[str, ...] | None = None) -
         cls = make_dataclass(name, [(f, float) for f in fields], bases=(SensorSample,), frozen=True,
                              namespace={"FIELDS": fields, "__module__": __name__})
         _SAMPLE_CLASSES[key] = cls
+        globals()[name] = cls    # a module attribute, so that samples pickle (sweeps' workers)
     return cls
 
 
@@ -202,7 +203,13 @@ class StateView:
     def point_velocity(self, entity: str, link: str, point_world) -> np.ndarray:
         """(3,) world-frame velocity of a point fixed to the link: v + w x r."""
         w, v = self.twists[entity][link]
-        return v + np.cross(w, np.asarray(point_world) - self.poses[entity][link][:3, 3])
+        r = np.asarray(point_world) - self.poses[entity][link][:3, 3]
+        return v + _cross(w, r)
+
+
+def _cross(a, b) -> np.ndarray:
+    """a x b of two (3,) arrays (np.cross costs about 10x this for single vectors)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def _seed_rng(seed: int, vehicle: str, name: str) -> np.random.Generator:
@@ -255,6 +262,11 @@ class Sensor:
 
     def ros_message(self, s: SensorSample) -> dict | None:
         raise NotImplementedError
+
+
+def _diag3(v: float) -> tuple[float, ...]:
+    """A 3x3 covariance v I, row-major (ROS float64[9])."""
+    return (v, 0.0, 0.0, 0.0, v, 0.0, 0.0, 0.0, v)
 
 
 def _noisy_rotation(R: np.ndarray, n: np.ndarray) -> np.ndarray:
@@ -314,17 +326,13 @@ class Imu(Sensor):
         return {k: float(v) for k, v in out.items()}
 
     def ros_message(self, s) -> dict:
-        z9 = (0.0,) * 9
-        ocov = tuple(np.diag([self.q_std ** 2] * 3).ravel())
-        if self.model != "realistic":
-            return {"orientation": (s.qx, s.qy, s.qz, s.qw), "orientation_covariance": ocov,
-                    "angular_velocity": (0.0, 0.0, 0.0), "angular_velocity_covariance": z9,
-                    "linear_acceleration": (0.0, 0.0, 0.0), "linear_acceleration_covariance": z9}
-        return {"orientation": (s.qx, s.qy, s.qz, s.qw), "orientation_covariance": ocov,
-                "angular_velocity": (s.wx, s.wy, s.wz),
-                "angular_velocity_covariance": tuple(np.diag([self.g_std ** 2] * 3).ravel()),
-                "linear_acceleration": (s.ax, s.ay, s.az),
-                "linear_acceleration_covariance": tuple(np.diag([self.a_std ** 2] * 3).ravel())}
+        # UWSim: orientation covariance std^2, the rest (and its covariances) 0
+        msg = {"orientation": (s.qx, s.qy, s.qz, s.qw), "orientation_covariance": _diag3(self.q_std ** 2)}
+        if self.model == "realistic":
+            msg.update(angular_velocity=(s.wx, s.wy, s.wz), angular_velocity_covariance=_diag3(self.g_std ** 2),
+                       linear_acceleration=(s.ax, s.ay, s.az),
+                       linear_acceleration_covariance=_diag3(self.a_std ** 2))
+        return msg
 
 
 class Pressure(Sensor):
@@ -399,9 +407,8 @@ class Gps(Sensor):
         lat, lon = getattr(s, a), getattr(s, b)
         if math.isnan(lat):
             return None
-        cov = tuple(np.diag([self.m_std ** 2] * 3).ravel())
-        return {"status": 0, "service": 1, "latitude": lat, "longitude": lon, "altitude": 0.0,
-                "position_covariance": cov, "position_covariance_type": 2}
+        return {"status": {"status": 0, "service": 1}, "latitude": lat, "longitude": lon, "altitude": 0.0,
+                "position_covariance": _diag3(self.m_std ** 2), "position_covariance_type": 2}
 
 
 class Dvl(Sensor):
@@ -463,7 +470,7 @@ class Force(Sensor):
         return dict(zip(self.fields, map(float, (*f, *t))))
 
     def ros_message(self, s) -> dict:
-        return {"force": (s.fx, s.fy, s.fz), "torque": (s.tx, s.ty, s.tz)}
+        return {"wrench": {"force": (s.fx, s.fy, s.fz), "torque": (s.tx, s.ty, s.tz)}}
 
 
 class Contact(Sensor):

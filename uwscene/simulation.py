@@ -487,6 +487,13 @@ class Simulation:
             out.extend(x.nan_values() if sample is None else x.values(sample))
         return out
 
+    def _write_sensor_plots(self) -> None:
+        if any(x.kind in ("pressure", "dvl") for x in self.sensors):
+            from uwscene.plots import write_sensor_plots
+            write_sensor_plots(self.outdir / "log.csv", self.outdir / "plots", self.sensors, self.layouts,
+                               self.world.world_from_scene, self.world.surface_z,
+                               float(np.linalg.norm(self.world.gravity)))
+
     def sensor(self, vehicle: str, name: str):
         """The latest sample of sensor `name` on `vehicle` (a frozen dataclass: stamp, frame_id and
         the sensor's fields, docs/sensors.md), None before its first tick. A contactSensorToROS is
@@ -714,8 +721,9 @@ class Simulation:
         self._next_log_step = _step_of(self._log_index / self.scenario.log_rate, self.rate)
 
     def step(self) -> bool:
-        """One control tick: due commands, controller update, physics to the next tick (log rows
-        on the way). Returns False once the duration is reached (nothing more to do)."""
+        """One control tick: due sensors, due commands, controller update, physics to the next
+        tick (sensor samples and log rows on the way). Returns False once the duration is
+        reached (nothing more to do)."""
         if self.done:
             return False
         t0 = _time.perf_counter()
@@ -786,6 +794,7 @@ class Simulation:
                 if self._plots and self.recorder.rows:
                     write_plots(self.outdir / "log.csv", self.outdir / "plots", self.layouts,
                                 self.scenario.key_iterations)
+                    self._write_sensor_plots()
                 extra = {"error": self.error} if self.error else {}
                 if self._frame_writers:   # what the run costs without its frames, for comparison
                     extra["frames_wall_time"] = self._render_wall
