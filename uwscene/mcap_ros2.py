@@ -28,7 +28,10 @@ MCAP topics (one message per log row unless said) and the CSV columns they carry
   the topics of the scene's sensor rosInterfaces (ImuToROSImu, PressureSensorToROS, GPSSensorToROS,
   DVLSensorToROS, ForceSensorROS, contactSensorToROS): UWSim's types at the sensor's rate, one
   message per sample, header frame_id = the sensor frame 'E/S' (in /tf_static), fields = the
-  E.sensor.S.* columns (docs/sensors.md, section 3): write_sensor
+  E.sensor.S.* columns (docs/sensors.md, section 3): write_sensor; RangeSensorToROSRange
+  (sensor_msgs/Range) and multibeamSensorToLaserScan (sensor_msgs/LaserScan, MCAP only) likewise;
+  RangeImageSensorToROSImage: sensor_msgs/Image 32FC1 + CameraInfo at its rate (docs/sensors.md,
+  section 7): write_camera
 Not in the MCAP: E.err.* and E.L.contacts (no freefloating topic carries them).
 """
 from __future__ import annotations

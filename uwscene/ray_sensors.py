@@ -7,7 +7,7 @@ renderer's `render_depth`); they never import the renderer or the physics. `Rang
 published by the simulation like the others); range images are cameras of the run loop
 (`Simulation.image` serves them, `DepthFrames` writes them with --frames).
 
-Frames (notes/uwsim-sensors.md, sections 0 and 2): a sensor hangs from its `relativeTo` link
+Frames (docs/sensors.md, sections 2 and 7): a sensor hangs from its `relativeTo` link
 frame at its `position`, turned by its `orientation` (URDF RPY, R = Rz Ry Rx).
 - rangeSensor: one ray along the sensor's local +X, up to `range`; `range` when nothing is hit.
 - multibeamSensor: beam a (rad) is d = (0, sin a, -cos a) in the sensor frame, a = initAngle +
@@ -33,7 +33,7 @@ from .frames import axis_rotation, homogeneous, rpy_rotation
 from .sensors import DEFAULT_RATE_HZ, FIELDS, MODELS, Sensor, SensorOptions, SensorSample, StateView
 
 #: UWSim's multibeam depth cameras: near plane (m) and far plane as a multiple of `range`
-#: (src/MultibeamSensor.cpp; notes/uwsim-sensors.md, section 2).
+#: (UWSim's src/MultibeamSensor.cpp; docs/sensors.md, section 7).
 MULTIBEAM_NEAR = 0.8
 MULTIBEAM_FAR_FACTOR = 1.2
 #: UWSim splits a fan into one depth camera per this many degrees.

@@ -1,7 +1,7 @@
 """Ray casts against the scene's VISUAL triangles (what UWSim's range sensor and multibeam hit).
 
 UWSim intersects its OSG scene graph, i.e. the drawn geometry: the terrain, the objects and every
-vehicle's visual meshes and primitives (notes/uwsim-sensors.md, section 2). DART 6's raycast needs
+vehicle's visual meshes and primitives (docs/sensors.md, section 8). DART 6's raycast needs
 the Bullet detector, which the world does not use, and the collision meshes are coarser than the
 visual relief (the project's seabed collision mesh is up to 0.46 m off away from the site), so
 this module keeps its own bounding-volume hierarchies (Embree through trimesh's backend,
@@ -19,7 +19,7 @@ Frames: everything is in the world (z up, the renderer's and physics' frame); li
 Which geometry is drawn is the renderer's rule (uwscene.render_osmesa `_build_draws`): the same
 mesh files (twins of .osg/.ive), the same visual origins, mesh scales and object mesh transforms.
 The pure-numpy `backend="numpy"` (trimesh's ray_triangle) is the reference the tests compare with:
-it is about 200x slower (docs/sensors.md, "Ray casts").
+it is over 1000x slower (docs/sensors.md, section 8).
 """
 from __future__ import annotations
 
