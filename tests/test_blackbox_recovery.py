@@ -50,7 +50,10 @@ DEMO_LOG_SHA256 = {
     # Output-format change (issue 14): the g500's IMU, pressure, GPS and DVL add 13
     # g500.sensor.S.FIELD columns at the end of each row. The physics is unchanged: the log
     # without those columns still hashes to the previous digest 0dec4744...aeff414.
-    ("znver1", "0.68.1", "2.4.6"): "0fdff4bb9998f9cec69d88d7f41b70057bf3fb3dd0bd4114ac6da52b7e5983cd",
+    # Output-format change (issue 14, ray sensors): the g500's altimeter adds the column
+    # g500.sensor.altimeter.range at the end of each row (its multibeam and range image go to the
+    # MCAP only). Without that column the log hashes to the digest above, 0fdff4bb...5983cd.
+    ("znver1", "0.68.1", "2.4.6"): "9ed07f7ac7109d23192dabde7a095c67d5c971cf431f687f17f55de734b15478",
 }
 
 
