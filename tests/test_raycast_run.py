@@ -143,6 +143,17 @@ def test_self_hits_option_restores_uwsims_own_hull_hits(tmp_path):
         assert sim.sensor("probe", "altimeter").range == pytest.approx(0.2, abs=TOL_F32_M)   # the hull's bottom
 
 
+def test_realistic_dvl_bottom_lock_casts_past_its_own_hull(tmp_path):
+    """The DVL sits inside the hull: its altitude cast (realistic model) reaches the seabed 4 m
+    below, so it keeps bottom lock (its own hull would read 0.2 m, under its 0.3 m minimum)."""
+    scen = _scenario(tmp_path, '<sensors model="realistic" noise="off"/>')
+    with Simulation.from_file(scen, duration=0.01) as sim:
+        sim.step()
+        dvl = next(x for x in sim.sensors if x.kind == "dvl")
+        assert dvl.altitude == pytest.approx(H_BASE, abs=TOL_F32_M)
+        assert sim.sensor("probe", "dvl").valid == 1.0
+
+
 def test_gl_off_skips_range_images_and_never_imports_opengl(tmp_path):
     """<sensors gl="off"/>: the range image is dropped with a warning, the ray sensors stay."""
     scen = _scenario(tmp_path, '<sensors gl="off"/>')

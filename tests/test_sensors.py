@@ -460,7 +460,7 @@ def test_realistic_defaults_come_from_the_datasheets():
     dvl = build_sensors(_noise_scene(0.0), SensorOptions("realistic", noise=False))[3]
     view = _view()
     for h, valid in ((DvlDatasheet().max_range - 1.0, 1.0), (DvlDatasheet().max_range + 1.0, 0.0)):
-        view.cast = lambda o, d, r, h=h: np.array([h if h <= r else math.inf])
+        view.cast = lambda o, d, r, h=h, **kw: np.array([h if h <= r else math.inf])
         s = dvl.sample(view, 0.0)
         assert s.valid == valid and math.isnan(s.vx) == (valid == 0.0) and s.ux == 0.0
 

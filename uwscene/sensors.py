@@ -20,8 +20,9 @@ A `Sensor` is one model object per scene sensor, built by `build_sensors(scene, 
 
 `StateView` is what the simulation hands `sample`: world-frame link poses and twists of the step,
 the scene frame, gravity, the surface, the current, the contact wrenches and `cast`, a ray-cast
-function `cast(origins (n,3), directions (n,3), max_range) -> (n,) distances (inf: no hit)` the
-simulation provides (None until a ray engine is plugged in). Sensors never import DART or GL.
+function `cast(origins (n,3), directions (n,3), max_range, near=0, exclude=None) -> (n,) distances
+(inf: no hit; `exclude`: an entity the rays pass through) the simulation provides from
+uwscene/raycast.py when the scene has a ray sensor (None otherwise). Sensors never import DART or GL.
 `SensorSchedule` turns rates into due physics steps (the integer event clock of simulation.py).
 
 Plugging a sensor in: a kind in `INTERFACE_KIND` (its rosInterface tag) and `_CLASSES`, a
@@ -438,7 +439,8 @@ class Dvl(Sensor):
         u = R.T @ (v_world - view.current) + self._white(self.v_std)
         valid = True
         if view.cast is not None:
-            h = float(view.cast(T[None, :3, 3], np.array([[0.0, 0.0, -1.0]]), self.ds.max_range)[0])
+            h = float(view.cast(T[None, :3, 3], np.array([[0.0, 0.0, -1.0]]), self.ds.max_range,
+                                 exclude=self.vehicle)[0])   # not its own hull
             self.altitude = h
             valid = self.ds.min_range <= h <= self.ds.max_range
         if not valid:

@@ -353,13 +353,13 @@ class Simulation:
     # ----------------------------------------------- ray-cast sensors and range images (issue 14)
     def _ray_sensors(self, links: dict) -> list:
         """The scene's rangeSensor and multibeamSensor (uwscene/ray_sensors.py), and the BVH of the
-        visual triangles they cast against (`self._rays`), built when a sensor casts rays (they,
-        or a realistic DVL's bottom lock)."""
+        visual triangles they cast against (`self._rays`), built when there is one (a realistic
+        DVL's bottom lock then uses it too; without one it assumes bottom lock)."""
         from uwscene.ray_sensors import build_ray_sensors
         opts = self.scenario.sensors
         out = build_ray_sensors(self.scene, opts, self.scenario.seed, links=links, diag=self.diag)
         self._rays, self._cast_poses = None, (-1, None)
-        if out or (opts.model == "realistic" and any(v.dvl_sensors for v in self.scene.vehicles)):
+        if out:
             from uwscene.raycast import RayScene
             self._rays = RayScene(self.scene, self.robots, diag=self.diag)
         return out

@@ -5,8 +5,8 @@
   (a 200 m square, objects/flat_seabed.stl) and the box-hulled probe (../robots/probe.urdf) at
   z = -6, so its base_link is 4 m above the floor. Scene frame = world frame (z up).
   Sensors on base_link: a down-looking altimeter from the hull's centre (its ray leaves the hull
-  0.2 m below), a down-looking 140-degree multibeam (two UWSim depth cameras of 70 degrees), and a
-  down-looking range image with an RGB camera at the same pose.
+  0.2 m below), a DVL at the same point, a down-looking 140-degree multibeam (two UWSim depth
+  cameras of 70 degrees), and a down-looking range image with an RGB camera at the same pose.
 -->
 <UWSimScene>
   <oceanState>
@@ -38,6 +38,11 @@
       <range>20</range>
       <orientation><r>0</r><p>M_PI_2</p><y>0</y></orientation>
     </rangeSensor>
+    <!-- a DVL at the hull's centre: under the realistic model its bottom lock casts down -->
+    <dvlSensor>
+      <name>dvl</name>
+      <relativeTo>base_link</relativeTo>
+    </dvlSensor>
     <virtualRangeImage>
       <name>depthcam</name>
       <relativeTo>base_link</relativeTo>
