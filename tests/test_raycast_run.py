@@ -135,6 +135,12 @@ def test_sensor_frames_are_in_tf_static(run):
         q = t.transform.rotation
         assert (q.x, q.y, q.z, q.w) == pytest.approx((0.0, s, 0.0, s), abs=1e-9)
     assert (mb.transform.translation.x, mb.transform.translation.z) == pytest.approx((-0.2, -0.2))
+    # the range image's optical frame (its frameId, else its name): the camera frame turned by Rx(pi)
+    cam = tf["depthcam"]
+    assert cam.header.frame_id == "probe/base_link"
+    q = cam.transform.rotation
+    assert (abs(q.x), q.y, q.z, q.w) == pytest.approx((1.0, 0.0, 0.0, 0.0), abs=1e-9)   # +-q: one rotation
+    assert (cam.transform.translation.x, cam.transform.translation.z) == pytest.approx((0.2, -0.25))
 
 
 def test_self_hits_option_restores_uwsims_own_hull_hits(tmp_path):

@@ -396,13 +396,18 @@ class Simulation:
 
     def _open_range_image_outputs(self, frames: bool, mcap: bool) -> None:
         """Range images are sensors: each with a RangeImageSensorToROSImage goes to the MCAP
-        (32FC1) at its rate; with --frames every one writes frames/CAMERA/NNNNNN.npy."""
+        (32FC1) at its rate, its optical frame on /tf_static; with --frames every one writes
+        frames/CAMERA/NNNNNN.npy."""
+        from uwscene.frames import axis_rotation, homogeneous
         from uwscene.ray_sensors import DepthFrames
         cams = [c for c in self._cameras.values() if c.spec.kind == "range"]
+        optical = homogeneous(axis_rotation(0, math.pi), np.zeros(3))     # the ROS optical frame
         for cam in cams:
             cam.mcap = mcap and cam.image_topic is not None
             if frames:
                 cam.frames = self._frame_writers[cam.spec.name] = DepthFrames(self.outdir / "frames", cam.spec.name)
+        self.recorder.add_static_transforms([(f"{c.vehicle}/{c.spec.link}", c.spec.frame_id, c.spec.local @ optical)
+                                             for c in cams if c.mcap])
         if any(c.mcap or c.frames is not None for c in cams):
             self._ensure_renderer()           # a missing libOSMesa fails before the run starts
 
