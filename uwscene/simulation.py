@@ -663,7 +663,8 @@ class Simulation:
 
     def image(self, vehicle: str, camera: str) -> np.ndarray | None:
         """The latest frame of a virtual camera: (h, w, 3) uint8 RGB ((h, w) for a grayscale
-        camera), row 0 at the top, read-only; the same pixels as frames/ and the MCAP. It is
+        camera; (h, w) float32 z-depth in m for a virtualRangeImage, docs/sensors.md, section 7),
+        row 0 at the top, read-only; the same pixels as frames/ and the MCAP. It is
         rendered from the poses of the camera's last tick (at its rate), once per tick; None
         before the camera's first tick. KeyError naming the valid (vehicle, camera) pairs."""
         cam = self._camera(vehicle, camera)
