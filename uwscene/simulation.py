@@ -170,6 +170,22 @@ def check_scenario(scenario: Scenario, robots: dict, diag: Diagnostics) -> None:
 _DEFAULT_CAMERA_RATE = 10.0  # Hz, UWSim's VirtualCameraToROSImage default
 
 
+def _render_frozen(renderer, camera: str, poses: dict, t: float, current: tuple) -> np.ndarray:
+    """One camera image, read-only: it is shared by the writers, the callbacks and sim.image."""
+    img = renderer.render(camera, poses, time=t, current=current)
+    img.flags.writeable = False
+    return img
+
+
+def _range_image_frozen(renderer, camera: str, poses: dict, t: float, current: tuple) -> np.ndarray:
+    """A virtualRangeImage's (h,w) float32 z-depth, read-only (uwscene.ray_sensors.range_image)."""
+    from uwscene.ray_sensors import camera_near, range_image
+    img = range_image(renderer.render_depth(camera, poses, time=t, current=current),
+                      camera_near(renderer._camera(camera)))
+    img.flags.writeable = False
+    return img
+
+
 class _Camera:
     """One virtual camera in the run loop: its spec (uwscene.camera.CameraSpec), rate (Hz) and
     topics, its consumers (a FrameWriter, MCAP images, on_image callbacks) and what its last tick
@@ -205,13 +221,17 @@ class Simulation:
     Cameras in the loop: `image(vehicle, camera)`, `camera_info(...)`, `on_image(..., fn)`. A
     virtual camera renders only when consumed (frames, MCAP images, image(), on_image); each tick
     keeps its poses, so image() renders lazily what the camera saw at that tick.
+
+    frames: PNG + MP4 of every virtual camera; mcap_images: their images in log.mcap (None: as
+    frames). encode_thread: with either, rendering and the PNG, H.264 and MCAP writing run on a
+    worker thread (uwscene.encoder; False: on this thread, the same bytes).
     """
 
     def __init__(self, scenario: Scenario, scene, robots: dict, *, outdir: str | Path | None = None,
                  current: tuple[float, float, float] | None = None, seed: int | None = None,
                  frames: bool = False, mcap: bool = True, plots: bool = True, resolver=None,
                  diag: Diagnostics | None = None, validated: bool = False,
-                 mcap_images: bool | None = None):
+                 mcap_images: bool | None = None, encode_thread: bool = True):
         from uwscene.physics_dart import PhysicsWorld
 
         self.diag = diag if diag is not None else Diagnostics()
@@ -254,14 +274,25 @@ class Simulation:
         self._cameras = self._camera_registry()
         self._next_cam_step = 0
         self._init_sensors()
+        self._encoder = None
+        self._drain_wall = 0.0      # waiting, at close, for the encoder to finish
         if self.outdir is not None:
             from uwscene.record import Recorder
-            self.recorder = Recorder(self.outdir, self.layouts, mcap=mcap,
+            mcap_images = frames if mcap_images is None else mcap_images and mcap
+            if (frames or mcap_images or self._range_images_publish(mcap)) and self._cameras and encode_thread:
+                from uwscene.encoder import Encoder
+                self._encoder = Encoder()
+            self.recorder = Recorder(self.outdir, self.layouts, mcap=mcap, encoder=self._encoder,
                                      sensors=[(x.vehicle, x.name, x.fields) for x in self.sensors])
             self.recorder.add_static_transforms([(f"{x.vehicle}/{x.link}", x.frame_id, x.mount)
                                                  for x in self.sensors if x.link])
-            self._open_camera_outputs(frames, frames if mcap_images is None else mcap_images and mcap)
-            self._open_range_image_outputs(frames, mcap)
+            try:
+                self._open_camera_outputs(frames, mcap_images)
+                self._open_range_image_outputs(frames, mcap)
+            except BaseException:
+                if self._encoder is not None:
+                    self._encoder.abort()
+                raise
 
     # ---------------------------------------------------------------- construction helpers
     @classmethod
@@ -330,17 +361,26 @@ class Simulation:
         if frames:
             from uwscene.video import FrameWriter
             for cam in rgb:
-                cam.frames = self._frame_writers[cam.spec.name] = FrameWriter(
-                    self.outdir / "frames", cam.spec.name, cam.rate)
+                fw = FrameWriter(self.outdir / "frames", cam.spec.name, cam.rate)
+                if self._encoder is not None:     # PNG + H.264 on the encoder's worker thread
+                    fw = self._encoder.defer(fw, fw.dir)
+                cam.frames = self._frame_writers[cam.spec.name] = fw
         for cam in rgb:
             cam.mcap = mcap_images
 
     def _ensure_renderer(self):
+        """The renderer, made on first use; with the encoder's worker it is made (and used) on
+        that thread, where its GL context is current."""
         if self._renderer is None:
             from uwscene.render_osmesa import Renderer  # lazy: a run with no camera consumer never imports GL
-            self._renderer = Renderer(self.scene, self.robots, resolver=self._resolver, seed=self.scenario.seed,
-                                      diag=self.diag)
+            args = (self.scene, self.robots)
+            kw = dict(resolver=self._resolver, seed=self.scenario.seed, diag=self.diag)
+            self._renderer = self._encoder.call(Renderer, *args, **kw) if self._threaded else Renderer(*args, **kw)
         return self._renderer
+
+    @property
+    def _threaded(self) -> bool:
+        return self._encoder is not None and self._encoder.threaded
 
     def _camera_interface(self, vehicle: str, camera: str) -> tuple[float, str, str]:
         """(rate Hz, image topic, info topic) from the scene's VirtualCameraToROSImage for the
@@ -394,6 +434,11 @@ class Simulation:
                 cams[(v.name, cam.name)] = c
         return cams
 
+    def _range_images_publish(self, mcap: bool) -> bool:
+        """True when a range image goes to the MCAP (its rosInterface): rendering and writing it
+        then run on the encoder's worker thread, as the cameras' frames do."""
+        return mcap and any(c.spec.kind == "range" and c.image_topic is not None for c in self._cameras.values())
+
     def _open_range_image_outputs(self, frames: bool, mcap: bool) -> None:
         """Range images are sensors: each with a RangeImageSensorToROSImage goes to the MCAP
         (32FC1) at its rate, its optical frame on /tf_static; with --frames every one writes
@@ -405,18 +450,14 @@ class Simulation:
         for cam in cams:
             cam.mcap = mcap and cam.image_topic is not None
             if frames:
-                cam.frames = self._frame_writers[cam.spec.name] = DepthFrames(self.outdir / "frames", cam.spec.name)
+                fw = DepthFrames(self.outdir / "frames", cam.spec.name)
+                if self._encoder is not None:     # the .npy writes on the encoder's worker thread
+                    fw = self._encoder.defer(fw, fw.dir)
+                cam.frames = self._frame_writers[cam.spec.name] = fw
         self.recorder.add_static_transforms([(f"{c.vehicle}/{c.spec.link}", c.spec.frame_id, c.spec.local @ optical)
                                              for c in cams if c.mcap])
         if any(c.mcap or c.frames is not None for c in cams):
             self._ensure_renderer()           # a missing libOSMesa fails before the run starts
-
-    def _render_range_image(self, camera: str, poses: dict, time: float, current) -> np.ndarray:
-        """(h,w) float32 z-depth of a virtualRangeImage (uwscene.ray_sensors.range_image)."""
-        from uwscene.ray_sensors import camera_near, range_image
-        r = self._ensure_renderer()
-        depth = r.render_depth(camera, poses, time=time, current=current)
-        return range_image(depth, camera_near(r._camera(camera)))
 
     # -------------------------------------------------------------------------- sensors
     def _init_sensors(self) -> None:
@@ -629,7 +670,7 @@ class Simulation:
         self._next_cam_step = nxt
 
     def _camera_output(self, cam: "_Camera") -> None:
-        img = self._camera_image(cam)
+        img = self._camera_image(cam)      # with the worker: a Later, rendered there (see encoder)
         t = cam.tick_time
         if cam.frames is not None:
             cam.frames.write(img)
@@ -637,17 +678,30 @@ class Simulation:
             info = cam.spec.info()
             self.recorder.write_camera(cam.image_topic, cam.info_topic, t, img, info.K.ravel(),
                                        info.P.ravel(), info.frame_id, info.D.ravel())
-        for fn in tuple(cam.callbacks):
-            fn(self, t, img)
+        if cam.callbacks:
+            img = self._image_now(cam)
+            for fn in tuple(cam.callbacks):
+                fn(self, t, img)
 
-    def _camera_image(self, cam: "_Camera") -> np.ndarray:
-        """The image of the camera's last tick, rendered once from that tick's kept poses."""
+    def _camera_image(self, cam: "_Camera"):
+        """The image of the camera's last tick, rendered once from that tick's kept poses: an
+        array, or with the encoder's worker the Later of the render queued there."""
         if cam.image is None:
-            render = self._render_range_image if cam.spec.kind == "range" else self._ensure_renderer().render
-            img = render(cam.spec.name, cam.poses, time=cam.tick_time, current=cam.current)
-            img.flags.writeable = False   # shared by the writers, the callbacks and sim.image
-            cam.image = img
+            renderer = self._ensure_renderer()
+            render = _range_image_frozen if cam.spec.kind == "range" else _render_frozen
+            args = (renderer, cam.spec.name, cam.poses, cam.tick_time, cam.current)
+            cam.image = self._encoder.later(render, *args) if self._threaded else render(*args)
         return cam.image
+
+    def _image_now(self, cam: "_Camera") -> np.ndarray:
+        img = self._camera_image(cam)
+        if isinstance(img, np.ndarray):
+            return img
+        try:
+            return img.value()
+        except RuntimeError:
+            self._encoder.drain()          # dropped after a writer's error: raise that one
+            raise
 
     def _camera(self, vehicle: str, camera: str) -> "_Camera":
         cam = self._cameras.get((vehicle, camera))
@@ -671,7 +725,7 @@ class Simulation:
         if cam.poses is None:
             return None
         t0 = _time.perf_counter()
-        img = self._camera_image(cam)
+        img = self._image_now(cam)
         self._render_wall += _time.perf_counter() - t0
         return img
 
@@ -788,6 +842,8 @@ class Simulation:
         info = None
         try:
             if self.recorder is not None and self.output_error is not None:
+                if self._encoder is not None:
+                    self._encoder.abort()      # what is queued is dropped; the closes run inline
                 for w in (self.recorder, *self._frame_writers.values()):
                     with suppress(OutputError):
                         w.close()
@@ -797,24 +853,34 @@ class Simulation:
                 self.recorder.close()
                 for fw in self._frame_writers.values():
                     fw.close()
+                if self._encoder is not None:
+                    self._drain_wall = self._encoder.drain()
                 if self._plots and self.recorder.rows:
                     write_plots(self.outdir / "log.csv", self.outdir / "plots", self.layouts,
                                 self.scenario.key_iterations)
                     self._write_sensor_plots()
                 extra = {"error": self.error} if self.error else {}
+                wall = self._wall + self._drain_wall   # deferred work is not hidden from the speed
+                if self._encoder is not None:
+                    extra["encoder_drain_time"] = self._drain_wall
                 if self._frame_writers:   # what the run costs without its frames, for comparison
-                    extra["frames_wall_time"] = self._render_wall
-                    rest = self._wall - self._render_wall
+                    extra["frames_wall_time"] = frames_wall = self._render_wall + self._drain_wall
+                    rest = wall - frames_wall
                     extra["real_time_factor_without_frames"] = self.time / rest if rest > 0 else None
                 info = write_run_json(
                     self.outdir / "run.json", scene=str(self.scene.path),
                     scenario=str(self.scenario.path) if self.scenario.path != self.scenario.scene else None,
                     seed=self.scenario.seed, steps=self.world.steps, sim_time=self.time,
-                    wall_time=self._wall, interrupted=self.interrupted, warnings=self.diag.warnings, extra=extra)
+                    wall_time=wall, interrupted=self.interrupted, warnings=self.diag.warnings, extra=extra)
         finally:
-            if self._renderer is not None:
-                self._renderer.close()
-                self._renderer = None
+            renderer, self._renderer = self._renderer, None
+            if renderer is not None and self._threaded:
+                with suppress(Exception):          # an encoder error was raised above already
+                    self._encoder.call(renderer.close)
+            if self._encoder is not None:
+                self._encoder.close()
+            if renderer is not None:
+                renderer.close()                   # safe twice; inline when the worker stopped
             close = getattr(self.world, "close", None)
             if close is not None:
                 close()
