@@ -92,6 +92,45 @@
       <fovy>60</fovy>
       <std>0.005</std>
     </virtualCamera>
+    <!-- a down-looking altimeter under the lower hull: local +X turned down by pitch pi/2 -->
+    <rangeSensor>
+      <name>altimeter</name>
+      <relativeTo>base_link</relativeTo>
+      <range>30</range>
+      <position><x>0.3</x><y>0</y><z>-0.46</z></position>
+      <orientation><r>0</r><p>M_PI_2</p><y>0</y></orientation>
+    </rangeSensor>
+    <!-- navigation sensors (docs/sensors.md), std as UWSim's cirs.xml: an IMU at the hull's centre,
+         a pressure sensor on the aft deck, a GPS antenna on the top, a DVL under the hull (its
+         frame is the vehicle's: x forward, z up) -->
+    <imu>
+      <name>imu</name>
+      <relativeTo>base_link</relativeTo>
+      <position><x>0</x><y>0</y><z>0</z></position>
+      <orientation><r>0</r><p>0</p><y>0</y></orientation>
+      <std>0.00000001</std>
+    </imu>
+    <pressureSensor>
+      <name>pressure</name>
+      <relativeTo>base_link</relativeTo>
+      <position><x>-0.3</x><y>0</y><z>0.2</z></position>
+      <orientation><r>0</r><p>0</p><y>0</y></orientation>
+      <std>0.02</std>
+    </pressureSensor>
+    <gpsSensor>
+      <name>gps</name>
+      <relativeTo>base_link</relativeTo>
+      <position><x>-0.4</x><y>0</y><z>0.35</z></position>
+      <orientation><r>0</r><p>0</p><y>0</y></orientation>
+      <std>0.00005</std>
+    </gpsSensor>
+    <dvlSensor>
+      <name>dvl</name>
+      <relativeTo>base_link</relativeTo>
+      <position><x>-0.2</x><y>0</y><z>-0.3</z></position>
+      <orientation><r>0</r><p>0</p><y>0</y></orientation>
+      <std>0.0015</std>
+    </dvlSensor>
     <!-- a depth camera beside it, on the same axis -->
     <virtualRangeImage underwaterParticles="false">
       <name>eye_range</name>
@@ -103,6 +142,19 @@
       <frameId>g500/eye_range</frameId>
       <fovy>60</fovy>
     </virtualRangeImage>
+    <!-- a forward multibeam at the bow: UWSim's fan (0, sin a, -cos a) lies in the sensor's y-z
+         plane about its -Z, here turned to point forward and 30 degrees down (pitch -60 deg), so
+         its 120-degree fan sweeps the seabed ahead from port to starboard -->
+    <multibeamSensor underwaterParticles="false">
+      <name>multibeam</name>
+      <relativeTo>base_link</relativeTo>
+      <position><x>0.76</x><y>0</y><z>-0.3</z></position>
+      <orientation><r>0</r><p>-1.0471975511965976</p><y>0</y></orientation>
+      <initAngle>-60</initAngle>
+      <finalAngle>60</finalAngle>
+      <angleIncr>1</angleIncr>
+      <range>20</range>
+    </multibeamSensor>
   </vehicle>
 
   <vehicle>
@@ -151,11 +203,41 @@
       <infoTopic>/g500/eye_in_hand/camera_info</infoTopic>
       <rate>10</rate>
     </VirtualCameraToROSImage>
+    <RangeSensorToROSRange>
+      <name>altimeter</name>
+      <topic>/g500/altimeter</topic>
+      <rate>10</rate>
+    </RangeSensorToROSRange>
+    <ImuToROSImu>
+      <name>imu</name>
+      <topic>/g500/imu</topic>
+      <rate>20</rate>
+    </ImuToROSImu>
+    <PressureSensorToROS>
+      <name>pressure</name>
+      <topic>/g500/pressure</topic>
+      <rate>5</rate>
+    </PressureSensorToROS>
+    <GPSSensorToROS>
+      <name>gps</name>
+      <topic>/g500/gps</topic>
+      <rate>1</rate>
+    </GPSSensorToROS>
+    <DVLSensorToROS>
+      <name>dvl</name>
+      <topic>/g500/dvl</topic>
+      <rate>5</rate>
+    </DVLSensorToROS>
     <RangeImageSensorToROSImage>
       <cameraName>eye_range</cameraName>
       <imageTopic>/g500/eye_range/image_raw</imageTopic>
       <infoTopic>/g500/eye_range/camera_info</infoTopic>
       <rate>10</rate>
     </RangeImageSensorToROSImage>
+    <multibeamSensorToLaserScan>
+      <name>multibeam</name>
+      <topic>/g500/multibeam</topic>
+      <rate>10</rate>
+    </multibeamSensorToLaserScan>
   </rosInterfaces>
 </UWSimScene>

@@ -177,6 +177,15 @@ def _render_frozen(renderer, camera: str, poses: dict, t: float, current: tuple)
     return img
 
 
+def _range_image_frozen(renderer, camera: str, poses: dict, t: float, current: tuple) -> np.ndarray:
+    """A virtualRangeImage's (h,w) float32 z-depth, read-only (uwscene.ray_sensors.range_image)."""
+    from uwscene.ray_sensors import camera_near, range_image
+    img = range_image(renderer.render_depth(camera, poses, time=t, current=current),
+                      camera_near(renderer._camera(camera)))
+    img.flags.writeable = False
+    return img
+
+
 class _Camera:
     """One virtual camera in the run loop: its spec (uwscene.camera.CameraSpec), rate (Hz) and
     topics, its consumers (a FrameWriter, MCAP images, on_image callbacks) and what its last tick
@@ -264,17 +273,22 @@ class Simulation:
         self._resolver = resolver
         self._cameras = self._camera_registry()
         self._next_cam_step = 0
+        self._init_sensors()
         self._encoder = None
         self._drain_wall = 0.0      # waiting, at close, for the encoder to finish
         if self.outdir is not None:
             from uwscene.record import Recorder
             mcap_images = frames if mcap_images is None else mcap_images and mcap
-            if (frames or mcap_images) and self._cameras and encode_thread:
+            if (frames or mcap_images or self._range_images_publish(mcap)) and self._cameras and encode_thread:
                 from uwscene.encoder import Encoder
                 self._encoder = Encoder()
-            self.recorder = Recorder(self.outdir, self.layouts, mcap=mcap, encoder=self._encoder)
+            self.recorder = Recorder(self.outdir, self.layouts, mcap=mcap, encoder=self._encoder,
+                                     sensors=[(x.vehicle, x.name, x.fields) for x in self.sensors])
+            self.recorder.add_static_transforms([(f"{x.vehicle}/{x.link}", x.frame_id, x.mount)
+                                                 for x in self.sensors if x.link])
             try:
                 self._open_camera_outputs(frames, mcap_images)
+                self._open_range_image_outputs(frames, mcap)
             except BaseException:
                 if self._encoder is not None:
                     self._encoder.abort()
@@ -330,26 +344,28 @@ class Simulation:
                 spec = specs.get(cam.name)
                 if spec is not None and spec.kind == "virtual":
                     cams[(v.name, cam.name)] = _Camera(v.name, spec, *self._camera_interface(v.name, cam.name))
+        cams.update(self._range_image_registry(specs))
         return cams
 
     def _open_camera_outputs(self, frames: bool, mcap_images: bool) -> None:
         """Consumers named at construction (--frames: PNG + MP4; MCAP images): the renderer is made
         now, so a missing libOSMesa fails before the run starts."""
+        rgb = [cam for cam in self._cameras.values() if cam.spec.kind == "virtual"]
         if not (frames or mcap_images):
             return
-        if not self._cameras:
+        if not rgb:
             flag = "--frames" if frames else "--mcap-images"
             self.diag.warn(self.scene.path, 0, f"{flag}: the scene has no virtualCamera: no frames written")
             return
         self._ensure_renderer()
         if frames:
             from uwscene.video import FrameWriter
-            for cam in self._cameras.values():
+            for cam in rgb:
                 fw = FrameWriter(self.outdir / "frames", cam.spec.name, cam.rate)
                 if self._encoder is not None:     # PNG + H.264 on the encoder's worker thread
                     fw = self._encoder.defer(fw, fw.dir)
                 cam.frames = self._frame_writers[cam.spec.name] = fw
-        for cam in self._cameras.values():
+        for cam in rgb:
             cam.mcap = mcap_images
 
     def _ensure_renderer(self):
@@ -373,6 +389,166 @@ class Simulation:
             if getattr(ri, "kind", "") == "VirtualCameraToROSImage" and getattr(ri, "camera_name", None) == camera:
                 return float(ri.rate or _DEFAULT_CAMERA_RATE), ri.image_topic, ri.info_topic
         return _DEFAULT_CAMERA_RATE, f"/{vehicle}/{camera}/image_raw", f"/{vehicle}/{camera}/camera_info"
+
+    # ----------------------------------------------- ray-cast sensors and range images (issue 14)
+    def _ray_sensors(self, links: dict) -> list:
+        """The scene's rangeSensor and multibeamSensor (uwscene/ray_sensors.py), and the BVH of the
+        visual triangles they cast against (`self._rays`), built when there is one (a realistic
+        DVL's bottom lock then uses it too; without one it assumes bottom lock)."""
+        from uwscene.ray_sensors import build_ray_sensors
+        opts = self.scenario.sensors
+        out = build_ray_sensors(self.scene, opts, self.scenario.seed, links=links, diag=self.diag)
+        self._rays, self._cast_poses = None, (-1, None)
+        if out:
+            from uwscene.raycast import RayScene
+            self._rays = RayScene(self.scene, self.robots, diag=self.diag)
+        return out
+
+    def _ray_cast(self, origins, directions, far, near=0.0, exclude=None):
+        """StateView.cast: (n,) distances (m, inf: no hit) against the visual triangles at this
+        physics step's link poses (uwscene.raycast.RayScene.cast)."""
+        if self._cast_poses[0] != self.world.steps:
+            self._cast_poses = (self.world.steps, self.world.link_poses())
+        return self._rays.cast(origins, directions, far, self._cast_poses[1], near=near, exclude=exclude)
+
+    def _range_image_registry(self, specs: dict) -> dict:
+        """(vehicle, range image) -> _Camera of each virtualRangeImage, at its
+        RangeImageSensorToROSImage's rate and topics (UWSim's 10 Hz without one); none when the
+        scenario turns the GL sensors off (`<sensors gl="off"/>`)."""
+        cams = {}
+        for v in self.scene.vehicles:
+            for cam in v.range_images:
+                spec = specs.get(cam.name)
+                if spec is None:
+                    continue
+                ri = next((r for r in getattr(self.scene, "ros_interfaces", ())
+                           if getattr(r, "kind", "") == "RangeImageSensorToROSImage"
+                           and getattr(r, "camera_name", None) == cam.name), None)
+                if not self.scenario.sensors.gl:
+                    self.diag.warn(self.scene.path, cam.line, f"range image '{cam.name}' is off "
+                                   "(<sensors gl=\"off\"/>): not rendered")
+                    continue
+                rate = float(ri.rate or _DEFAULT_CAMERA_RATE) if ri is not None else _DEFAULT_CAMERA_RATE
+                c = _Camera(v.name, spec, rate, ri.image_topic if ri is not None else None,
+                            ri.info_topic if ri is not None else None)
+                cams[(v.name, cam.name)] = c
+        return cams
+
+    def _range_images_publish(self, mcap: bool) -> bool:
+        """True when a range image goes to the MCAP (its rosInterface): rendering and writing it
+        then run on the encoder's worker thread, as the cameras' frames do."""
+        return mcap and any(c.spec.kind == "range" and c.image_topic is not None for c in self._cameras.values())
+
+    def _open_range_image_outputs(self, frames: bool, mcap: bool) -> None:
+        """Range images are sensors: each with a RangeImageSensorToROSImage goes to the MCAP
+        (32FC1) at its rate, its optical frame on /tf_static; with --frames every one writes
+        frames/CAMERA/NNNNNN.npy."""
+        from uwscene.frames import axis_rotation, homogeneous
+        from uwscene.ray_sensors import DepthFrames
+        cams = [c for c in self._cameras.values() if c.spec.kind == "range"]
+        optical = homogeneous(axis_rotation(0, math.pi), np.zeros(3))     # the ROS optical frame
+        for cam in cams:
+            cam.mcap = mcap and cam.image_topic is not None
+            if frames:
+                fw = DepthFrames(self.outdir / "frames", cam.spec.name)
+                if self._encoder is not None:     # the .npy writes on the encoder's worker thread
+                    fw = self._encoder.defer(fw, fw.dir)
+                cam.frames = self._frame_writers[cam.spec.name] = fw
+        self.recorder.add_static_transforms([(f"{c.vehicle}/{c.spec.link}", c.spec.frame_id, c.spec.local @ optical)
+                                             for c in cams if c.mcap])
+        if any(c.mcap or c.frames is not None for c in cams):
+            self._ensure_renderer()           # a missing libOSMesa fails before the run starts
+
+    # -------------------------------------------------------------------------- sensors
+    def _init_sensors(self) -> None:
+        """The scene's non-ray sensors (uwscene/sensors.py) under the scenario's model, scheduled
+        at their own rates; contact sensors only on dynamic entities (the physics counts their
+        contacts)."""
+        from uwscene.sensors import SensorSchedule, build_sensors
+        links = {name: tuple(lk.name for lk in r.links) for name, r in self.robots.items()}
+        sensors = []
+        for x in build_sensors(self.scene, self.scenario.sensors, self.scenario.seed, links=links,
+                               diag=self.diag):
+            if x.kind == "contact" and x.vehicle not in self.entities:
+                self.diag.warn(self.scene.path, x.line, f"contactSensorToROS '{x.vehicle}': not a dynamic "
+                               f"entity (dynamic: {', '.join(self.entities) or 'none'}): no contact data")
+                continue
+            sensors.append(x)
+        sensors.extend(self._ray_sensors(links))     # range, multibeam: uwscene/ray_sensors.py
+        self.sensors = sensors
+        self._sensor_schedule = SensorSchedule(sensors, self.rate)
+        self._sensor_latest: dict = {}
+        self._sensor_prev = None            # (step, StateView) read by sensors due one step later
+        self._next_sensor_stop = 0 if sensors else math.inf
+        self._sensor_cast = self._ray_cast if self._rays is not None else None
+
+    def _sensor_view(self, s: int, previous=None):
+        from uwscene.sensors import StateView
+        world = self.world
+        cache: dict = {}
+
+        def wrench(entity: str, link: str):
+            if entity not in cache:
+                cache[entity] = world.contact_wrenches(entity)
+            return cache[entity].get(link, np.zeros(6))
+
+        def in_contact(entity: str) -> bool:
+            return any(world.contact_counts().get(entity, {}).values())
+
+        sfw = self._scene_from_world if self._scene_from_world is not None else np.eye(4)
+        return StateView(t=s / self.rate, poses=world.link_poses(), twists=world.link_twists(),
+                         scene_from_world=sfw, gravity=np.asarray(world.gravity, float),
+                         current=np.asarray(self.current.value, float), surface_z=world.surface_z,
+                         dt=1.0 / self.rate, contact_wrench=wrench, in_contact=in_contact,
+                         cast=self._sensor_cast, previous=previous)
+
+    def _sensors_at(self, s: int) -> None:
+        """Sample the sensors due at physics step s from that step's state (their MCAP messages
+        go out now); keep the state of s when a sensor due at s + 1 reads its previous step."""
+        if s < self._next_sensor_stop:
+            return
+        sched = self._sensor_schedule
+        due = sched.due(s)
+        view = None
+        if due:
+            prev = self._sensor_prev[1] if self._sensor_prev is not None and self._sensor_prev[0] == s - 1 else None
+            view = self._sensor_view(s, prev)
+            t = view.t
+            for x in due:
+                sample = x.sample(view, t)
+                self._sensor_latest[x.key] = sample
+                if x.topic and self.recorder is not None:
+                    msg = x.ros_message(sample)
+                    if msg is not None:
+                        self.recorder.write_sensor(x.topic, x.msg_type, t, x.frame_id, msg)
+        if sched.wants_previous(s):
+            self._sensor_prev = (s, self._sensor_view(s) if view is None else replace(view, previous=None))
+        self._next_sensor_stop = sched.next_stop(s)
+
+    def _sensor_values(self) -> list[float]:
+        """The sensor columns of a log row: each sensor's latest sample, NaN before its first."""
+        out: list[float] = []
+        for x in self.sensors:
+            sample = self._sensor_latest.get(x.key)
+            out.extend(x.nan_values() if sample is None else x.values(sample))
+        return out
+
+    def _write_sensor_plots(self) -> None:
+        if any(x.kind in ("pressure", "dvl") for x in self.sensors):
+            from uwscene.plots import write_sensor_plots
+            write_sensor_plots(self.outdir / "log.csv", self.outdir / "plots", self.sensors, self.layouts,
+                               self.world.world_from_scene, self.world.surface_z,
+                               float(np.linalg.norm(self.world.gravity)))
+
+    def sensor(self, vehicle: str, name: str):
+        """The latest sample of sensor `name` on `vehicle` (a frozen dataclass: stamp, frame_id and
+        the sensor's fields, docs/sensors.md), None before its first tick. A contactSensorToROS is
+        sensor 'contact' of the entity it names."""
+        key = (vehicle, name)
+        if not any(x.key == key for x in self.sensors):
+            names = ", ".join(f"{v}/{n}" for v, n in (x.key for x in self.sensors)) or "none"
+            raise KeyError(f"no sensor '{name}' on '{vehicle}' (sensors: {names})")
+        return self._sensor_latest.get(key)
 
     # ---------------------------------------------------------------------------- state
     @property
@@ -512,8 +688,9 @@ class Simulation:
         array, or with the encoder's worker the Later of the render queued there."""
         if cam.image is None:
             renderer = self._ensure_renderer()
+            render = _range_image_frozen if cam.spec.kind == "range" else _render_frozen
             args = (renderer, cam.spec.name, cam.poses, cam.tick_time, cam.current)
-            cam.image = self._encoder.later(_render_frozen, *args) if self._threaded else _render_frozen(*args)
+            cam.image = self._encoder.later(render, *args) if self._threaded else render(*args)
         return cam.image
 
     def _image_now(self, cam: "_Camera") -> np.ndarray:
@@ -540,7 +717,8 @@ class Simulation:
 
     def image(self, vehicle: str, camera: str) -> np.ndarray | None:
         """The latest frame of a virtual camera: (h, w, 3) uint8 RGB ((h, w) for a grayscale
-        camera), row 0 at the top, read-only; the same pixels as frames/ and the MCAP. It is
+        camera; (h, w) float32 z-depth in m for a virtualRangeImage, docs/sensors.md, section 7),
+        row 0 at the top, read-only; the same pixels as frames/ and the MCAP. It is
         rendered from the poses of the camera's last tick (at its rate), once per tick; None
         before the camera's first tick. KeyError naming the valid (vehicle, camera) pairs."""
         cam = self._camera(vehicle, camera)
@@ -596,25 +774,30 @@ class Simulation:
 
     def _log(self) -> None:
         if self.recorder is not None:
-            self.recorder.write(self._sample())
+            sample = self._sample()
+            sample.sensors = self._sensor_values()
+            self.recorder.write(sample)
         self._log_index += 1
         self._next_log_step = _step_of(self._log_index / self.scenario.log_rate, self.rate)
 
     def step(self) -> bool:
-        """One control tick: due commands, controller update, physics to the next tick (log rows
-        on the way). Returns False once the duration is reached (nothing more to do)."""
+        """One control tick: due sensors, due commands, controller update, physics to the next
+        tick (sensor samples and log rows on the way). Returns False once the duration is
+        reached (nothing more to do)."""
         if self.done:
             return False
         t0 = _time.perf_counter()
         world = self.world
         try:
+            self._sensors_at(world.steps)
             self._control_tick()
             if world.steps == self._next_log_step:
                 self._log()
             self._ctl_index += 1
             target = min(_step_of(self._ctl_index / self.scenario.control_rate, self.rate), self.total_steps)
             while world.steps < target:
-                world.step(min(target, self._next_log_step) - world.steps)
+                world.step(min(target, self._next_log_step, self._next_sensor_stop) - world.steps)
+                self._sensors_at(world.steps)   # stepping chunks end at sensor ticks too
                 if world.steps == self._next_log_step and world.steps < target:
                     self._log()
             if world.steps >= self.total_steps and world.steps == self._next_log_step:
@@ -675,6 +858,7 @@ class Simulation:
                 if self._plots and self.recorder.rows:
                     write_plots(self.outdir / "log.csv", self.outdir / "plots", self.layouts,
                                 self.scenario.key_iterations)
+                    self._write_sensor_plots()
                 extra = {"error": self.error} if self.error else {}
                 wall = self._wall + self._drain_wall   # deferred work is not hidden from the speed
                 if self._encoder is not None:
