@@ -95,6 +95,54 @@ def _sweep_arg(name: str):
     return conv
 
 
+def _address(text: str) -> tuple[str, int]:
+    from .live import parse_address
+    try:
+        return parse_address(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
+def _factor(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        v = -1.0
+    if not 0.0 <= v < float("inf"):
+        raise argparse.ArgumentTypeError(f"'{text}' is not a factor >= 0 (0: unpaced)")
+    return v
+
+
+def _add_live_arguments(r) -> None:
+    """`run`'s live view (uwscene.live) and pacing options."""
+    g = r.add_argument_group("live view (Foxglove WebSocket, foxglove.sdk.v1)")
+    g.add_argument("--live", action="store_true", help="serve the run's topics to Foxglove while it runs")
+    g.add_argument("--live-address", type=_address, default=None, metavar="HOST:PORT",
+                   help="where to listen (default 127.0.0.1:8765; port 0: a free port; a host other "
+                        "than loopback exposes the run to the network)")
+    g.add_argument("--live-wait", action="store_true", help="hold the run until a viewer subscribes")
+    g.add_argument("--live-hold", action="store_true", help="keep serving the last state after the run, until Ctrl-C")
+    g.add_argument("--live-control", action="store_true",
+                   help="accept setpoints, gains and current from the viewer (README: the channels)")
+    r.add_argument("--realtime", type=_factor, default=None, metavar="FACTOR",
+                   help="pace to FACTOR x the wall clock (default 1 with --live, else 0: unpaced)")
+
+
+def _run_live(args, simulation, options, resolver, diag):
+    """`run --live ...`: uwscene.live.run_live (LiveError: one line, exit 2)."""
+    live = _domain("uwscene.live")
+    host, port = args.live_address or (live.DEFAULT_HOST, live.DEFAULT_PORT)
+    try:
+        return live.run_live(args.file, args.output, options, resolver, diag, host=host, port=port,
+                             wait=args.live_wait, hold=args.live_hold, control=args.live_control)
+    except live.LiveError as e:
+        raise _LiveFailed(str(e)) from None
+
+
+class _LiveFailed(Exception):
+    pass
+
+
 def build_parser() -> argparse.ArgumentParser:
     common = _Parser(add_help=False)
     common.add_argument("--data-path", action="append", default=[], metavar="DIR", type=Path,
@@ -127,6 +175,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="water current, world frame, m/s")
     r.add_argument("--frames", action="store_true", help="render camera frames (PNG + MP4)")
     r.add_argument("--seed", type=_seed, default=None, metavar="N")
+    _add_live_arguments(r)
 
     d = sub.add_parser("render", parents=[common], help="render one camera image")
     d.add_argument("scene", type=Path, metavar="SCENE")
@@ -190,9 +239,20 @@ def run_command(args: argparse.Namespace, resolver, diag: Diagnostics) -> int:
     130), diverged (the SimulationError, log up to that step in OUTDIR, exit 3), or an output
     that failed mid-run (the rows written kept in the staging folder it names, exit 2)."""
     simulation = _domain("uwscene.simulation")
+    live_only = [f for f in ("live_address", "live_wait", "live_hold", "live_control")
+                 if getattr(args, f) not in (None, False)]
+    if live_only and not args.live:
+        raise _UsageError(f"uwscene run: error: --{live_only[0].replace('_', '-')} needs --live "
+                          "(see 'uwscene run --help')")
+    realtime = args.realtime if args.realtime is not None else (1.0 if args.live else 0.0)
     options = simulation.RunOptions(duration=args.duration, current=args.current, seed=args.seed,
-                                    frames=args.frames)
-    s = simulation.run(args.file, args.output, options, resolver, diag)
+                                    frames=args.frames, realtime=realtime)
+    try:
+        s = _run_live(args, simulation, options, resolver, diag) if args.live else \
+            simulation.run(args.file, args.output, options, resolver, diag)
+    except _LiveFailed as e:
+        print(_error_line(args.command, e), file=sys.stderr)
+        return ExitCode.BAD_INPUT
     if s.exit_code == ExitCode.INTERRUPTED:
         print(f"uwscene run: interrupted at t={s.sim_time:.3f} s; records in {s.outdir}", file=sys.stderr)
     elif s.exit_code == ExitCode.BAD_INPUT:
@@ -258,6 +318,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         module, func = DISPATCH[args.command]
         command = getattr(importlib.import_module(module), func)
         return int(command(args, make_resolver(args), diag) or ExitCode.OK)
+    except _UsageError as e:
+        print(str(e), file=sys.stderr)
+        return ExitCode.BAD_INPUT
     except _Unavailable as e:
         print(f"uwscene: error: '{args.command}' is not available in this build ({e})", file=sys.stderr)
         return ExitCode.BAD_INPUT

@@ -329,6 +329,8 @@ class McapLog:
         self._channels: dict[str, int] = {}
         self._templates: dict[str, _Fill] = {}   # topic -> its reused payload and slots
         self._static_tf: list = []
+        self._listeners: list = []     # add_listener: the live view's tap
+        self._early: list = []         # messages before the first row, for a listener added later
         self._file = _Tracked(open_mcap(self.path))
         self._writer = Writer(self._file, chunk_size=MCAP_CHUNK_SIZE)
 
@@ -373,6 +375,25 @@ class McapLog:
                     ros_type(datatype), "ros2msg", msgdef(datatype).encode())
             ch = self._channels[topic] = self._writer.register_channel(topic, "cdr", sid)
         self._writer.add_message(ch, log_time=ns, data=payload, publish_time=ns)
+        if self.rows == 0:
+            self._early.append((topic, datatype, bytes(payload), ns))
+        for fn in self._listeners:
+            fn(topic, datatype, payload, ns)
+
+    def add_listener(self, fn) -> None:
+        """Call fn(topic, datatype, payload, ns) after each message is written, on the writer's
+        thread (uwscene.live serves them): `payload` is the CDR bytes, a buffer valid only during
+        the call; datatype 'pkg/Name' (ros_type, msgdef give its schema). What was written before
+        the first row (the robot descriptions, /tf_static) is handed to it at once."""
+        for m in self._early:
+            fn(*m)
+        self._listeners.append(fn)
+
+    def write_string(self, topic: str, text: str, t: float) -> None:
+        """One std_msgs/String on `topic` at sim time t (s): e.g. the live view's commands."""
+        c = _Cdr()
+        c.string(text)
+        self._put(topic, "std_msgs/String", c, int(round(t * 1e9)))
 
     def add_static_transforms(self, transforms: list[tuple[str, str, np.ndarray]]) -> None:
         """(parent_frame, child_frame, (4,4)) published with the first row on /tf_static."""

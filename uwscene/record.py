@@ -171,6 +171,11 @@ class Recorder:
         return self.outdir / "log.csv"
 
     @property
+    def mcap(self):
+        """The McapLog being written (None without log.mcap, or once closed)."""
+        return self._mcap
+
+    @property
     def mcap_path(self) -> Path:
         return self.outdir / "log.mcap"
 

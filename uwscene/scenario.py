@@ -392,3 +392,66 @@ class CurrentModel:
                 self._b = self.spec.sigma * math.sqrt(1.0 - self._a * self._a)
             self.value = self.mean + self._a * (self.value - self.mean) + self._b * self.rng.standard_normal(3)
         return self.value
+
+
+# --------------------------------------------------------------------------------------------
+# Writing (uwscene.live's commands.scenario.xml: a run with live commands, replayable)
+# --------------------------------------------------------------------------------------------
+def _command_xml(cmd):
+    """One timeline command as its element (the parser's grammar; floats as repr, exact)."""
+    from lxml import etree
+    if isinstance(cmd, CurrentCommand):
+        return _current_xml("current", cmd.current)
+    if isinstance(cmd, BodyCommand):
+        e = etree.Element("body", vehicle=cmd.vehicle, mode=cmd.mode)
+        keys = {"velocity": VELOCITY_KEYS, "effort": EFFORT_KEYS}.get(cmd.mode, AXES)
+        for axis, v in cmd.values.items():
+            e.set(keys[AXES.index(axis)], repr(float(v)))
+        if cmd.hold:
+            e.set("axes", " ".join((*cmd.values, *cmd.hold)))
+        return e
+    if isinstance(cmd, GainsCommand):
+        e = etree.Element("gains", vehicle=cmd.vehicle, loop=cmd.loop)
+        e.set("axis" if cmd.target in AXES else "joint", cmd.target)
+        for k in "pid":
+            if getattr(cmd, k) is not None:
+                e.set(k, repr(float(getattr(cmd, k))))
+        return e
+    tag, child = ("joints", "joint") if isinstance(cmd, JointsCommand) else ("thrusters", "thruster")
+    e = etree.Element(tag, vehicle=cmd.vehicle)
+    if isinstance(cmd, JointsCommand):
+        e.set("mode", cmd.mode)
+    for name, v in cmd.values.items():
+        etree.SubElement(e, child, name=name, value=repr(float(v)))
+    return e
+
+
+def _current_xml(tag: str, spec: CurrentSpec):
+    from lxml import etree
+    e = etree.Element(tag, x=repr(float(spec.mean[0])), y=repr(float(spec.mean[1])), z=repr(float(spec.mean[2])))
+    if spec.tau is not None:
+        e.set("tau", repr(float(spec.tau)))
+        e.set("sigma", repr(float(spec.sigma)))
+    return e
+
+
+def write_scenario(scenario: Scenario, path: str | Path) -> None:
+    """Write `scenario` as a scenario file that parses back to the same run: absolute scene and
+    gains paths, every `<at>` as time= (repr floats: each lands on the same physics step).
+    Raises OSError when the file cannot be written."""
+    from lxml import etree
+    root = etree.Element("scenario", scene=str(Path(scenario.scene).resolve()), duration=repr(scenario.duration),
+                         physicsRate=repr(scenario.physics_rate), controlRate=repr(scenario.control_rate),
+                         logRate=repr(scenario.log_rate), seed=str(scenario.seed))
+    for v in scenario.vehicles:
+        e = etree.SubElement(root, "vehicle", name=v.name, controller=v.controller, allocation=v.allocation,
+                             wrench_clamp=v.wrench_clamp)
+        if v.gains:
+            e.set("gains", " ".join(str(Path(g).resolve()) for g in v.gains))
+    if scenario.current is not None:
+        root.append(_current_xml("current", scenario.current))
+    for at in scenario.timeline:
+        e = etree.SubElement(root, "at", time=repr(float(at.time)))
+        for cmd in at.commands:
+            e.append(_command_xml(cmd))
+    Path(path).write_bytes(etree.tostring(root, pretty_print=True, xml_declaration=True, encoding="utf-8"))

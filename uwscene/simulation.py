@@ -18,6 +18,7 @@ import time as _time
 from contextlib import suppress
 from dataclasses import dataclass, replace
 from pathlib import Path
+from queue import Empty
 
 import numpy as np
 
@@ -210,6 +211,11 @@ class Simulation:
         self.interrupted = False
         self.error: str | None = None
         self._closed = False
+        # uwscene.live's hooks: a queue of (command, done) applied at the next control tick,
+        # callables run by close() whose dicts go into run.json, the wall-clock pacing factor
+        self.live_commands = None
+        self.close_hooks: list = []
+        self.realtime = 0.0
         self.output_error: OutputError | None = None   # a record that could not be written
         self._wall = 0.0
         self._render_wall = 0.0     # of _wall, spent rendering and writing frames
@@ -372,6 +378,8 @@ class Simulation:
                 if isinstance(cmd, CurrentCommand):
                     self.world.set_current(self.current.value)
             self._next_cmd += 1
+        if self.live_commands is not None:
+            self._apply_live_commands(s)
         dt = (s - self._last_ctl_step) / self.rate if self._last_ctl_step not in (None, s) \
             else 1.0 / self.scenario.control_rate
         self._last_ctl_step = s
@@ -390,6 +398,30 @@ class Simulation:
             t0 = _time.perf_counter()
             self._render_due(s)
             self._render_wall += _time.perf_counter() - t0
+
+    def _apply_live_commands(self, s: int) -> None:
+        """Apply the commands queued from another thread (uwscene.live), after this tick's
+        timeline entries and exactly as they would be; each item's done(step, error) is called
+        here, on this thread, with None or the SceneError/ValueError/KeyError that refused it."""
+        while True:
+            try:
+                cmd, done = self.live_commands.get_nowait()
+            except Empty:
+                return
+            try:
+                _apply_command(cmd, self.controllers, self.current, None)
+            except (SceneError, ValueError, KeyError) as e:
+                done(s, e)
+                continue
+            if isinstance(cmd, CurrentCommand):
+                self.world.set_current(self.current.value)
+            done(s, None)
+
+    def _pace(self, wall0: float, sim0: float) -> None:
+        """Sleep until the wall clock since wall0 reaches (time - sim0) / realtime."""
+        ahead = (self.time - sim0) / self.realtime - (_time.perf_counter() - wall0)
+        if ahead > 0:
+            _time.sleep(ahead)
 
     def _render_due(self, s: int) -> None:
         poses = None
@@ -475,12 +507,15 @@ class Simulation:
         """Step until the duration is reached or `stop_requested` is set (then `interrupted`).
         A record that cannot be written (OutputError) stops the run: `output_error` is set and
         close() then keeps what was written without adding to it."""
+        wall0, sim0 = _time.perf_counter(), self.time   # `realtime` > 0: paced from here
         try:
             while not self.done:
                 if self.stop_requested:
                     self.interrupted = True
                     break
                 self.step()
+                if self.realtime > 0:
+                    self._pace(wall0, sim0)
                 if progress is not None:
                     progress.update(self.time)
         except OutputError as e:
@@ -521,6 +556,8 @@ class Simulation:
                     extra["frames_wall_time"] = self._render_wall
                     rest = self._wall - self._render_wall
                     extra["real_time_factor_without_frames"] = self.time / rest if rest > 0 else None
+                for hook in self.close_hooks:
+                    extra.update(hook(self) or {})
                 info = write_run_json(
                     self.outdir / "run.json", scene=str(self.scene.path),
                     scenario=str(self.scenario.path) if self.scenario.path != self.scenario.scene else None,
@@ -553,12 +590,15 @@ class RunOptions:
     duration: s, replaces the scenario's (None: the scenario's, 10 s for a scene); current: (3,)
     m/s world frame, a constant current replacing the scenario's `<current>`; seed: >= 0,
     replaces the scenario's; frames: render the cameras (PNG + MP4); progress: a progress line
-    on a terminal (stdout)."""
+    on a terminal (stdout); realtime: pace the loop to this multiple of the wall clock (0:
+    as fast as it goes; the logs are the same either way)."""
     duration: float | None = None
     current: tuple[float, float, float] | None = None
     seed: int | None = None
     frames: bool = False
     progress: bool = True
+    realtime: float = 0.0
+
 
     def __post_init__(self) -> None:
         if self.duration is not None:
@@ -578,6 +618,9 @@ class RunOptions:
             if isinstance(self.seed, bool) or int(self.seed) != self.seed or self.seed < 0:
                 raise ValueError(f"seed={self.seed!r} must be an integer >= 0")
             object.__setattr__(self, "seed", int(self.seed))
+        if isinstance(self.realtime, bool) or not 0.0 <= float(self.realtime) < math.inf:
+            raise ValueError(f"realtime={self.realtime!r} must be a factor >= 0 (0: unpaced)")
+        object.__setattr__(self, "realtime", float(self.realtime))
 
     def apply(self, scenario: Scenario) -> Scenario:
         """`scenario` with this run's duration, seed and current (what is None is kept)."""
@@ -630,7 +673,7 @@ class _StopOnSignal:
 
 
 def run(path: str | Path, outdir: str | Path = "out", options: RunOptions = RunOptions(),
-        resolver=None, diag: Diagnostics | None = None) -> RunSummary:
+        resolver=None, diag: Diagnostics | None = None, attach=None) -> RunSummary:
     """Run FILE (a scenario, or a scene run passively) into `outdir`, replaced as a whole.
 
     Returns a RunSummary whenever the run left records: installed in OUTDIR (exit OK,
@@ -639,7 +682,8 @@ def run(path: str | Path, outdir: str | Path = "out", options: RunOptions = RunO
     leaving nothing behind: SceneError for bad input (before anything is written), OutputError
     for an output that cannot be written before any row, SimulationError when the run diverged
     before its records existed. SIGINT/SIGTERM handlers are installed while it steps, so call it
-    from the main thread.
+    from the main thread. attach(sim), when given, is called once the Simulation exists, before
+    its first step and under the signal handlers (uwscene.live serves the run through it).
     """
     diag = diag if diag is not None else Diagnostics(echo=True)
     path, outdir = Path(path), Path(outdir)
@@ -650,9 +694,12 @@ def run(path: str | Path, outdir: str | Path = "out", options: RunOptions = RunO
     error = None
     try:
         sim = Simulation(scenario, scene, robots, outdir=tmp, frames=options.frames, resolver=res, diag=diag)
+        sim.realtime = options.realtime
         progress = Progress(scenario.duration) if options.progress else None
         try:
             with _StopOnSignal(sim):
+                if attach is not None:
+                    attach(sim)
                 sim.run(progress)
         finally:
             if progress is not None:
