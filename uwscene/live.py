@@ -307,6 +307,8 @@ class LiveView:
         vehicle, kind = m.groups()
         if ch.encoding == "json":
             msg = _json_object(data)
+            if "pose" in msg or "name" in msg:      # a ROS message as JSON (Foxglove's publish tools)
+                return _ros_command(vehicle, kind, msg)
             return (body_command if kind == "body_setpoint" else joint_command)(vehicle, msg)
         if ch.encoding == "cdr":
             return _cdr_command(vehicle, kind, ch, data)
@@ -482,11 +484,9 @@ def command_json(cmd) -> dict:
 
 
 def _cdr_command(vehicle: str, kind: str, ch, data: bytes):
-    """A ROS 2 message published in CDR: geometry_msgs/PoseStamped on body_setpoint (position mode,
-    all six axes; Foxglove's 3D panel publishes these), sensor_msgs/JointState on joint_setpoint
-    (position mode, or velocity mode when only velocities are given)."""
+    """A ROS 2 message published in CDR: geometry_msgs/PoseStamped on body_setpoint,
+    sensor_msgs/JointState on joint_setpoint (as _ros_command), decoded with the client's schema."""
     from mcap_ros2._dynamic import generate_dynamic
-    from uwscene.frames import quat_to_rpy
     want = "geometry_msgs/PoseStamped" if kind == "body_setpoint" else "sensor_msgs/JointState"
     name = (ch.schema_name or "").replace("/msg/", "/")
     if name != want:
@@ -496,17 +496,34 @@ def _cdr_command(vehicle: str, kind: str, ch, data: bytes):
         msg = generate_dynamic(ros_type(want), text)[ros_type(want)](bytes(data))
     except Exception as e:      # a malformed CDR payload: the decoder raises anything
         raise ValueError(f"cannot decode {ros_type(want)} ({type(e).__name__}: {e})") from None
-    if kind == "body_setpoint":
-        p, q = msg.pose.position, msg.pose.orientation
-        r, pt, y = quat_to_rpy(q.x, q.y, q.z, q.w)
-        return body_command(vehicle, {"mode": "position", "x": p.x, "y": p.y, "z": p.z,
-                                      "roll": r, "pitch": pt, "yaw": y})
-    names = list(msg.name)
-    use = "position" if len(msg.position) else "velocity"
-    vals = list(msg.position) if use == "position" else list(msg.velocity)
+    return _ros_command(vehicle, kind, msg)
+
+
+def _field(msg, name):
+    return msg[name] if isinstance(msg, dict) else getattr(msg, name)
+
+
+def _ros_command(vehicle: str, kind: str, msg):
+    """geometry_msgs/PoseStamped -> position mode on x, y and yaw: Foxglove's 3D panel publishes
+    the pose clicked on the ground plane (z = 0), so depth, roll and pitch keep their setpoints;
+    sensor_msgs/JointState -> position mode (velocity mode when only velocities are given).
+    `msg`: the decoded CDR message or its JSON form."""
+    from uwscene.frames import quat_to_rpy
+    try:
+        if kind == "body_setpoint":
+            pose = _field(msg, "pose")
+            p, q = _field(pose, "position"), _field(pose, "orientation")
+            yaw = quat_to_rpy(*(float(_field(q, k)) for k in ("x", "y", "z", "w")))[2]
+            return body_command(vehicle, {"mode": "position", "x": float(_field(p, "x")),
+                                          "y": float(_field(p, "y")), "yaw": yaw})
+        names = [str(n) for n in _field(msg, "name")]
+        pos = list(_field(msg, "position") or ())
+        use, vals = ("position", pos) if pos else ("velocity", list(_field(msg, "velocity") or ()))
+    except (KeyError, AttributeError, TypeError) as e:
+        raise ValueError(f"not a {'PoseStamped' if kind == 'body_setpoint' else 'JointState'} ({e})") from None
     if len(vals) != len(names):
         raise ValueError(f"{len(names)} names for {len(vals)} {use} values")
-    return joint_command(vehicle, {"mode": use, "joints": dict(zip(names, vals))})
+    return joint_command(vehicle, {"mode": use, "joints": dict(zip(names, map(float, vals)))})
 
 
 def run_live(path, outdir, options, resolver=None, diag=None, *, host: str = DEFAULT_HOST,
