@@ -173,7 +173,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="seconds (default: the scenario's duration, 10 s for a scene)")
     r.add_argument("--current", type=_vec3, default=None, metavar="X,Y,Z",
                    help="water current, world frame, m/s")
-    r.add_argument("--frames", action="store_true", help="render camera frames (PNG + MP4)")
+    r.add_argument("--frames", action="store_true", help="render camera frames (PNG + MP4; their "
+                   "images also go to log.mcap unless --no-mcap-images)")
+    r.add_argument("--mcap-images", action=argparse.BooleanOptionalAction, default=None,
+                   help="camera images and camera_info in log.mcap (default: with --frames)")
     r.add_argument("--seed", type=_seed, default=None, metavar="N")
     _add_live_arguments(r)
 
@@ -233,7 +236,8 @@ def sync_command(args: argparse.Namespace, resolver, diag: Diagnostics) -> int:
 
 
 def run_command(args: argparse.Namespace, resolver, diag: Diagnostics) -> int:
-    """`uwscene run FILE [-o OUTDIR] [--duration S] [--current X,Y,Z] [--frames] [--seed N]`.
+    """`uwscene run FILE [-o OUTDIR] [--duration S] [--current X,Y,Z] [--frames]
+    [--[no-]mcap-images] [--seed N]`.
 
     A run that stopped early says so in one stderr line: interrupted (records in OUTDIR, exit
     130), diverged (the SimulationError, log up to that step in OUTDIR, exit 3), or an output
@@ -246,7 +250,7 @@ def run_command(args: argparse.Namespace, resolver, diag: Diagnostics) -> int:
                           "(see 'uwscene run --help')")
     realtime = args.realtime if args.realtime is not None else (1.0 if args.live else 0.0)
     options = simulation.RunOptions(duration=args.duration, current=args.current, seed=args.seed,
-                                    frames=args.frames, realtime=realtime)
+                                    frames=args.frames, mcap_images=args.mcap_images, realtime=realtime)
     try:
         s = _run_live(args, simulation, options, resolver, diag) if args.live else \
             simulation.run(args.file, args.output, options, resolver, diag)
