@@ -115,6 +115,14 @@ ROWS = (
     Row("bench_sweep", "`uwscene sweep` as a user runs it: {cli_runs:.0f} runs of the full {cli_duration_s:g} s "
         "demo, whole process (Ray start-up, cold workers)", "`--workers {workers:.0f}`: {ray_cli_s:.1f} s",
         "`--backend local`: {local_cli_s:.1f} s", "speedup {cli_speedup:.2f}"),
+    Row("bench_live", "`bench_live`: `--live --realtime 0`, no viewer, on {duration_s:g} s of the demo with "
+        "10 Hz images (CPU time, interleaved)", "{live_rtf:.2f}x real time", "no live view: {plain_rtf:.2f}x",
+        "cost {live_cost:.1%}", (Goal("live_cost", "<=", 0.05, "<= 5 %"),)),
+    Row("bench_live", "a viewer receiving every topic, images included", "{client_rtf:.2f}x real time (wall)",
+        "CPU: {client_rtf_cpu:.2f}x", "-", (Goal("client_rtf", ">=", 8.0, ">= 8x real time"),)),
+    Row("bench_live", "a viewer that subscribes to every topic, then stops reading",
+        "{stalled_rtf:.2f}x, peak RSS +{stalled_rss_mb:.0f} MB", "no viewer: {live_rtf:.2f}x",
+        "slowdown {stalled_slowdown:.1%}", (Goal("stalled_slowdown", "<=", 0.05, "<= 5 %"),)),
 )
 
 

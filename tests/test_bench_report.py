@@ -30,6 +30,9 @@ LAST_LINES = {
     "bench_sweep": "bench_sweep: sequential_s=5.33 ray_s=3.25 speedup=1.64 ray_cold_s=4.59 ray_init_s=4.55 "
                    "runs=4 workers=2 duration_s=5 local_cli_s=31.40 ray_cli_s=22.10 cli_speedup=1.42 "
                    "cli_runs=4 cli_duration_s=40",
+    "bench_live": "bench_live: plain_rtf=3.5 live_rtf=3.43 live_cost=0.02 client_rtf=2.9 client_rtf_cpu=3.1 "
+                  "stalled_rtf=3.4 stalled_slowdown=0.0087 stalled_rss_mb=6.2 live_rss_mb=1.9 client_msgs=3000 "
+                  "repeats=7 duration_s=8",
 }
 ENV = {"cpu": "AMD EPYC", "cores": 2, "os": "Debian GNU/Linux 12 (bookworm)", "python": "3.11.2",
        "gl": "4.5 (Core Profile) Mesa 22.3.6 / llvmpipe", "versions": {"numpy": "2.4.6", "dartpy": "6.20.0"}}
@@ -81,13 +84,16 @@ def test_speed_table_figures_come_from_the_last_lines():
                "cold workers)"]
     assert cli == ["`--workers 2`: 22.1 s", "`--backend local`: 31.4 s", "speedup 1.42", "-"]
     assert rows["`bench_sync`: `uwscene sync` of a 10-entity scene, whole process"][-1] == "< 1 s: met"
+    live = rows["a viewer that subscribes to every topic, then stops reading"]
+    assert live == ["3.40x, peak RSS +6 MB", "no viewer: 3.43x", "slowdown 0.9%", "<= 5 %: met"]
+    assert rows["a viewer receiving every topic, images included"][-1] == ">= 8x real time: **not met**"
 
 
 def test_table_header_names_machine_date_and_load():
     table = report.render_table(canned_results())
     head = table.splitlines()[0]
     for part in ("AMD EPYC (2 cores)", "Debian GNU/Linux 12 (bookworm)", "Python 3.11.2",
-                 "2026-12-18 10:00 UTC to 2026-12-18 10:05 UTC", "load average 0.20 before, 0.60 after",
+                 "2026-12-18 10:00 UTC to 2026-12-18 10:06 UTC", "load average 0.20 before, 0.60 after",
                  "commit abc1234"):
         assert part in head
     assert "under load" not in head

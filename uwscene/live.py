@@ -205,9 +205,12 @@ class LiveView:
             sim.live_commands = SimpleQueue()
             self.server.add_services(self._services(sim))
         if wait:
-            while not self._subscribed.wait(0.1):
-                if sim.stop_requested:
-                    break
+            while not self.wait_subscribed(0.1) and not sim.stop_requested:
+                pass
+
+    def wait_subscribed(self, timeout: float) -> bool:
+        """True once a client has subscribed to a topic (False after `timeout` s without)."""
+        return self._subscribed.wait(timeout)
 
     def _put(self, topic: str, datatype: str, payload, ns: int) -> None:
         """McapLog listener (the sim thread): the message to every subscriber of `topic`."""
