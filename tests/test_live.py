@@ -430,3 +430,32 @@ def test_foxglove_layout_names_only_served_topics():
     assert any("/g500/joint_states.position" in p for p in paths)
     assert panels[next(k for k in panels if k.startswith("Image"))]["imageMode"]["imageTopic"] == \
         "/g500/eye_in_hand/image_raw"
+
+
+def test_ros_messages_as_setpoints_json_and_cdr():
+    """A PoseStamped (Foxglove's 3D-panel pose, JSON or CDR) sets x, y and yaw; a JointState sets
+    joint positions; a payload that is not the advertised message is refused."""
+    from types import SimpleNamespace
+    from mcap_ros2._dynamic import serialize_dynamic
+    from uwscene.live import _cdr_command, _ros_command
+    from uwscene.mcap_ros2 import msgdef
+    yaw = 0.4
+    pose = {"header": {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": "world"},
+            "pose": {"position": {"x": 4.0, "y": 6.0, "z": 0.0},
+                     "orientation": {"x": 0.0, "y": 0.0, "z": np.sin(yaw / 2), "w": np.cos(yaw / 2)}}}
+    expect = {"x": 4.0, "y": 6.0, "yaw": pytest.approx(yaw, abs=1e-12)}
+    assert _ros_command("g500", "body_setpoint", pose).values == expect
+    text = msgdef("geometry_msgs/PoseStamped")
+    cdr = serialize_dynamic("geometry_msgs/msg/PoseStamped", text)["geometry_msgs/msg/PoseStamped"](pose)
+    ch = SimpleNamespace(topic="/g500/cmd/body_setpoint", encoding="cdr", schema_name="geometry_msgs/msg/PoseStamped",
+                         schema=text.encode())
+    cmd = _cdr_command("g500", "body_setpoint", ch, cdr)
+    assert (cmd.mode, cmd.values) == ("position", expect)
+    with pytest.raises(ValueError, match="cannot decode"):
+        _cdr_command("g500", "body_setpoint", ch, cdr[:20])
+    with pytest.raises(ValueError, match="expected geometry_msgs/msg/PoseStamped"):
+        _cdr_command("g500", "body_setpoint", SimpleNamespace(**{**vars(ch), "schema_name": "std_msgs/msg/String"}), cdr)
+    js = _ros_command("g500", "joint_setpoint", {"name": ["Slew", "Elbow"], "position": [0.1, -0.2], "velocity": []})
+    assert (js.mode, js.values) == ("position", {"Slew": 0.1, "Elbow": -0.2})
+    with pytest.raises(ValueError, match="2 names for 1 position values"):
+        _ros_command("g500", "joint_setpoint", {"name": ["Slew", "Elbow"], "position": [0.1]})
