@@ -269,6 +269,29 @@ def test_live_commands_move_the_vehicle_and_replay_exactly(tmp_path, scene_file)
     assert a.pop("/live/commands") and a == b
 
 
+def test_live_hold_serves_the_last_state_until_ctrl_c(tmp_path, scene_file):
+    """--live-hold: after the run (records installed) a new viewer still gets each topic's last
+    message; Ctrl-C then ends the process with the run's exit code."""
+    import signal
+    sc = scenario(tmp_path, scene=scene_file, duration=0.5)
+    out = tmp_path / "o"
+    proc, url = start_live(sc, "-o", out, "--live-hold", "--realtime", "0")
+    try:
+        end = time.monotonic() + START_TIMEOUT_S
+        while not (out / "run.json").exists() and time.monotonic() < end:
+            time.sleep(0.1)
+        time.sleep(0.5)
+        with Client(url) as c:
+            c.subscribe("/g500/state", "/clock")
+            c.pump(lambda: "/g500/state" in c.data and "/clock" in c.data)
+        log = read_log(out / "log.csv")
+        assert [ts for ts, _ in c.data["/g500/state"]] == [round(log["t"][-1] * 1e9)]
+        assert c.data["/g500/state"][0][1] == mcap_messages(out / "log.mcap")["/g500/state"][-1][1]
+    finally:
+        proc.send_signal(signal.SIGINT)
+    finish(proc)
+
+
 # ------------------------------------------------------------------ in-process: the server itself
 @pytest.fixture
 def sim(tmp_path, scene_file):

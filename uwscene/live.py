@@ -43,7 +43,7 @@ import foxglove
 from foxglove import Channel, Schema
 from foxglove.websocket import Capability, StatusLevel
 
-from uwscene.errors import writing
+from uwscene.errors import OutputError, os_reason, writing
 from uwscene.conventions import AXES, JOINT_MODES, LOOPS, SCENARIO_BODY_MODES, SETPOINT_KEYS
 from uwscene.mcap_ros2 import msgdef, ros_type
 from uwscene.scenario import (BodyCommand, CurrentCommand, CurrentSpec, GainsCommand, JointsCommand,
@@ -287,11 +287,12 @@ class LiveView:
                 raise ValueError(f"message of {len(data)} bytes refused (limit {MAX_INCOMING_BYTES})")
             cmd = self._parse_published(ch, data)
         except (ValueError, KeyError, TypeError) as e:
-            self._status(f"{topic}: {e}", client)
+            self._status(f"{topic}: {e}")
             return
-        self._enqueue(cmd, lambda err: err and self._status(f"{topic}: {err}", client))
+        self._enqueue(cmd, lambda err: err and self._status(f"{topic}: {err}"))
 
-    def _status(self, message: str, client=None) -> None:
+    def _status(self, message: str) -> None:
+        """An error status to the viewers (the SDK sends status messages to every client)."""
         server = self.server
         if server is not None:
             server.publish_status(message, StatusLevel.Error)
@@ -342,9 +343,12 @@ class LiveView:
         """An applied command: kept for run.json and the scenario file, and logged on the MCAP."""
         entry = {"time": t, "command": command_json(cmd)}
         self.applied.append((t, cmd, entry))
-        mcap = self.sim.recorder.mcap if self.sim.recorder is not None else None
-        if mcap is not None:
-            mcap.write_string(COMMANDS_TOPIC, json.dumps(entry), t)
+        rec = self.sim.recorder
+        if rec is not None and rec.mcap is not None:
+            try:
+                rec.mcap.write_string(COMMANDS_TOPIC, json.dumps(entry), t)
+            except OSError as e:     # disk full: the run stops as for any record (OutputError)
+                raise OutputError(rec.mcap_path, os_reason(e)) from e
 
     def _services(self, sim) -> list:
         from foxglove import MessageSchema, Service, ServiceSchema
@@ -532,18 +536,26 @@ def _ros_command(vehicle: str, kind: str, msg):
 def run_live(path, outdir, options, resolver=None, diag=None, *, host: str = DEFAULT_HOST,
              port: int = DEFAULT_PORT, wait: bool = False, hold: bool = False, control: bool = False,
              stream=None):
-    """simulation.run with the live view: the server starts first and says where on `stream`
-    (stderr) in one line, `uwscene run: live at ws://HOST:PORT`; it stops when the run ends, or
-    with `hold` at Ctrl-C after it. Returns simulation.run's RunSummary; raises LiveError."""
+    """simulation.run with the live view. Once the run's inputs are loaded and its world built,
+    the server starts and says where on `stream` (stderr) in one line, `uwscene run: live at
+    ws://HOST:PORT` (so bad input is still one line, and leaves nothing behind); it stops when the
+    run ends or, with `hold`, at Ctrl-C after a run that was not interrupted. Returns
+    simulation.run's RunSummary; raises LiveError (nothing written) when it cannot listen."""
+    from uwscene.conventions import ExitCode
     from uwscene.simulation import run
     stream = stream if stream is not None else sys.stderr
-    view = LiveView(host, port, control=control)
+    views: list[LiveView] = []
+
+    def attach(sim) -> None:
+        views.append(LiveView(host, port, control=control))
+        print(f"uwscene run: live at {views[0].url}", file=stream, flush=True)
+        views[0].attach(sim, wait)
     try:
-        print(f"uwscene run: live at {view.url}", file=stream, flush=True)
-        summary = run(path, outdir, options, resolver, diag, attach=lambda sim: view.attach(sim, wait))
-        view.end()
-        if hold:
-            view.hold()
+        summary = run(path, outdir, options, resolver, diag, attach=attach)
+        views[0].end()
+        if hold and summary.exit_code != ExitCode.INTERRUPTED:
+            views[0].hold()
         return summary
     finally:
-        view.stop()
+        for v in views:
+            v.stop()
