@@ -30,6 +30,7 @@ from __future__ import annotations
 import ipaddress
 import json
 import re
+import struct
 import sys
 import threading
 import time as _time
@@ -112,7 +113,7 @@ def _stl(positions: np.ndarray, triangles: np.ndarray) -> bytes:
     recompute them)."""
     tri = np.zeros(len(triangles), dtype=[("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")])
     tri["v"] = positions[triangles]
-    return b"uwscene".ljust(80, b"\0") + np.uint32(len(tri)).tobytes() + tri.tobytes()
+    return b"uwscene".ljust(80, b"\0") + struct.pack("<I", len(tri)) + tri.tobytes()
 
 
 def scene_models(sim) -> list[tuple[str, str, bytes]]:
@@ -222,8 +223,9 @@ class LiveView:
         self._last[topic] = (data, ns)
         if ch.has_sinks():
             ch.log(data, log_time=ns)
-        if topic == "/clock":
-            self.server.broadcast_time(ns)
+        server = self.server
+        if topic == "/clock" and server is not None:
+            server.broadcast_time(ns)
 
     def _channel(self, topic: str, encoding: str, schema: Schema) -> Channel:
         ch = self._channels[topic] = Channel(topic, message_encoding=encoding, schema=schema,
