@@ -4,11 +4,9 @@ their replay, latched topics, limits, the CLI's live options and the Foxglove la
 from __future__ import annotations
 
 import json
-import os
 import re
 import struct
 import subprocess
-import sys
 import time
 from pathlib import Path
 
