@@ -17,8 +17,9 @@ from uwscene.record import EntityLayout, read_log
 def write_plots(csv_path: str | Path, plots_dir: str | Path, layouts: Sequence[EntityLayout],
                 key_iterations: Sequence[int] = ()) -> list[Path]:
     """Per controlled vehicle: E_position.png (fig. 6a), E_orientation_error.png (fig. 6b, deg),
-    E_thruster_load.png (fig. 7, %), E_joints.png (fig. 8); x axis in log iterations, key
-    iterations as vertical dotted lines. Returns the files written."""
+    E_thruster_load.png (fig. 7, %), E_joints.png (fig. 8); with servoing columns,
+    servo_error.png (`servo_error`); x axis in log iterations, key iterations as vertical dotted
+    lines. Returns the files written."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -84,4 +85,21 @@ def write_plots(csv_path: str | Path, plots_dir: str | Path, layouts: Sequence[E
                 ax.plot(it, log[f"{n}.joint.{j}.sp"], color=c, linestyle=":")
             finish(fig, ax, f"{n}_joints.png", "joint position (rad)",
                    f"{n}: joint positions (plain) and setpoints (dotted)")
+    if "servo.error_px" in log:
+        fig, ax = plt.subplots(figsize=(8, 4))
+        servo_error(ax, it, log)
+        finish(fig, ax, "servo_error.png", "mean corner error (px)", "visual servoing: feature error")
     return written
+
+
+def servo_error(ax, it: np.ndarray, log: dict) -> None:
+    """The servoing curve on `ax`: servo.error_px against iterations (gaps where the marker was
+    not detected, those rows marked under the axis), the 5 px and 20 px levels of issue 13."""
+    err = log["servo.error_px"]
+    ax.plot(it, err, color="tab:blue", label="feature error")
+    for level, style in ((5.0, "--"), (20.0, ":")):
+        ax.axhline(level, color="tab:red", linestyle=style, linewidth=1, label=f"{level:g} px")
+    lost = log["servo.detected"] == 0
+    if lost.any():
+        ax.plot(it[lost], np.zeros(int(lost.sum())), "|", color="black", label="marker not detected")
+    ax.set_ylim(bottom=-1.0)

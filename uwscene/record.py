@@ -76,10 +76,12 @@ class Sample:
     iteration: int
     entities: list                  # EntitySample per layout, same order
     current: np.ndarray             # (3,) m/s, world frame, as given to the physics
+    extras: tuple = ()              # values of the Recorder's extra_columns (scenario extras), in order
 
 
-def csv_columns(layouts: Sequence[EntityLayout]) -> list[str]:
-    """log.csv header, in the order of docs/cli.md, section 4."""
+def csv_columns(layouts: Sequence[EntityLayout], extras: Sequence[str] = ()) -> list[str]:
+    """log.csv header, in the order of docs/cli.md, section 4; `extras` (scenario extras such as
+    servo.error_px) last."""
     cols = ["t", "iteration"]
     for e in layouts:
         n = e.name
@@ -91,7 +93,7 @@ def csv_columns(layouts: Sequence[EntityLayout]) -> list[str]:
         for j in e.joints:
             cols += [f"{n}.joint.{j}.{k}" for k in ("pos", "vel", "sp", "effort", "effort_limit")]
         cols += [f"{n}.{lk}.contacts" for lk in e.contact_links]
-    return cols
+    return cols + list(extras)
 
 
 def _csv_row(sample: Sample, layouts: Sequence[EntityLayout]) -> str:
@@ -111,6 +113,7 @@ def _csv_row(sample: Sample, layouts: Sequence[EntityLayout]) -> str:
             sp = s.joint_setpoint if s.joint_setpoint is not None else np.full(len(lay.joints), np.nan)
             vals += np.column_stack((s.q, s.qd, sp, s.effort, s.effort_limit)).ravel().tolist()
         vals += [int(c) for c in s.contacts]
+    vals += [float(x) for x in sample.extras]
     return ",".join(map(repr, vals)) + "\n"
 
 
@@ -146,12 +149,14 @@ class Recorder:
 
     A write that fails (disk full, ...) raises OutputError naming the file, after keeping what is
     complete: log.csv cut to its last complete row, log.mcap cut to its last complete chunk
-    (`McapLog.salvage`). The recorder is then closed (`failed`)."""
+    (`McapLog.salvage`). The recorder is then closed (`failed`). extra_columns: names of the
+    CSV columns after the entities' (each Sample's `extras`, in order; not in the MCAP)."""
 
-    def __init__(self, outdir: str | Path, layouts: Sequence[EntityLayout], *, mcap: bool = True):
+    def __init__(self, outdir: str | Path, layouts: Sequence[EntityLayout], *, mcap: bool = True,
+                 extra_columns: Sequence[str] = ()):
         self.outdir = Path(outdir)
         self.layouts = list(layouts)
-        self.columns = csv_columns(self.layouts)
+        self.columns = csv_columns(self.layouts, extra_columns)
         self.rows = 0
         self.failed = False
         self._csv = self._mcap = None

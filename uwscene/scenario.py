@@ -95,6 +95,25 @@ class VehicleConfig:
 
 
 @dataclass(frozen=True)
+class ServoSpec:
+    """`<servo>`: image-based visual servoing of `vehicle` on ArUco marker `marker` of
+    `dictionary` (side `size` m) seen by its virtual camera `camera` (uwscene/servo.py).
+    gain (1/s); goal_depth (m, camera to marker at the goal); vmax (m/s), wmax (rad/s): the
+    twist's saturation; axes: the servoed body axes (() = all the vehicle's controllable ones)."""
+    vehicle: str
+    camera: str
+    marker: int = 0
+    dictionary: str = "DICT_4X4_50"
+    size: float = 0.25
+    gain: float = 0.5
+    goal_depth: float = 0.75
+    vmax: float = 0.3
+    wmax: float = 0.3
+    axes: tuple[str, ...] = ()
+    line: int = 0
+
+
+@dataclass(frozen=True)
 class Scenario:
     path: Path
     scene: Path
@@ -106,6 +125,7 @@ class Scenario:
     vehicles: tuple[VehicleConfig, ...] = ()
     current: CurrentSpec | None = None
     timeline: tuple[TimedCommands, ...] = ()
+    servo: ServoSpec | None = None
 
     def vehicle(self, name: str) -> VehicleConfig | None:
         return next((v for v in self.vehicles if v.name == name), None)
@@ -264,6 +284,25 @@ def _parse_gains(elem, file: Path) -> GainsCommand:
                         elem.sourceline or 0)
 
 
+def _parse_servo(elem, file: Path) -> ServoSpec:
+    """`<servo vehicle= camera= [marker= dictionary= size= gain= goal_depth= vmax= wmax= axes=]>`."""
+    _check_attrs(elem, ("vehicle", "camera", "marker", "dictionary", "size", "gain", "goal_depth",
+                        "vmax", "wmax", "axes"), file)
+    d = ServoSpec("", "")
+    dictionary = (elem.get("dictionary") or d.dictionary).strip()
+    if not dictionary.startswith("DICT_"):
+        raise SceneError(file, elem.sourceline, f"dictionary='{dictionary}' is not an ArUco "
+                         "predefined dictionary (e.g. DICT_4X4_50, DICT_5X5_100)")
+    axes = tuple((elem.get("axes") or "").split())
+    for a in axes:
+        if a not in AXES:
+            raise SceneError(file, elem.sourceline, f"axes= names '{a}' (valid: {', '.join(AXES)})")
+    return ServoSpec(_required(elem, "vehicle", file), _required(elem, "camera", file),
+                     _int(elem, "marker", file, d.marker), dictionary,
+                     *(_positive(elem, k, file, getattr(d, k)) for k in ("size", "gain", "goal_depth", "vmax", "wmax")),
+                     axes, elem.sourceline or 0)
+
+
 def _parse_at(elem, file: Path, log_rate: float) -> TimedCommands:
     _check_attrs(elem, ("iteration", "time"), file)
     has_it, has_t = elem.get("iteration") is not None, elem.get("time") is not None
@@ -320,7 +359,7 @@ def parse_scenario(path: str | Path, diag: Diagnostics | None = None) -> Scenari
             raise SceneError(path, root.sourceline,
                              f"{name}={rate:g} exceeds physicsRate={physics_rate:g} (expected <= physicsRate)")
     seed = _int(root, "seed", path, 0)
-    vehicles, current, timeline = [], None, []
+    vehicles, current, timeline, servo = [], None, [], None
     for c in root:
         if not isinstance(c.tag, str):
             continue
@@ -340,6 +379,10 @@ def parse_scenario(path: str | Path, diag: Diagnostics | None = None) -> Scenari
             if current is not None:
                 raise SceneError(path, c.sourceline, "a second top-level <current> (change it in an <at>)")
             current = _parse_current(c, path)
+        elif c.tag == "servo":
+            if servo is not None:
+                raise SceneError(path, c.sourceline, "a second <servo> (one per scenario)")
+            servo = _parse_servo(c, path)
         elif c.tag == "at":
             at = _parse_at(c, path, log_rate)
             if at.time > duration:
@@ -348,10 +391,10 @@ def parse_scenario(path: str | Path, diag: Diagnostics | None = None) -> Scenari
             timeline.append(at)
         else:
             raise SceneError(path, c.sourceline, f"unknown element <{c.tag}> in <scenario> "
-                             "(valid: vehicle, current, at)")
+                             "(valid: vehicle, current, servo, at)")
     timeline.sort(key=lambda a: a.time)  # stable: same-time entries keep file order
     return Scenario(path, scene, duration, physics_rate, control_rate, log_rate, seed,
-                    tuple(vehicles), current, tuple(timeline))
+                    tuple(vehicles), current, tuple(timeline), servo)
 
 
 def passive_scenario(scene_path: str | Path, duration: float | None = None) -> Scenario:
