@@ -14,5 +14,5 @@
           logRate="30" seed="0">
   <vehicle name="g500" gains="../robots/g500/body.yaml" controller="parallel" allocation="scale"/>
   <servo vehicle="g500" camera="down_cam" marker="0" dictionary="DICT_4X4_50" size="0.25"
-         gain="0.5" goal_depth="0.75" vmax="0.3" wmax="0.3"/>
+         gain="0.8" goal_depth="0.75" vmax="0.3" wmax="0.3"/>
 </scenario>

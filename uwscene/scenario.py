@@ -15,6 +15,7 @@ import numpy as np
 from uwscene.conventions import (ALLOCATION_MODES, AXES, CONTROLLERS, EFFORT_KEYS, JOINT_MODES,
                                  LOOPS, SCENARIO_BODY_MODES, VELOCITY_KEYS, WRENCH_CLAMPS)
 from uwscene.errors import Diagnostics, SceneError
+from uwscene.servo import DICTIONARY, MARKER_SIZE
 
 DEFAULT_SCENE_DURATION = 10.0
 
@@ -103,8 +104,8 @@ class ServoSpec:
     vehicle: str
     camera: str
     marker: int = 0
-    dictionary: str = "DICT_4X4_50"
-    size: float = 0.25
+    dictionary: str = DICTIONARY
+    size: float = MARKER_SIZE
     gain: float = 0.5
     goal_depth: float = 0.75
     vmax: float = 0.3

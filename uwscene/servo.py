@@ -196,20 +196,19 @@ class IBVSController:
     """IBVS of one camera on one marker. Counts `frames` and `lost` (frames without the marker).
 
     K (3,3): the camera's intrinsics (CameraInfo.K); axes: the servoed body axes (names of
-    conventions.AXES, e.g. the vehicle's controllable ones); gain (1/s); goal_depth, size (m);
-    vmax (m/s), wmax (rad/s): the saturation of the twist."""
+    conventions.AXES, e.g. the vehicle's controllable ones); spec: a scenario.ServoSpec (marker,
+    dictionary, size, gain, goal_depth, vmax, wmax; its vehicle and camera are not used here).
+    ValueError for an unknown dictionary."""
 
-    def __init__(self, K: np.ndarray, axes, *, marker_id: int = 0, dictionary: str = DICTIONARY,
-                 size: float = MARKER_SIZE, gain: float = 0.5, goal_depth: float = 0.75,
-                 vmax: float = 0.3, wmax: float = 0.3):
+    def __init__(self, K: np.ndarray, axes, spec):
         from uwscene.conventions import AXES
         self.K = np.asarray(K, float)
         self.axes = tuple(axes)
         self.mask = np.array([a in self.axes for a in AXES])
-        self.size, self.gain, self.vmax, self.wmax = float(size), float(gain), float(vmax), float(wmax)
-        self.goal = desired_features(goal_depth, self.size)
+        self.size, self.gain, self.vmax, self.wmax = spec.size, spec.gain, spec.vmax, spec.wmax
+        self.goal = desired_features(spec.goal_depth, self.size)
         self.goal_px = pixels(self.goal, self.K)
-        self.detector = MarkerDetector(marker_id, dictionary)
+        self.detector = MarkerDetector(spec.marker, spec.dictionary)
         self.frames = 0
         self.lost = 0
         self.last = ServoStep(np.zeros(6), False, math.nan)
@@ -238,6 +237,8 @@ class ServoLoop:
     the servoed axes in velocity mode at 0 and registers the loop with `sim.on_image`; each
     frame then sets the axes' velocity setpoints from `IBVSController.step`. `last` is the
     latest ServoStep (error NaN, not detected, before the first frame)."""
+
+    COLUMNS = ("servo.error_px", "servo.detected")   # log.csv, after the entities' columns
 
     def __init__(self, spec, ibvs: IBVSController, camera_link: str, camera_local: np.ndarray,
                  root_link: str):
@@ -271,9 +272,7 @@ class ServoLoop:
                       f"(controllable: {', '.join(ctl.body_axes)})")
         cam = scene_cameras(sim.scene, sim.robots)[spec.camera]
         try:
-            ibvs = IBVSController(cam.info().K, axes, marker_id=spec.marker, dictionary=spec.dictionary,
-                                  size=spec.size, gain=spec.gain, goal_depth=spec.goal_depth,
-                                  vmax=spec.vmax, wmax=spec.wmax)
+            ibvs = IBVSController(cam.info().K, axes, spec)
         except ValueError as e:
             raise bad(str(e)) from None
         loop = cls(spec, ibvs, cam.link, cam.local, sim.robots[spec.vehicle].root)
@@ -284,6 +283,15 @@ class ServoLoop:
     @property
     def last(self) -> ServoStep:
         return self.ibvs.last
+
+    def row(self) -> tuple[float, float]:
+        """The log.csv values of COLUMNS: the latest frame's mean corner error (px, NaN when the
+        marker was not detected) and 1.0 / 0.0 for detected."""
+        return self.last.error_px, float(self.last.detected)
+
+    def summary(self) -> dict:
+        """run.json's servo keys: frames processed, frames without the marker."""
+        return {"servo_frames": self.ibvs.frames, "servo_lost": self.ibvs.lost}
 
     def hold(self, sim) -> None:
         """Zero velocity setpoints on the servoed axes."""

@@ -253,9 +253,11 @@ class Simulation:
         self._resolver = resolver
         self._cameras = self._camera_registry()
         self._next_cam_step = 0
+        self.servo = self._attach_servo()
         if self.outdir is not None:
             from uwscene.record import Recorder
-            self.recorder = Recorder(self.outdir, self.layouts, mcap=mcap)
+            self.recorder = Recorder(self.outdir, self.layouts, mcap=mcap,
+                                     extra_columns=self.servo.COLUMNS if self.servo else ())
             self._open_camera_outputs(frames, frames if mcap_images is None else mcap_images and mcap)
 
     # ---------------------------------------------------------------- construction helpers
@@ -521,6 +523,14 @@ class Simulation:
             raise ValueError(f"on_image: {fn!r} is not callable (expected fn(sim, t, image))")
         self._camera(vehicle, camera).callbacks.append(fn)
 
+    # ---------------------------------------------------------------------------- servoing
+    def _attach_servo(self):
+        """The scenario's <servo> as an on_image callback (uwscene.servo.ServoLoop), or None."""
+        if self.scenario.servo is None:
+            return None
+        from uwscene.servo import ServoLoop
+        return ServoLoop.attach(self, self.scenario.servo)
+
     def _sample(self):
         from uwscene.record import EntitySample, Sample
         world = self.world
@@ -549,7 +559,8 @@ class Simulation:
                 es.body_command = np.zeros(6)
                 es.thruster_load = np.zeros(len(lay.thrusters))
             ents.append(es)
-        return Sample(world.steps / self.rate, self._log_index, ents, np.array(self.current.value, dtype=float))
+        return Sample(world.steps / self.rate, self._log_index, ents, np.array(self.current.value, dtype=float),
+                      self.servo.row() if self.servo else ())
 
     def _log(self) -> None:
         if self.recorder is not None:
@@ -629,6 +640,8 @@ class Simulation:
                     write_plots(self.outdir / "log.csv", self.outdir / "plots", self.layouts,
                                 self.scenario.key_iterations)
                 extra = {"error": self.error} if self.error else {}
+                if self.servo:
+                    extra.update(self.servo.summary())
                 if self._frame_writers:   # what the run costs without its frames, for comparison
                     extra["frames_wall_time"] = self._render_wall
                     rest = self._wall - self._render_wall
