@@ -11,12 +11,15 @@ control, 30 Hz logs to CSV + MCAP, no frames) against its baselines, in one proc
   scene and world build, numba's cache load, the loop, close and plots included: simulated
   seconds / process wall seconds (`process_s`).
 
+- the visual-servoing scenario (scenes/visual_servoing.scenario.xml: render, ArUco detection and
+  IBVS at every 10 Hz tick of its 320x240 camera, records on; `servo_rtf`, goal >= 5x, issue 13).
+
 Goal (issue 6): the whole run, control and logging included, at >= 12x real time.
 Medians over REPEATS runs; within each repeat the variants run one after the other, so a change
 of load on this shared machine hits all of them alike. CPU time (process_time) is the steadier
 measure when other jobs share the cores. Prints, as its last line:
   bench_run: rtf=... rtf_cpu=... rtf_no_records=... rtf_visual_mesh=... dart_rtf=...
-  loop_over_dart=... record_ms_per_row=... process_rtf=... process_s=...
+  loop_over_dart=... record_ms_per_row=... process_rtf=... process_s=... servo_rtf=...
 """
 from __future__ import annotations
 
@@ -35,6 +38,7 @@ from common import timed_process, uwscene_command  # noqa: E402  (puts this chec
 from uwscene.simulation import Simulation, load_run_inputs  # noqa: E402
 
 SCENARIO = ROOT / "scenes" / "blackbox_recovery.scenario.xml"
+SERVO_SCENARIO = ROOT / "scenes" / "visual_servoing.scenario.xml"
 REPEATS = 5
 
 
@@ -81,18 +85,32 @@ def run_process(duration: float | None) -> float:
         return timed_process(cmd, "bench_run")
 
 
+def servo_run(duration: float | None) -> dict:
+    """One run of the servoing scenario with records: wall and CPU seconds of the stepping loop
+    (the renderer is made with the Simulation, before it), sim s, and the servo's frame counts."""
+    scenario, scene, robots, res = load_run_inputs(SERVO_SCENARIO, duration=duration)
+    with tempfile.TemporaryDirectory() as d:
+        sim = Simulation(scenario, scene, robots, outdir=Path(d) / "out", plots=False, resolver=res)
+        t0, c0 = time.perf_counter(), time.process_time()
+        sim.run()
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        sim.close()
+        return {"wall": wall, "cpu": cpu, "sim": sim.time, **sim.servo.summary()}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=REPEATS)
     ap.add_argument("--duration", type=float, default=None, help="simulated seconds (default: the scenario's)")
     args = ap.parse_args()
-    runs: dict[str, list[dict]] = {"full": [], "norec": [], "visual": []}
+    runs: dict[str, list[dict]] = {"full": [], "norec": [], "visual": [], "servo": []}
     process: list[float] = []
     for _ in range(args.repeats):
         process.append(run_process(args.duration))
         runs["full"].append(run(True, duration=args.duration))
         runs["norec"].append(run(False, duration=args.duration))
         runs["visual"].append(run(True, visual_mesh=True, duration=args.duration))
+        runs["servo"].append(servo_run(args.duration))
 
     def med(kind: str, key: str) -> float:
         return statistics.median(r[key] for r in runs[kind])
@@ -107,11 +125,16 @@ def main() -> None:
     w_proc = statistics.median(process)
     print(f"uwscene run : {w_proc:.3f} s wall, the whole process (all: {', '.join(f'{x:.2f}' for x in process)})")
     print(f"run.json real_time_factor (full runs): {[round(r['run_json_rtf'], 2) for r in runs['full']]}")
+    sv = runs["servo"][0]
+    print(f"servoing    : {med('servo', 'wall'):.3f} s wall ({med('servo', 'cpu'):.3f} s CPU, llvmpipe's "
+          f"threads included) for {sv['sim']:g} s simulated, "
+          f"{sv['servo_frames']} frames rendered + detected ({sv['servo_lost']} lost)")
     print(f"bench_run: rtf={sim_s / w_full:.2f} rtf_cpu={sim_s / med('full', 'cpu'):.2f} "
           f"rtf_no_records={sim_s / w_norec:.2f} rtf_visual_mesh={sim_s / w_vis:.2f} "
           f"dart_rtf={sim_s / w_dart:.2f} loop_over_dart={w_full / w_dart:.2f} "
           f"record_ms_per_row={(w_full - w_norec) / max(rows, 1) * 1e3:.3f} "
-          f"process_rtf={sim_s / w_proc:.2f} process_s={w_proc:.2f}")
+          f"process_rtf={sim_s / w_proc:.2f} process_s={w_proc:.2f} "
+          f"servo_rtf={runs['servo'][0]['sim'] / med('servo', 'wall'):.2f}")
 
 
 if __name__ == "__main__":

@@ -301,6 +301,18 @@ def test_turbid_water_counts_lost_frames_and_holds():
     assert speed.max() < 0.3 + 0.05
 
 
+def test_example_closes_the_loop_through_on_image():
+    """examples/visual_servoing.py (its own on_image callback, the scenario's <servo> removed):
+    one frame per 0.1 s, and the error falls while the vehicle is still approaching at vmax."""
+    spec = importlib.util.spec_from_file_location("visual_servoing", ROOT / "examples" / "visual_servoing.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    hist = mod.main(None, 3.0)
+    t, err = (np.array(c) for c in zip(*hist))
+    np.testing.assert_allclose(t, np.arange(30) / 10, atol=1e-9)
+    assert err[0] > 80.0 and err[-1] < err[0] - 20.0 and np.all(np.diff(err) < 0.5)
+
+
 # --------------------------------------------------------------------------------------------
 def _goal(scene) -> np.ndarray:
     marker = next(o for o in scene.objects if o.name == "marker")

@@ -529,7 +529,9 @@ class Simulation:
         if self.scenario.servo is None:
             return None
         from uwscene.servo import ServoLoop
-        return ServoLoop.attach(self, self.scenario.servo)
+        loop = ServoLoop.attach(self, self.scenario.servo)
+        self._ensure_renderer()   # as for --frames: a missing libOSMesa fails before the run starts
+        return loop
 
     def _sample(self):
         from uwscene.record import EntitySample, Sample
