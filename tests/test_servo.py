@@ -146,6 +146,7 @@ def test_texture_decodes_as_id_0_with_exact_corners():
     tex = cv2.cvtColor(cv2.imread(str(OBJECTS / "aruco_0.png"), cv2.IMREAD_GRAYSCALE), cv2.COLOR_GRAY2RGB)
     corners = servo.MarkerDetector(0).detect(tex)
     np.testing.assert_allclose(corners, [[32, 32], [224, 32], [224, 224], [32, 224]], atol=0.1)
+    np.testing.assert_array_equal(servo.MarkerDetector(0).detect(tex[:, :, 0]), corners)   # grayscale camera
     assert servo.MarkerDetector(1).detect(tex) is None          # another id is not this marker
     with pytest.raises(ValueError, match="DICT_4X4_50"):
         servo.MarkerDetector(0, "DICT_NOPE")

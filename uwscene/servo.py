@@ -166,10 +166,11 @@ class MarkerDetector:
 
     def detect(self, image: np.ndarray) -> np.ndarray | None:
         """(4,2) pixel corners (float, ArUco order) of the marker in an (H,W,3) RGB uint8
-        image, or None when it is not found. In CameraInfo's convention: OpenCV puts pixel
+        image (or (H,W) from a grayscale camera), or None when it is not found. In CameraInfo's convention: OpenCV puts pixel
         centres on integers, the renderer's K (cx = width / 2 for a centred axis) puts them at
         +0.5, so 0.5 is added."""
-        gray = self._cv2.cvtColor(np.ascontiguousarray(image), self._cv2.COLOR_RGB2GRAY)
+        img = np.ascontiguousarray(image)
+        gray = img if img.ndim == 2 else self._cv2.cvtColor(img, self._cv2.COLOR_RGB2GRAY)
         corners, ids, _ = self._detector.detectMarkers(gray)
         if ids is None:
             return None
