@@ -38,6 +38,7 @@ CLAMPED = re.compile(r"joint '([^']+)' value \S+ is outside its limits \[\S+, \S
 PROJECT_SCENES = [
     (REPO / "scenes" / "blackbox_recovery.xml", {}),
     (REPO / "scenes" / "sync_bench_10.xml", {}),
+    (REPO / "scenes" / "visual_servoing.xml", {}),
     (DATA / "scenes" / "full.xml", {}),
     (DATA / "scenes" / "macro_scene.xml.xacro", {"package_paths": [DATA]}),
     (DATA / "robots" / "scenes" / "sync_test.xml", {}),
