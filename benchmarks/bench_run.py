@@ -17,13 +17,16 @@ control, 30 Hz logs to CSV + MCAP, no frames) against its baselines, in one proc
 - the loop with every sensor on (`sensors_rtf`, issue 14's goal >= 10x: the ray-cast altimeter
   and multibeam and the depth-only range image at 10 Hz) and the cost of one ray (`ray_us`).
 
+- the visual-servoing scenario (scenes/visual_servoing.scenario.xml: render, ArUco detection and
+  IBVS at every 10 Hz tick of its 320x240 camera, records on; `servo_rtf`, goal >= 5x, issue 13).
+
 Goal (issue 6): the whole run, control and logging included, at >= 12x real time.
 Medians over REPEATS runs; within each repeat the variants run one after the other, so a change
 of load on this shared machine hits all of them alike. CPU time (process_time) is the steadier
 measure when other jobs share the cores. Prints, as its last line:
   bench_run: rtf=... rtf_cpu=... rtf_no_records=... rtf_visual_mesh=... dart_rtf=...
   loop_over_dart=... record_ms_per_row=... process_rtf=... process_s=... frames_rtf=...
-  frames_rtf_inline=... sensors_rtf=... ray_us=...
+  frames_rtf_inline=... sensors_rtf=... ray_us=... servo_rtf=...
 Goal (issue 13): `frames_rtf` >= 8x real time.
 """
 from __future__ import annotations
@@ -43,6 +46,7 @@ from common import timed_process, uwscene_command  # noqa: E402  (puts this chec
 from uwscene.simulation import Simulation, load_run_inputs  # noqa: E402
 
 SCENARIO = ROOT / "scenes" / "blackbox_recovery.scenario.xml"
+SERVO_SCENARIO = ROOT / "scenes" / "visual_servoing.scenario.xml"
 REPEATS = 5
 
 
@@ -143,12 +147,26 @@ def run_process(duration: float | None) -> float:
         return timed_process(cmd, "bench_run")
 
 
+def servo_run(duration: float | None) -> dict:
+    """One run of the servoing scenario with records: wall and CPU seconds of the stepping loop
+    (the renderer is made with the Simulation, before it), sim s, and the servo's frame counts."""
+    scenario, scene, robots, res = load_run_inputs(SERVO_SCENARIO, duration=duration)
+    with tempfile.TemporaryDirectory() as d:
+        sim = Simulation(scenario, scene, robots, outdir=Path(d) / "out", plots=False, resolver=res)
+        t0, c0 = time.perf_counter(), time.process_time()
+        sim.run()
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        sim.close()
+        return {"wall": wall, "cpu": cpu, "sim": sim.time, **sim.servo.summary()}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=REPEATS)
     ap.add_argument("--duration", type=float, default=None, help="simulated seconds (default: the scenario's)")
     args = ap.parse_args()
-    runs: dict[str, list[dict]] = {"full": [], "norec": [], "visual": [], "frames": [], "inline": []}
+    runs: dict[str, list[dict]] = {"full": [], "norec": [], "visual": [], "frames": [], "inline": [],
+                                   "servo": []}
     process: list[float] = []
     sensors: list[float] = []
     for _ in range(args.repeats):
@@ -159,6 +177,7 @@ def main() -> None:
         runs["visual"].append(run(True, visual_mesh=True, duration=args.duration))
         runs["frames"].append(run_frames(args.duration))
         runs["inline"].append(run_frames(args.duration, encode_thread=False))
+        runs["servo"].append(servo_run(args.duration))
 
     def med(kind: str, key: str) -> float:
         return statistics.median(r[key] for r in runs[kind])
@@ -178,6 +197,10 @@ def main() -> None:
           f"+ encoder drain {med('frames', 'encoder_drain_time'):.3f} s (rendering and handing over "
           f"{med('frames', 'frames_wall_time') - med('frames', 'encoder_drain_time'):.3f} s of it); "
           f"inline encoding: {med('inline', 'wall_time'):.3f} s")
+    sv = runs["servo"][0]
+    print(f"servoing    : {med('servo', 'wall'):.3f} s wall ({med('servo', 'cpu'):.3f} s CPU, llvmpipe's "
+          f"threads included) for {sv['sim']:g} s simulated, "
+          f"{sv['servo_frames']} frames rendered + detected ({sv['servo_lost']} lost)")
     print(f"bench_run: rtf={sim_s / w_full:.2f} rtf_cpu={sim_s / med('full', 'cpu'):.2f} "
           f"rtf_no_records={sim_s / w_norec:.2f} rtf_visual_mesh={sim_s / w_vis:.2f} "
           f"dart_rtf={sim_s / w_dart:.2f} loop_over_dart={w_full / w_dart:.2f} "
@@ -185,7 +208,9 @@ def main() -> None:
           f"process_rtf={sim_s / w_proc:.2f} process_s={w_proc:.2f} "
           f"frames_rtf={med('frames', 'real_time_factor'):.2f} "
           f"frames_rtf_inline={med('inline', 'real_time_factor'):.2f} "
-          f"sensors_rtf={statistics.median(sensors):.2f} ray_us={ray_cost_us():.3f}")
+          f"sensors_rtf={statistics.median(sensors):.2f} ray_us={ray_cost_us():.3f} "
+
+          f"servo_rtf={runs['servo'][0]['sim'] / med('servo', 'wall'):.2f}")
 
 
 if __name__ == "__main__":

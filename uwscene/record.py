@@ -77,10 +77,12 @@ class Sample:
     entities: list                  # EntitySample per layout, same order
     current: np.ndarray             # (3,) m/s, world frame, as given to the physics
     sensors: Sequence[float] = ()   # the sensor columns' values (sensor_columns order), latest samples
+    extras: tuple = ()              # values of the Recorder's extra_columns (scenario extras), in order
 
 
-def csv_columns(layouts: Sequence[EntityLayout]) -> list[str]:
-    """log.csv header, in the order of docs/cli.md, section 4."""
+def csv_columns(layouts: Sequence[EntityLayout], extras: Sequence[str] = ()) -> list[str]:
+    """log.csv header, in the order of docs/cli.md, section 4; `extras` (scenario extras such as
+    servo.error_px) last."""
     cols = ["t", "iteration"]
     for e in layouts:
         n = e.name
@@ -92,7 +94,7 @@ def csv_columns(layouts: Sequence[EntityLayout]) -> list[str]:
         for j in e.joints:
             cols += [f"{n}.joint.{j}.{k}" for k in ("pos", "vel", "sp", "effort", "effort_limit")]
         cols += [f"{n}.{lk}.contacts" for lk in e.contact_links]
-    return cols
+    return cols + list(extras)
 
 
 def sensor_columns(sensors: Sequence[tuple[str, str, Sequence[str]]]) -> list[str]:
@@ -119,6 +121,7 @@ def _csv_row(sample: Sample, layouts: Sequence[EntityLayout]) -> str:
             vals += np.column_stack((s.q, s.qd, sp, s.effort, s.effort_limit)).ravel().tolist()
         vals += [int(c) for c in s.contacts]
     vals += [float(v) for v in sample.sensors]
+    vals += [float(x) for x in sample.extras]
     return ",".join(map(repr, vals)) + "\n"
 
 
@@ -154,17 +157,19 @@ class Recorder:
 
     A write that fails (disk full, ...) raises OutputError naming the file, after keeping what is
     complete: log.csv cut to its last complete row, log.mcap cut to its last complete chunk
-    (`McapLog.salvage`). The recorder is then closed (`failed`).
+    (`McapLog.salvage`). The recorder is then closed (`failed`). extra_columns: names of the
+    CSV columns after the entities' (each Sample's `extras`, in order; not in the MCAP).
 
     With an `encoder` (uwscene.encoder.Encoder) log.mcap is written by its worker thread (samples
     and images handed over must not change afterwards); its errors surface as OutputError at a
     later write or at the encoder's drain."""
 
     def __init__(self, outdir: str | Path, layouts: Sequence[EntityLayout], *, mcap: bool = True,
-                 sensors: Sequence[tuple[str, str, Sequence[str]]] = (), encoder=None):
+                 sensors: Sequence[tuple[str, str, Sequence[str]]] = (), encoder=None,
+                 extra_columns: Sequence[str] = ()):
         self.outdir = Path(outdir)
         self.layouts = list(layouts)
-        self.columns = csv_columns(self.layouts) + sensor_columns(sensors)
+        self.columns = csv_columns(self.layouts) + sensor_columns(sensors) + list(extra_columns)
         self.rows = 0
         self.failed = False
         self._csv = self._mcap = None

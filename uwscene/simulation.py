@@ -282,6 +282,7 @@ class Simulation:
         self._init_sensors()
         self._encoder = None
         self._drain_wall = 0.0      # waiting, at close, for the encoder to finish
+        self.servo = self._attach_servo()
         if self.outdir is not None:
             from uwscene.record import Recorder
             mcap_images = frames if mcap_images is None else mcap_images and mcap
@@ -289,7 +290,8 @@ class Simulation:
                 from uwscene.encoder import Encoder
                 self._encoder = Encoder()
             self.recorder = Recorder(self.outdir, self.layouts, mcap=mcap, encoder=self._encoder,
-                                     sensors=[(x.vehicle, x.name, x.fields) for x in self.sensors])
+                                     sensors=[(x.vehicle, x.name, x.fields) for x in self.sensors],
+                                     extra_columns=self.servo.COLUMNS if self.servo else ())
             self.recorder.add_static_transforms([(f"{x.vehicle}/{x.link}", x.frame_id, x.mount)
                                                  for x in self.sensors if x.link])
             try:
@@ -774,6 +776,16 @@ class Simulation:
             raise ValueError(f"on_image: {fn!r} is not callable (expected fn(sim, t, image))")
         self._camera(vehicle, camera).callbacks.append(fn)
 
+    # ---------------------------------------------------------------------------- servoing
+    def _attach_servo(self):
+        """The scenario's <servo> as an on_image callback (uwscene.servo.ServoLoop), or None."""
+        if self.scenario.servo is None:
+            return None
+        from uwscene.servo import ServoLoop
+        loop = ServoLoop.attach(self, self.scenario.servo)
+        self._ensure_renderer()   # as for --frames: a missing libOSMesa fails before the run starts
+        return loop
+
     def _sample(self):
         from uwscene.record import EntitySample, Sample
         world = self.world
@@ -802,7 +814,8 @@ class Simulation:
                 es.body_command = np.zeros(6)
                 es.thruster_load = np.zeros(len(lay.thrusters))
             ents.append(es)
-        return Sample(world.steps / self.rate, self._log_index, ents, np.array(self.current.value, dtype=float))
+        return Sample(world.steps / self.rate, self._log_index, ents, np.array(self.current.value, dtype=float),
+                      extras=self.servo.row() if self.servo else ())
 
     def _log(self) -> None:
         if self.recorder is not None:
@@ -898,6 +911,8 @@ class Simulation:
                 wall = self._wall + self._drain_wall   # deferred work is not hidden from the speed
                 if self._encoder is not None:
                     extra["encoder_drain_time"] = self._drain_wall
+                if self.servo:
+                    extra.update(self.servo.summary())
                 if self._frame_writers:   # what the run costs without its frames, for comparison
                     extra["frames_wall_time"] = frames_wall = self._render_wall + self._drain_wall
                     rest = wall - frames_wall
