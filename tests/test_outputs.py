@@ -156,7 +156,9 @@ class _FullAfterBytes:
 
 @pytest.mark.parametrize("full", ["csv", "mcap"])
 def test_disk_full_mid_run_keeps_staging(full, tmp_path, monkeypatch, capsys):
-    rows_before_full, mcap_free = 20, 20_000
+    # the demo's eye_range publishes 160x120 float32 range images (77 kB each, 10 Hz): room for
+    # a few of them and the rows between, and still full long before the 1 s run ends
+    rows_before_full, mcap_free = 20, 300_000
     if full == "csv":
         real_csv = record.open_csv
         monkeypatch.setattr(record, "open_csv", lambda path: _FullAfterRows(real_csv(path), rows_before_full))

@@ -83,8 +83,11 @@ class Encoder:
             try:
                 if job is None:
                     return
-                fn, args, kw = job
-                if self._error is None and not self._discard:
+                fn, args, kw, always = job
+                if always:          # a clean-up (a writer's salvage): runs even after an error
+                    with suppress(Exception):
+                        fn(*args, **kw)
+                elif self._error is None and not self._discard:
                     try:
                         fn(*args, **kw)
                     except BaseException as e:   # raised in the caller's thread: see _raise
@@ -108,7 +111,16 @@ class Encoder:
         if self._thread is None:
             fn(*args, **kw)
         else:
-            self._queue.put((fn, args, kw))
+            self._queue.put((fn, args, kw, False))
+
+    def submit_cleanup(self, fn, *args) -> None:
+        """Queue fn(*args) to run after what is queued even when those calls fail or are dropped
+        (abort); its own errors are ignored. Raises nothing."""
+        if self._thread is None:
+            with suppress(Exception):
+                fn(*args)
+        else:
+            self._queue.put((fn, args, {}, True))
 
     def later(self, fn, *args, **kw) -> Later:
         """Queue fn(*args, **kw); its result is the returned Later's value (computed now when
@@ -175,6 +187,11 @@ class Deferred:
             self._encoder.submit(self._call, attr, args, kw)
         call.__name__ = name
         return call
+
+    def cleanup(self, name: str) -> None:
+        """Queue the writer's method `name` (e.g. "salvage") as a clean-up (Encoder.submit_cleanup):
+        it runs in the thread that owns the writer, after the calls queued before it."""
+        self._encoder.submit_cleanup(getattr(self._writer, name))
 
     def _call(self, fn, args, kw) -> None:
         args = tuple(a.value() if isinstance(a, Later) else a for a in args)

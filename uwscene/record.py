@@ -221,7 +221,9 @@ class Recorder:
                 _cut_after_last_newline(self.csv_path)
         mcap, self._mcap = self._mcap, None
         if mcap is not None:
-            mcap.salvage()
+            # on the encoder's worker, after its queued writes, even if the run drops them
+            cleanup = getattr(mcap, "cleanup", None)
+            cleanup("salvage") if cleanup is not None else mcap.salvage()
 
     def add_static_transforms(self, transforms: list[tuple[str, str, np.ndarray]]) -> None:
         """(parent_frame, child_frame, (4,4)) published with the first row on /tf_static."""
