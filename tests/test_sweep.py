@@ -69,10 +69,14 @@ def test_argument_parsers():
     for bad in ("0:0", "4:2", "a:b", "-1,2", "", "1,,2"):
         with pytest.raises(ValueError):
             parse_seeds(bad)
-    for bad in ("g500.z.position.p", "g500.z.position.k=1", "g500.z.speed.p=1", "z.p=1",
-                "g500.z.position.p=-1", "g500.z.position.p=inf", "g500.z.position.p=1,a"):
+    # the key and the value's range are checked against the robots by sweep(): here only the form
+    assert parse_setting("g500.base_link.added_mass.0.1=-2.5") == ("g500.base_link.added_mass.0.1", [-2.5])
+    for bad in ("g500.z.position.p", "=1", "g500.z.position.p=inf", "g500.z.position.p=1,a"):
         with pytest.raises(ValueError):
             parse_setting(bad)
+    for bad in ("g500.z.position.k", "g500.z.speed.p", "z.p"):
+        with pytest.raises(ValueError):
+            parse_gain_key(bad)
 
 
 @pytest.mark.parametrize("grid", [{"seed": []}, {"seed": [0, 0]}, {"seed": [1.5]}, {"seed": 3},
@@ -90,6 +94,14 @@ def test_bad_grid_raises_before_writing(tmp_path, grid):
     (["--current", "1,2"], "--current"),
     (["--current", "0,0,0", "inf,0,0"], "--current"),
     (["--set", "g500.z.position.q=1"], "gain 'q'"),
+    (["--set", "g500.z.position.p=-1"], "negative"),
+    (["--set", "g500.base_link.compensaton=1"], "valid keys: seed, current (--seeds, --current), "
+                                                 "g500.base_link.compensation"),
+    (["--set", "g500.thruster.thr0.effort=0"], "is not > 0"),
+    (["--sample", "g500.base_link.compensation=normal:1:x"], "--sample"),
+    (["--sample", "g500.base_link.compensation=uniform:-2:-1"], "nothing > 0"),
+    (["--samples", "3"], "nothing to draw"),
+    (["--set", "g500.Slew.effort_limit=1", "--sample", "g500.Slew.effort_limit=normal:1:0.1"], "given twice"),
     (["--set", "g500.nope.position.p=1"], "no axis or joint 'nope'"),
     (["--set", "ghost.z.position.p=1"], "vehicle 'ghost' is not controlled"),
     (["--set", "g500.z.position.p=1", "--set", "g500.z.position.p=2"], "given twice"),
@@ -254,9 +266,9 @@ def test_sigint_keeps_finished_runs_and_exits_130(tmp_path):
                           "--backend", "local", "--seeds", "0:50"],
                          cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + SIGNAL_WAIT_S
-    # run_002's folder appears once run_001 is wholly done (records written AND its result taken):
-    # interrupting right after run_001's run.json would race with that bookkeeping
-    while not list(tmp_path.glob(".i.tmp-*/run_002")) and time.monotonic() < deadline:
+    # run_001's sweep_run.json is written once run_001 is wholly done (installed AND its result
+    # taken): interrupting right after its run.json would race with that bookkeeping
+    while not (out / "run_001" / "sweep_run.json").exists() and time.monotonic() < deadline:
         time.sleep(0.05)
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=SIGNAL_WAIT_S)
@@ -269,7 +281,7 @@ def test_sigint_keeps_finished_runs_and_exits_130(tmp_path):
     assert set(status[done:]) <= {"cancelled"}
     for r in data["runs"]:
         assert (out / r["run"]).is_dir() == (r["status"] != "cancelled")
-    assert not list(tmp_path.glob(".i.tmp-*"))
+    assert not list(out.glob(".*"))                 # no staging folder nor temp file left
 
 
 # ------------------------------------------------------------------------------------------- Ray

@@ -145,9 +145,19 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--current", type=_vec3, nargs="+", default=None,
                    metavar="X,Y,Z", help="water currents to sweep, world frame, m/s")
     w.add_argument("--set", type=_sweep_arg("parse_setting"), action="append", default=None,
-                   metavar="VEHICLE.AXIS.LOOP.GAIN=V1,V2",
-                   help="gains to sweep from t=0, replacing the gains YAML's value, e.g. "
-                        "g500.z.position.p=80,120 (repeatable; the scenario's <gains> still apply)")
+                   metavar="KEY=V1,V2",
+                   help="grid values of a gain (VEHICLE.AXIS.LOOP.GAIN, from t=0) or a physical "
+                        "parameter (VEHICLE.LINK.compensation, VEHICLE.LINK.damping.linear.x, "
+                        "VEHICLE.LINK.added_mass.R.C, VEHICLE.thruster.T.effort, VEHICLE.JOINT.effort_limit), "
+                        "e.g. g500.z.position.p=80,120 (repeatable)")
+    w.add_argument("--sample", type=_sweep_arg("parse_sample"), action="append", default=None,
+                   metavar="KEY=normal:MEAN:STD|uniform:A:B",
+                   help="Monte-Carlo values of a key, drawn --samples times (repeatable; positive "
+                        "quantities truncated at zero)")
+    w.add_argument("--samples", type=_positive(int), default=None, metavar="N",
+                   help="Monte-Carlo samples: runs = grid x N (default 1)")
+    w.add_argument("--sample-seed", type=_seed, default=0, metavar="S",
+                   help="seed of the draws (default 0): the same seed gives the same draws")
     w.add_argument("--duration", type=_positive(float), default=None, metavar="S",
                    help="seconds of every run (default: the scenario's duration)")
     w.add_argument("--workers", type=_positive(int), default=None, metavar="N",
@@ -212,7 +222,8 @@ def render_command(args: argparse.Namespace, resolver, diag: Diagnostics) -> int
 
 def sweep_command(args: argparse.Namespace, resolver, diag: Diagnostics) -> int:
     """`uwscene sweep SCENARIO -o OUTDIR [--seeds ...] [--current X,Y,Z ...] [--set K=v1,v2 ...]
-    [--duration S] [--workers N] [--backend ray|local]`. Exit 0 when every run succeeded, 3 when
+    [--sample K=DIST ... --samples N --sample-seed S] [--duration S] [--workers N]
+    [--backend ray|local]`. Exit 0 when every run succeeded, 3 when
     some failed (all runs still recorded and installed), 2 on bad arguments or an output that
     cannot be written (nothing written), 130 on Ctrl-C (finished runs installed)."""
     sweep = _domain("uwscene.sweep")
@@ -226,8 +237,14 @@ def sweep_command(args: argparse.Namespace, resolver, diag: Diagnostics) -> int:
             raise SceneError(None, 0, f"sweep: --set {key} given twice (give all its values at once: "
                              f"{key}=v1,v2)")
         grid[key] = values
+    samples: dict = {}
+    for key, dist in args.sample or ():
+        if key in samples or key in grid:
+            raise SceneError(None, 0, f"sweep: {key} given twice (--set or --sample, once)")
+        samples[key] = dist
     results = sweep.sweep(args.file, grid, args.output, workers=args.workers, backend=args.backend,
-                          duration=args.duration, strict=args.strict, resolver=resolver, diag=diag)
+                          duration=args.duration, strict=args.strict, resolver=resolver, diag=diag,
+                          samples=samples, n_samples=args.samples, sample_seed=args.sample_seed)
     failed = [r for r in results if r.status == "failed"]
     cancelled = [r for r in results if r.status in ("cancelled", "interrupted")]
     if failed:

@@ -85,3 +85,83 @@ def write_plots(csv_path: str | Path, plots_dir: str | Path, layouts: Sequence[E
             finish(fig, ax, f"{n}_joints.png", "joint position (rad)",
                    f"{n}: joint positions (plain) and setpoints (dotted)")
     return written
+
+
+# --------------------------------------------------------------------------------------------
+# A sweep's success rate against each swept parameter (OUTDIR/plots/success_vs_KEY.png)
+# --------------------------------------------------------------------------------------------
+WILSON_Z = 1.959963984540054      # the standard normal's 97.5 % quantile: a 95 % interval
+MAX_DISCRETE = 10                 # more distinct values than this: deciles
+
+
+def wilson_interval(successes: int, n: int, z: float = WILSON_Z) -> tuple[float, float]:
+    """Wilson score interval (lo, hi) of a binomial proportion successes / n; (0, 1) for n = 0."""
+    if n == 0:
+        return 0.0, 1.0
+    p = successes / n
+    denom = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return float(max(0.0, centre - half)), float(min(1.0, centre + half))
+
+
+def success_bins(values: Sequence, successes: Sequence[bool]) -> list[dict]:
+    """Success rate per value of a parameter (at most MAX_DISCRETE distinct values, in sorted
+    order) or per decile of it (continuous values): [{label, lo, hi (the bin's value range),
+    n, successes, rate, ci_lo, ci_hi}] with the Wilson 95 % interval."""
+    ok = np.asarray(successes, dtype=bool)
+    labels = [",".join(f"{x:g}" for x in v) if isinstance(v, (tuple, list)) else v for v in values]
+    distinct = sorted(set(labels), key=lambda x: (isinstance(x, str), x))
+    if len(distinct) <= MAX_DISCRETE or any(isinstance(x, str) for x in distinct):
+        groups = [(f"{d:g}" if not isinstance(d, str) else d, d, d,
+                   np.array([lab == d for lab in labels])) for d in distinct]
+    else:
+        x = np.asarray(values, dtype=float)
+        edges = np.quantile(x, np.linspace(0.0, 1.0, 11))
+        idx = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, 9)
+        groups = [(f"{edges[b]:.4g}-{edges[b + 1]:.4g}", float(edges[b]), float(edges[b + 1]), idx == b)
+                  for b in range(10) if (idx == b).any()]
+    out = []
+    for label, lo, hi, mask in groups:
+        n, k = int(mask.sum()), int(ok[mask].sum())
+        ci = wilson_interval(k, n)
+        out.append({"label": label, "lo": lo, "hi": hi, "n": n, "successes": k, "rate": k / n,
+                    "ci_lo": ci[0], "ci_hi": ci[1]})
+    return out
+
+
+def write_success_plots(rows: Sequence[tuple[dict, bool]], keys: Sequence[str],
+                        plots_dir: str | Path) -> list[Path]:
+    """For each swept key, success_vs_KEY.png: the success rate of `rows` ((params, success)
+    per run) per value or decile of that key, with Wilson 95 % intervals. Returns the files."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(plots_dir)
+    with writing(out):
+        out.mkdir(parents=True, exist_ok=True)
+    written = []
+    ok = [bool(s) for _, s in rows]
+    for key in keys:
+        bins = success_bins([p[key] for p, _ in rows], ok)
+        rate = np.array([b["rate"] for b in bins])
+        err = np.array([[b["rate"] - b["ci_lo"] for b in bins], [b["ci_hi"] - b["rate"] for b in bins]])
+        fig, ax = plt.subplots(figsize=(8, 4))
+        pos = np.arange(len(bins))
+        ax.errorbar(pos, rate, yerr=err, fmt="o", capsize=4, color="tab:blue")
+        ax.set_xticks(pos, [f"{b['label']}\n(n={b['n']})" for b in bins], fontsize=7)
+        ax.set_ylim(-0.05, 1.05)
+        ax.set_xlabel(key)
+        ax.set_ylabel("success rate")
+        ax.set_title(f"success rate vs {key} (Wilson 95 % interval)")
+        ax.grid(alpha=0.3)
+        fig.tight_layout()
+        path = out / f"success_vs_{key.replace('/', '_')}.png"
+        try:
+            with writing(path):
+                fig.savefig(path, dpi=100)
+        finally:
+            plt.close(fig)
+        written.append(path)
+    return written

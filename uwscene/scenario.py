@@ -106,6 +106,7 @@ class Scenario:
     vehicles: tuple[VehicleConfig, ...] = ()
     current: CurrentSpec | None = None
     timeline: tuple[TimedCommands, ...] = ()
+    success: tuple["SuccessCondition", ...] = ()     # AND-ed; () = no criterion
 
     def vehicle(self, name: str) -> VehicleConfig | None:
         return next((v for v in self.vehicles if v.name == name), None)
@@ -320,7 +321,7 @@ def parse_scenario(path: str | Path, diag: Diagnostics | None = None) -> Scenari
             raise SceneError(path, root.sourceline,
                              f"{name}={rate:g} exceeds physicsRate={physics_rate:g} (expected <= physicsRate)")
     seed = _int(root, "seed", path, 0)
-    vehicles, current, timeline = [], None, []
+    vehicles, current, timeline, success = [], None, [], ()
     for c in root:
         if not isinstance(c.tag, str):
             continue
@@ -340,6 +341,10 @@ def parse_scenario(path: str | Path, diag: Diagnostics | None = None) -> Scenari
             if current is not None:
                 raise SceneError(path, c.sourceline, "a second top-level <current> (change it in an <at>)")
             current = _parse_current(c, path)
+        elif c.tag == "success":
+            if success:
+                raise SceneError(path, c.sourceline, "a second <success> (put every <condition> in one)")
+            success = _parse_success(c, path)
         elif c.tag == "at":
             at = _parse_at(c, path, log_rate)
             if at.time > duration:
@@ -348,16 +353,91 @@ def parse_scenario(path: str | Path, diag: Diagnostics | None = None) -> Scenari
             timeline.append(at)
         else:
             raise SceneError(path, c.sourceline, f"unknown element <{c.tag}> in <scenario> "
-                             "(valid: vehicle, current, at)")
+                             "(valid: vehicle, current, at, success)")
     timeline.sort(key=lambda a: a.time)  # stable: same-time entries keep file order
     return Scenario(path, scene, duration, physics_rate, control_rate, log_rate, seed,
-                    tuple(vehicles), current, tuple(timeline))
+                    tuple(vehicles), current, tuple(timeline), success)
 
 
 def passive_scenario(scene_path: str | Path, duration: float | None = None) -> Scenario:
     """A scene run without controllers (`uwscene run SCENE.xml`)."""
     p = Path(scene_path)
     return Scenario(p, p, duration or DEFAULT_SCENE_DURATION)
+
+
+# --------------------------------------------------------------------------------------------
+# Success criterion: AND-ed conditions on the log
+# --------------------------------------------------------------------------------------------
+SUCCESS_REDUCE = ("min", "max", "final", "all")
+SUCCESS_RELATIVE = ("absolute", "initial")
+SUCCESS_OPS = {"<": np.less, "<=": np.less_equal, ">": np.greater, ">=": np.greater_equal}
+
+
+@dataclass(frozen=True)
+class SuccessCondition:
+    """`<condition column= after_iteration= reduce= relative= op= value=/>`: the log column
+    (log.csv's name), over the rows with iteration >= after_iteration, reduced by min, max,
+    final (the last row) or all (every row must pass), minus its row-0 value when relative is
+    "initial", compared with `value` by op (<, <=, >, >=)."""
+    column: str
+    op: str
+    value: float
+    after_iteration: int = 0
+    reduce: str = "final"
+    relative: str = "absolute"
+    line: int = 0
+
+    def holds(self, log: dict) -> bool:
+        """True when the condition holds on `log` ({column: (rows,) array}, read_log's); False
+        when no row is at or after after_iteration (a run that ended earlier) or on NaN."""
+        col = np.asarray(log[self.column], dtype=float)
+        if self.relative == "initial":
+            col = col - col[0]
+        col = col[np.asarray(log["iteration"]) >= self.after_iteration]
+        if col.size == 0:
+            return False
+        test = SUCCESS_OPS[self.op]
+        if self.reduce == "all":
+            return bool(np.all(test(col, self.value)))
+        reduced = {"min": np.min, "max": np.max, "final": lambda c: c[-1]}[self.reduce](col)
+        return bool(test(reduced, self.value))
+
+
+def _parse_success(elem, file: Path) -> tuple[SuccessCondition, ...]:
+    _check_attrs(elem, (), file)
+    out = []
+    for c in elem:
+        if not isinstance(c.tag, str):
+            continue
+        if c.tag != "condition":
+            raise SceneError(file, c.sourceline, f"unknown element <{c.tag}> in <success> (expected <condition>)")
+        _check_attrs(c, ("column", "after_iteration", "reduce", "relative", "op", "value"), file)
+        op = _choice(c, "op", tuple(SUCCESS_OPS), file)
+        if c.get("value") is None:
+            raise SceneError(file, c.sourceline, "<condition> needs value= (a number)")
+        out.append(SuccessCondition(_required(c, "column", file).strip(), op, _float(c, "value", file),
+                                    _int(c, "after_iteration", file, 0),
+                                    _choice(c, "reduce", SUCCESS_REDUCE, file, "final"),
+                                    _choice(c, "relative", SUCCESS_RELATIVE, file, "absolute"),
+                                    c.sourceline or 0))
+    if not out:
+        raise SceneError(file, elem.sourceline, "<success> needs at least one <condition column= op= value=/>")
+    return tuple(out)
+
+
+def evaluate_success(scenario: Scenario, log_csv: str | Path, diag: Diagnostics) -> bool | None:
+    """The scenario's success on a run's log.csv: every condition holds (None without a
+    criterion; None with a warning when a condition names a column the log lacks)."""
+    if not scenario.success:
+        return None
+    from uwscene.record import read_log
+    log = read_log(log_csv)
+    for c in scenario.success:
+        if c.column not in log:
+            diag.warn(scenario.path, c.line, f"<condition column='{c.column}'>: no such log column "
+                      "(success not evaluated; see log.csv's header)")
+            return None
+    return all(c.holds(log) for c in scenario.success)
 
 
 # --------------------------------------------------------------------------------------------

@@ -25,8 +25,8 @@ from uwscene.conventions import AXES, SCENARIO_BODY_MODES, SETPOINT_KEYS, ExitCo
 from uwscene.errors import Diagnostics, OutputError, SceneError, SimulationError
 from uwscene.outdir import discard, install, make_staging
 from uwscene.scenario import (BodyCommand, CurrentCommand, CurrentModel, CurrentSpec, GainsCommand,
-                              JointsCommand, Scenario, ThrustersCommand, parse_scenario,
-                              passive_scenario)
+                              JointsCommand, Scenario, ThrustersCommand, evaluate_success,
+                              parse_scenario, passive_scenario)
 from uwscene.xmlutil import parse_xml_file
 
 _EVENT_EPS = 1e-9          # relative slack when turning an event time into a physics step index
@@ -517,6 +517,8 @@ class Simulation:
                     write_plots(self.outdir / "log.csv", self.outdir / "plots", self.layouts,
                                 self.scenario.key_iterations)
                 extra = {"error": self.error} if self.error else {}
+                if self.scenario.success:    # the scenario's <success> criterion on the finished log
+                    extra["success"] = evaluate_success(self.scenario, self.outdir / "log.csv", self.diag)
                 if self._frame_writers:   # what the run costs without its frames, for comparison
                     extra["frames_wall_time"] = self._render_wall
                     rest = self._wall - self._render_wall
@@ -621,7 +623,10 @@ class _StopOnSignal:
 
     def __enter__(self):
         for s in (signal.SIGINT, signal.SIGTERM):
-            self.old[s] = signal.signal(s, self._handler)
+            try:
+                self.old[s] = signal.signal(s, self._handler)
+            except ValueError:    # not the main thread (a sweep's worker thread): no handlers
+                break
         return self
 
     def __exit__(self, *exc) -> None:
@@ -630,7 +635,7 @@ class _StopOnSignal:
 
 
 def run(path: str | Path, outdir: str | Path = "out", options: RunOptions = RunOptions(),
-        resolver=None, diag: Diagnostics | None = None) -> RunSummary:
+        resolver=None, diag: Diagnostics | None = None, prepare=None) -> RunSummary:
     """Run FILE (a scenario, or a scene run passively) into `outdir`, replaced as a whole.
 
     Returns a RunSummary whenever the run left records: installed in OUTDIR (exit OK,
@@ -638,13 +643,16 @@ def run(path: str | Path, outdir: str | Path = "out", options: RunOptions = RunO
     rows were written (disk full mid-run), kept in the staging folder the summary names. Raises,
     leaving nothing behind: SceneError for bad input (before anything is written), OutputError
     for an output that cannot be written before any row, SimulationError when the run diverged
-    before its records existed. SIGINT/SIGTERM handlers are installed while it steps, so call it
-    from the main thread.
+    before its records existed. SIGINT/SIGTERM handlers are installed while it steps, when it
+    runs in the main thread. `prepare(scenario, robots) -> (scenario, robots)` changes the model
+    before the run (a sweep's parameters: uwscene.overrides; SceneError/ValueError for bad ones).
     """
     diag = diag if diag is not None else Diagnostics(echo=True)
     path, outdir = Path(path), Path(outdir)
     scenario, scene, robots, res = load_run_inputs(path, resolver, diag)
     scenario = options.apply(scenario)
+    if prepare is not None:
+        scenario, robots = prepare(scenario, robots)
     tmp = make_staging(outdir, "tmp")
     sim = None
     error = None
