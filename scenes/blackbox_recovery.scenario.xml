@@ -16,6 +16,12 @@
   <vehicle name="g500" gains="../robots/g500/body.yaml ../robots/arm/joints.yaml"
            controller="parallel" allocation="scale" wrench_clamp="axis"/>
   <current x="0" y="0.1" z="0"/>
+  <!-- success (run.json, sweep.csv): the box is carried, at least 1 m above where it lay during
+       the last 5 s (measured: 1.11 m at iteration 1000, 1.22 m at 1050, 1.25 m at the end; a
+       hook that misses the bar leaves it at 0) -->
+  <success>
+    <condition column="blackbox.z" after_iteration="1050" reduce="min" relative="initial" op="&gt;" value="1.0"/>
+  </success>
 
   <!-- 1. joint control only: the arm unfolds to its idle pose, hook low (joint upper limits) -->
   <at iteration="0">
