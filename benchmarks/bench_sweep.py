@@ -12,9 +12,19 @@ Then what a user of `uwscene sweep` waits for (`cli_speedup`): the whole CLI pro
 start-up and cold workers included, for RUNS runs of the full demo (the scenario's 40 s; a shorter
 `--cli-duration` is for checking the benchmark only), `--backend local` (`local_cli_s`) against
 `--workers WORKERS` on a fresh local Ray cluster (`ray_cli_s`), medians of CLI_REPEATS
-interleaved pairs. Prints, as its last line:
+interleaved pairs. From those: runs per hour per worker of the full demo, whole process
+(`runs_per_hour_per_worker`: --backend local, one worker; `ray_runs_per_hour_per_worker`: Ray,
+over `workers`).
+
+The task overhead (`local_overhead_ms`, `ray_overhead_ms`, `ray_minus_local_ms`): OVERHEAD_RUNS
+runs of OVERHEAD_SIM_S simulated seconds (loading, records, plots: all but stepping) one at a
+time, in this process and as Ray tasks on one worker (inputs shipped, unpacked, the run
+folder's bytes returned and installed), ms per run, medians of `repeats`. benchmarks/report.py
+extrapolates a 10,000-run sweep on a 64-core cluster from these keys. Prints, as its last line:
   bench_sweep: sequential_s=... ray_s=... speedup=... ray_cold_s=... ray_init_s=... runs=... workers=...
   duration_s=... local_cli_s=... ray_cli_s=... cli_speedup=... cli_runs=... cli_duration_s=...
+  runs_per_hour_per_worker=... ray_runs_per_hour_per_worker=... local_overhead_ms=...
+  ray_overhead_ms=... ray_minus_local_ms=...
 """
 from __future__ import annotations
 
@@ -41,6 +51,19 @@ CLI_REPEATS = 3
 # four runs that differ: two currents x two seeds (the seed changes nothing with a constant
 # current, which is fine: every run does the full work)
 GRID = {"seed": [0, 1], "current": [(0.0, 0.1, 0.0), (0.1, 0.0, 0.0)]}
+OVERHEAD_RUNS = 8
+OVERHEAD_SIM_S = 0.01          # one control tick's worth of stepping: the rest is per-run overhead
+
+
+def overhead_ms(backend: str) -> float:
+    """ms per run of OVERHEAD_RUNS near-empty runs, one at a time (Ray: one task in flight)."""
+    with tempfile.TemporaryDirectory() as d:
+        t = time.perf_counter()
+        results = sweep(SCENARIO, {"seed": list(range(OVERHEAD_RUNS))}, Path(d) / "sw", backend=backend,
+                        workers=1, duration=OVERHEAD_SIM_S)
+        wall = time.perf_counter() - t
+    assert all(r.status == "ok" for r in results), [r.error for r in results]
+    return 1000.0 * wall / OVERHEAD_RUNS
 
 
 def timed_sweep(backend: str, workers: int, duration: float) -> float:
@@ -85,10 +108,12 @@ def main() -> None:
     try:
         cold = timed_sweep("ray", a.workers, a.duration)
         timed_sweep("local", 1, a.duration)      # warm this process's imports like the workers'
-        seq, par = [], []
+        seq, par, oh_local, oh_ray = [], [], [], []
         for _ in range(a.repeats):
             seq.append(timed_sweep("local", 1, a.duration))
             par.append(timed_sweep("ray", a.workers, a.duration))
+            oh_local.append(overhead_ms("local"))
+            oh_ray.append(overhead_ms("ray"))
     finally:
         ray.shutdown()
     loc_cli, ray_cli = [], []
@@ -104,11 +129,17 @@ def main() -> None:
     print(f"uwscene sweep, {RUNS} runs of {cli_dur:g} s, whole process: --backend local {lc:.2f} s "
           f"(all: {', '.join(f'{x:.2f}' for x in loc_cli)}); --workers {a.workers} {rc:.2f} s "
           f"(all: {', '.join(f'{x:.2f}' for x in ray_cli)})")
+    ol, orr = statistics.median(oh_local), statistics.median(oh_ray)
+    rphw, ray_rphw = 3600.0 * RUNS / lc, 3600.0 * RUNS / (rc * a.workers)
+    print(f"task overhead ({OVERHEAD_RUNS} runs of {OVERHEAD_SIM_S:g} s, one at a time): local {ol:.0f} ms/run, "
+          f"Ray {orr:.0f} ms/run")
     print(f"load average: {', '.join(f'{x:.2f}' for x in os.getloadavg())} on {os.cpu_count()} CPUs")
     print(f"bench_sweep: sequential_s={s:.2f} ray_s={p:.2f} speedup={s / p:.2f} ray_cold_s={cold:.2f} "
           f"ray_init_s={init_s:.2f} runs={RUNS} workers={a.workers} duration_s={a.duration:g} "
           f"local_cli_s={lc:.2f} ray_cli_s={rc:.2f} cli_speedup={lc / rc:.2f} cli_runs={RUNS} "
-          f"cli_duration_s={cli_dur:g}")
+          f"cli_duration_s={cli_dur:g} runs_per_hour_per_worker={rphw:.1f} "
+          f"ray_runs_per_hour_per_worker={ray_rphw:.1f} local_overhead_ms={ol:.0f} ray_overhead_ms={orr:.0f} "
+          f"ray_minus_local_ms={orr - ol:.0f}")
 
 
 def _scenario_duration() -> float:

@@ -115,7 +115,32 @@ ROWS = (
     Row("bench_sweep", "`uwscene sweep` as a user runs it: {cli_runs:.0f} runs of the full {cli_duration_s:g} s "
         "demo, whole process (Ray start-up, cold workers)", "`--workers {workers:.0f}`: {ray_cli_s:.1f} s",
         "`--backend local`: {local_cli_s:.1f} s", "speedup {cli_speedup:.2f}"),
+    Row("bench_sweep", "`uwscene sweep` throughput: the full {cli_duration_s:g} s demo, whole process",
+        "Ray: {ray_runs_per_hour_per_worker:.0f} runs/hour/worker", "`--backend local`: "
+        "{runs_per_hour_per_worker:.0f} runs/hour", "-"),
+    Row("bench_sweep", "task overhead per run (loading, records, plots; one run at a time)",
+        "Ray task: {ray_overhead_ms:.0f} ms", "in-process: {local_overhead_ms:.0f} ms",
+        "+{ray_minus_local_ms:.0f} ms"),
 )
+
+MC_RUNS, MC_CORES = 10_000, 64      # the issue's question: what does such a sweep cost?
+
+
+def sweep_extrapolation(v: dict, runs: int = MC_RUNS, cores: int = MC_CORES) -> str | None:
+    """A `runs`-run sweep of the full demo on a `cores`-core Ray cluster, from bench_sweep's
+    keys: every core one worker at ray_runs_per_hour_per_worker (this machine's per-core pace,
+    Ray start-up and cold workers included), the driver's per-run Ray overhead serial on top
+    (it installs each returned run). None when the keys are missing."""
+    rate = v.get("ray_runs_per_hour_per_worker")
+    if not isinstance(rate, float) or not rate > 0 or "cli_duration_s" not in v:
+        return None
+    hours = runs / (v["ray_runs_per_hour_per_worker"] * cores)
+    driver_h = runs * max(v.get("ray_minus_local_ms", 0.0), 0.0) / 1000.0 / 3600.0
+    core_h = runs / v["ray_runs_per_hour_per_worker"]
+    return (f"{runs:,} runs of the {v['cli_duration_s']:g} s demo on {cores} cores: "
+            f"{runs:,} / ({v['ray_runs_per_hour_per_worker']:.0f} runs/hour/worker x {cores}) = {hours:.2f} h "
+            f"of wall time ({core_h:.0f} core-hours), plus at most {driver_h:.2f} h if the driver's "
+            f"per-run Ray overhead (+{max(v.get('ray_minus_local_ms', 0.0), 0.0):.0f} ms) does not overlap")
 
 
 # ---------------------------------------------------------------------------- parsing
@@ -277,6 +302,9 @@ def render_block(results: dict) -> str:
         lb, la = (" / ".join(f"{x:.2f}" for x in e[k]) for k in ("load_before", "load_after"))
         busy = " (under load)" if _busy(e, env["cores"]) else ""
         lines.append(f"| {name} | {e['started']} | {lb}{busy} | {la} | {e['wall_s']:.0f} |")
+    mc = sweep_extrapolation(entries["bench_sweep"]["values"]) if "bench_sweep" in entries else None
+    if mc is not None:
+        lines += ["", f"Extrapolation (benchmarks/report.py, from bench_sweep's keys): {mc}."]
     lines += ["", "Last lines, as printed:", "", "```", *(e["line"] for e in entries.values()), "```", "",
               "Goals:", ""]
     for row in ROWS:

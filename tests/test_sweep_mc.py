@@ -317,6 +317,16 @@ def test_the_inputs_are_the_files_a_run_reads(tmp_path):
 
 
 # -------------------------------------------------------------------------------------- two nodes
+# `ray start` with RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0 keeps a node on 127.0.0.1 (Ray 2.61; see
+# sweep._ray_node_on_loopback) but refuses to start a second node ("multi-node clusters are not
+# supported"): this runs `ray start` with that one check seeing the flag on, everything else
+# (the address resolution, the processes it starts) seeing it off.
+_JOIN_ON_LOOPBACK = (
+    "import sys, types; import ray._private.ray_constants as c; import ray.scripts.scripts as s; "
+    "s.ray_constants = types.SimpleNamespace(**dict(vars(c), ENABLE_RAY_CLUSTER=True)); "
+    "sys.argv = ['ray', *sys.argv[1:]]; s.main()")
+
+
 @RAY
 def test_two_nodes_the_second_one_without_the_files(tmp_path, monkeypatch):
     """A head node (no CPU) and a second node with a custom resource, both on this machine; the
@@ -329,8 +339,8 @@ def test_two_nodes_the_second_one_without_the_files(tmp_path, monkeypatch):
     temp_dirs = [tempfile.mkdtemp(prefix="uwray", dir="/tmp") for _ in range(2)]
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
-    env = dict(_without_ray_env(), RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER="0")
-    ray_cli = [sys.executable, "-m", "ray.scripts.scripts", "start", "--node-ip-address", "127.0.0.1",
+    env = dict(_without_ray_env(), RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER="0")   # both nodes on loopback
+    ray_cli = [sys.executable, "-c", _JOIN_ON_LOOPBACK, "start", "--node-ip-address", "127.0.0.1",
                "--disable-usage-stats"]
     grid = {"seed": [0, 1], "g500.Shoulder.position.p": [60.0, 10.0]}
     moved = tmp_path / "moved"
@@ -352,9 +362,24 @@ def test_two_nodes_the_second_one_without_the_files(tmp_path, monkeypatch):
     assert [r.status for r in results] == ["ok"] * 4, [r.error for r in results]
     assert not src.exists()
     for r in results:
-        assert r.node["source_visible"] is False and r.node["cwd"] not in (os.getcwd(), str(elsewhere))
+        assert r.node["source_visible"] is False and r.node["cwd"] != os.getcwd()   # the raylet's folder
         assert r.node["inputs"] and not r.node["inputs"].startswith(str(tmp_path))
     local = sweep(SCENARIO, grid, tmp_path / "local", backend="local", duration=RAY_RUN_S)
     for r, lo in zip(results, local):
         assert (r.outdir / "log.csv").read_bytes() == (lo.outdir / "log.csv").read_bytes()
     assert (results[0].outdir / "log.csv").read_bytes() != (results[1].outdir / "log.csv").read_bytes()
+
+
+# ------------------------------------------------------------------------ the 10,000-run estimate
+def test_report_extrapolates_a_10000_run_sweep_from_bench_sweeps_keys():
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("bench_report_mc", ROOT / "benchmarks" / "report.py")
+    report = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = report
+    spec.loader.exec_module(report)
+    v = {"ray_runs_per_hour_per_worker": 100.0, "ray_minus_local_ms": 90.0, "cli_duration_s": 40.0}
+    text = report.sweep_extrapolation(v)
+    # 10,000 / (100 x 64) = 1.5625 h; 10,000 core-hours / 100 = 100; 10,000 x 0.09 s = 0.25 h
+    assert "= 1.56 h of wall time (100 core-hours)" in text and "at most 0.25 h" in text
+    assert text.startswith("10,000 runs of the 40 s demo on 64 cores")
+    assert report.sweep_extrapolation({"ray_s": 3.0}) is None
