@@ -13,7 +13,7 @@ LAYERS = {
     8: {"cli", "__main__"},
     7: {"sweep", "live"},
     6: {"simulation"},
-    5: {"scenario", "servo"},
+    5: {"scenario", "servo", "overrides"},
     4: {"physics_dart", "physics_kernels", "render_osmesa", "render_backend_osmesa", "pid", "sensors",
         "record", "mcap_ros2", "plots", "video", "sync"},
     3: {"placement", "hydro", "allocation", "water", "camera", "gains", "check"},
