@@ -753,9 +753,11 @@ class _SweepCsv:
                 csv.writer(f).writerow(self._cells(r))
 
     def finish(self, ordered: list[RunResult]) -> None:
+        """Rewrite the table as `ordered` (later rows are appended to these)."""
         for r in ordered:
             self.metrics += [k for k in r.metrics if k not in self.metrics]
-        self._rewrite(ordered)
+        self.rows = list(ordered)
+        self._rewrite(self.rows)
 
 
 def _run_key(spec: RunSpec, inputs_key: str, duration: float | None, strict: bool) -> str:
@@ -820,7 +822,8 @@ def _check_keys(scenario, robots, diag, grid: dict, samples: dict) -> set[str]:
             lo = d.a - 3 * d.b if d.kind == "normal" else d.a
             values = [] if k.positive else [lo, d.a + 3 * d.b if d.kind == "normal" else d.b]
             if k.positive and (d.b if d.kind == "uniform" else d.a) <= 0:
-                raise _bad(f"--sample {key}={d}: {key} is positive; this distribution has nothing > 0")
+                raise _bad(f"--sample {key}={d}: {key} is >= 0 and this distribution's "
+                           f"{'upper bound' if d.kind == 'uniform' else 'mean'} is not > 0")
             if k.positive:
                 truncated.add(key)
         for v in values:
@@ -919,7 +922,10 @@ def sweep(scenario_path: str | Path, grid: dict, outdir: str | Path, *, samples:
                   "running the runs one after the other (--backend local)", file=sys.stderr)
             backend = "local"
 
-    draws = draw_samples(samples, n_samples, int(sample_seed), truncated) if samples else [{}]
+    try:
+        draws = draw_samples(samples, n_samples, int(sample_seed), truncated) if samples else [{}]
+    except ValueError as e:          # a truncated normal almost wholly below zero
+        raise _bad(f"--sample: {e}") from None
     combos = [dict(c, **d) for c in expand_grid(grid) for d in draws]
     width = max(3, len(str(len(combos) - 1)))
     specs = [RunSpec(i, f"run_{i:0{width}d}", p, i % n_samples if samples else None)
