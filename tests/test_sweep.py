@@ -102,6 +102,7 @@ def test_bad_grid_raises_before_writing(tmp_path, grid):
     (["--sample", "g500.base_link.compensation=uniform:-2:-1"], "upper bound is not > 0"),
     (["--sample", "g500.Slew.effort_limit=normal:-1:0.1"], "mean is not > 0"),
     (["--sample", "seed=uniform:0:3"], "cannot be sampled"),
+    (["--sample", "g500.nope.position.p=uniform:1:2"], "no axis or joint 'nope'"),
     (["--samples", "3"], "nothing to draw"),
     (["--set", "g500.Slew.effort_limit=1", "--sample", "g500.Slew.effort_limit=normal:1:0.1"], "given twice"),
     (["--set", "g500.nope.position.p=1"], "no axis or joint 'nope'"),

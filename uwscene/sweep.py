@@ -803,8 +803,9 @@ class _TermAsInterrupt:
 
 
 def _check_keys(scenario, robots, diag, grid: dict, samples: dict) -> set[str]:
-    """Every swept key and grid value checked against the robots (uwscene.overrides; a gain
-    also by applying it to throw-away controllers); returns the keys drawn truncated at zero."""
+    """Every swept key checked against the robots (uwscene.overrides), with each grid value (a
+    gain also applied to throw-away controllers) and, for a sampled key, its distribution's
+    centre (normal) or upper bound (uniform); returns the sampled keys drawn truncated at zero."""
     from uwscene.scenario import GainsCommand, TimedCommands
     from uwscene.simulation import check_scenario
 
@@ -819,13 +820,13 @@ def _check_keys(scenario, robots, diag, grid: dict, samples: dict) -> set[str]:
         values = grid.get(key, [])
         if key in samples:
             d = samples[key]
-            lo = d.a - 3 * d.b if d.kind == "normal" else d.a
-            values = [] if k.positive else [lo, d.a + 3 * d.b if d.kind == "normal" else d.b]
-            if k.positive and (d.b if d.kind == "uniform" else d.a) <= 0:
+            probe = d.a if d.kind == "normal" else d.b
+            if k.positive and probe <= 0:
                 raise _bad(f"--sample {key}={d}: {key} is >= 0 and this distribution's "
                            f"{'upper bound' if d.kind == 'uniform' else 'mean'} is not > 0")
             if k.positive:
                 truncated.add(key)
+            values = [probe]
         for v in values:
             try:
                 check_value(k, v)
@@ -837,12 +838,6 @@ def _check_keys(scenario, robots, diag, grid: dict, samples: dict) -> set[str]:
                     check_scenario(replace(scenario, timeline=(TimedCommands(0.0, None, (cmd,)),)), robots, diag)
                 except SceneError as e:
                     raise _bad(f"'{key}={v:g}': {e.message}") from None
-        if key in samples and isinstance(k, GainKey):
-            cmd = GainsCommand(k.vehicle, k.target, k.loop, line=0, **{k.gain: 1.0})
-            try:
-                check_scenario(replace(scenario, timeline=(TimedCommands(0.0, None, (cmd,)),)), robots, diag)
-            except SceneError as e:
-                raise _bad(f"'{key}': {e.message}") from None
     return truncated
 
 
