@@ -48,7 +48,7 @@ from typing import Callable, Iterable, Sequence
 
 from uwscene.conventions import ExitCode
 from uwscene.errors import Diagnostics, OutputError, SceneError, SimulationError, writing
-from uwscene.outdir import install, make_staging
+from uwscene.outdir import install, make_parent, make_staging
 from uwscene.overrides import GainKey, check_value, parse_gain_key, parse_key  # noqa: F401 (API)
 
 BACKENDS = ("ray", "local")
@@ -938,8 +938,9 @@ def sweep(scenario_path: str | Path, grid: dict, outdir: str | Path, *, samples:
     blocker = outdir if os.path.lexists(outdir) and not outdir.is_dir() else None
     if blocker is not None:
         raise OutputError(outdir, "it exists and is not a folder (expected a folder or a new name)")
+    make_parent(outdir)              # a regular file on the way is named
     with writing(outdir):
-        outdir.mkdir(parents=True, exist_ok=True)
+        outdir.mkdir(exist_ok=True)
     results = {s.index: RunResult(s.index, s.name, dict(s.params)) for s in specs}
     todo = []
     for s in specs:
