@@ -134,7 +134,11 @@ def test_local_2x2_sweep_writes_runs_and_summaries(local_2x2):
     out, results, tty = local_2x2
     names = [f"run_00{i}" for i in range(4)]
     assert [r.name for r in results] == names and all(r.status == "ok" for r in results)
-    assert sorted(p.name for p in out.iterdir()) == names + ["sweep.csv", "sweep.json"]
+    # plots/: the success rate per swept value (the scenario has a <success>; 1 s runs never
+    # reach its iteration 1050, so none succeeds)
+    assert sorted(p.name for p in out.iterdir()) == ["plots", *names, "sweep.csv", "sweep.json"]
+    assert [r.success for r in results] == [False] * 4
+    assert sorted(p.name for p in (out / "plots").iterdir()) == [f"success_vs_{GAIN_KEY}.png", "success_vs_seed.png"]
     assert not list(out.parent.glob(".sw.tmp-*"))
     for r in results:
         assert r.outdir == out / r.name
