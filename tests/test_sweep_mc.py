@@ -383,3 +383,15 @@ def test_report_extrapolates_a_10000_run_sweep_from_bench_sweeps_keys():
     assert "= 1.56 h of wall time (100 core-hours)" in text and "at most 0.25 h" in text
     assert text.startswith("10,000 runs of the 40 s demo on 64 cores")
     assert report.sweep_extrapolation({"ray_s": 3.0}) is None
+
+
+def test_the_readme_monte_carlo_claim_is_its_recorded_run():
+    """README's sentence on examples/sweep_mc.py against docs/sweep_mc.txt (the example's summary)."""
+    rows = [ln.split() for ln in (ROOT / "docs" / "sweep_mc.txt").read_text().splitlines()[1:]
+            if ln.startswith("run_")]
+    ok = sum(r[5] == "True" for r in rows)
+    lo, hi = wilson_interval(ok, len(rows))
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    assert (len(rows), ok) == (16, 9)
+    pct = [round(100 * x) for x in (ok / len(rows), lo, hi)]
+    assert f"{ok} of {len(rows)} recoveries succeed ({pct[0]} %, Wilson 95 % interval {pct[1]} % to {pct[2]} %)" in readme
