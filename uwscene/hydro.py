@@ -10,8 +10,9 @@ numpy arrays in, numpy arrays out; no DART. The paper's eq. (1)-(3) as freefloat
   angular part); the force part is applied at the CoB, the torque part is a pure torque.
 
 Added mass (section 7): `added_mass_matrix`, its Coriolis term `added_mass_coriolis` and the
-implicit correction force `added_mass_correction` (numpy), called by physics_dart per step for
-the entities that have it.
+implicit correction force `added_mass_correction`, built from `added_mass_accumulate` (one
+link's terms) and `solve_into`, which physics_kernels.added_mass_forces calls per step for the
+entities that have added mass.
 
 `link_wrenches` evaluates all links of the world at once from stacked arrays ((n,3), (n,3,3)):
 one call per step, compiled by numba (a project dependency) and called from physics_dart's
@@ -93,7 +94,6 @@ def link_wrenches(R: np.ndarray, p: np.ndarray, v: np.ndarray, w: np.ndarray,
 
 
 # compiled for the 1 kHz loop (physics_dart calls them from compiled code)
-surface_k = _k    # one link's factor, for Python callers (physics_dart's added-mass hook)
 _k = njit(_k)
 surface_factor = njit(surface_factor)
 link_wrenches = njit(link_wrenches)
@@ -162,6 +162,87 @@ def added_mass_coriolis(MA: np.ndarray, nu: np.ndarray) -> np.ndarray:
     return C
 
 
+def added_mass_accumulate(A: np.ndarray, r: np.ndarray, dq: np.ndarray, J: np.ndarray,
+                          dJ: np.ndarray, R: np.ndarray, MA: np.ndarray, current: np.ndarray) -> None:
+    """Add one link's added mass to the system A a = r, in place: A += J^T M_A J and
+    r -= J^T (M_A b + C_A(nu) nu) (see added_mass_correction for J, dJ, R, nu and b).
+
+    A (n,n), r (n,), dq (n,); J, dJ (6,n); R (3,3); MA (6,6); current (3,) world. Plain loops:
+    compiled, these 6 x n products cost less than BLAS's dispatch (measured 10 us with `@`).
+    """
+    n = dq.shape[0]
+    nu = np.zeros(6)
+    b = np.zeros(6)
+    for i in range(6):
+        for j in range(n):
+            nu[i] += J[i, j] * dq[j]
+            b[i] += dJ[i, j] * dq[j]
+    cb = np.empty(3)
+    for a in range(3):       # the current in the link frame, R^T v_c
+        cb[a] = R[0, a] * current[0] + R[1, a] * current[1] + R[2, a] * current[2]
+    for a in range(3):
+        nu[a] -= cb[a]
+    # d/dt (R^T v_c) = -w x R^T v_c: nu_dot = J a + dJ dq + w x cb on the linear rows
+    b[0] += nu[4] * cb[2] - nu[5] * cb[1]
+    b[1] += nu[5] * cb[0] - nu[3] * cb[2]
+    b[2] += nu[3] * cb[1] - nu[4] * cb[0]
+    ph = np.zeros(6)                               # [p; h] = M_A nu: C_A(nu) nu = [w x p; w x h + v x p]
+    f = np.zeros(6)                                # M_A b, then plus C_A(nu) nu
+    for i in range(6):
+        for j in range(6):
+            ph[i] += MA[i, j] * nu[j]
+            f[i] += MA[i, j] * b[j]
+    f[0] += nu[4] * ph[2] - nu[5] * ph[1]
+    f[1] += nu[5] * ph[0] - nu[3] * ph[2]
+    f[2] += nu[3] * ph[1] - nu[4] * ph[0]
+    f[3] += nu[4] * ph[5] - nu[5] * ph[4] + nu[1] * ph[2] - nu[2] * ph[1]
+    f[4] += nu[5] * ph[3] - nu[3] * ph[5] + nu[2] * ph[0] - nu[0] * ph[2]
+    f[5] += nu[3] * ph[4] - nu[4] * ph[3] + nu[0] * ph[1] - nu[1] * ph[0]
+    MJ = np.zeros((6, n))
+    for i in range(6):
+        for m in range(6):
+            if MA[i, m] != 0.0:
+                for j in range(n):
+                    MJ[i, j] += MA[i, m] * J[m, j]
+    for i in range(n):
+        for j in range(n):
+            s = 0.0
+            for m in range(6):
+                s += J[m, i] * MJ[m, j]
+            A[i, j] += s
+        s = 0.0
+        for m in range(6):
+            s += J[m, i] * f[m]
+        r[i] -= s
+
+
+def solve_into(A: np.ndarray, r: np.ndarray, out: np.ndarray) -> None:
+    """out (n,) = A^-1 r by Gaussian elimination with partial pivoting; A (n,n) and r (n,) are
+    overwritten. For the few dofs of one entity: LAPACK's call overhead exceeds the work."""
+    n = r.shape[0]
+    for c in range(n):
+        piv = c
+        for i in range(c + 1, n):
+            if abs(A[i, c]) > abs(A[piv, c]):
+                piv = i
+        if piv != c:
+            for j in range(c, n):
+                A[c, j], A[piv, j] = A[piv, j], A[c, j]
+            r[c], r[piv] = r[piv], r[c]
+        d = A[c, c]
+        for i in range(c + 1, n):
+            f = A[i, c] / d
+            if f != 0.0:
+                for j in range(c + 1, n):
+                    A[i, j] -= f * A[c, j]
+                r[i] -= f * r[c]
+    for i in range(n - 1, -1, -1):
+        s = r[i]
+        for j in range(i + 1, n):
+            s -= A[i, j] * out[j]
+        out[i] = s / A[i, i]
+
+
 def added_mass_correction(M: np.ndarray, rhs: np.ndarray, dq: np.ndarray, J: np.ndarray,
                           dJ: np.ndarray, R: np.ndarray, MA: np.ndarray,
                           current: np.ndarray) -> np.ndarray:
@@ -174,22 +255,19 @@ def added_mass_correction(M: np.ndarray, rhs: np.ndarray, dq: np.ndarray, J: np.
     MA (k,6,6); current (3,) world. nu = J dq - [R^T v_c; 0] is the CoB's velocity relative to
     the water and nu_dot = J a + b with b = dJ dq + [w x R^T v_c; 0]; then
     (M + sum J^T M_A J) a = rhs - sum J^T (M_A b + C_A(nu) nu), and tau_extra = M a - rhs.
+    physics_kernels.added_mass_forces is the same per-step computation on the world's buffers.
     """
     A = M.copy()
     r = rhs.copy()
     for i in range(J.shape[0]):
-        Ji = J[i]
-        nu = Ji @ dq
-        cb = R[i].T @ current
-        b = dJ[i] @ dq
-        nu[:3] -= cb
-        b[:3] += np.cross(nu[3:], cb)
-        JtM = Ji.T @ MA[i]
-        A += JtM @ Ji
-        r -= JtM @ b + Ji.T @ (added_mass_coriolis(MA[i], nu) @ nu)
-    return M @ np.linalg.solve(A, r) - rhs
+        added_mass_accumulate(A, r, dq, J[i], dJ[i], R[i], MA[i], current)
+    a = np.empty(rhs.shape[0])
+    solve_into(A, r, a)
+    return M @ a - rhs
 
 
 _neg_skew_into = njit(_neg_skew_into)
 added_mass_coriolis = njit(added_mass_coriolis)
+added_mass_accumulate = njit(added_mass_accumulate)
+solve_into = njit(solve_into)
 added_mass_correction = njit(added_mass_correction)

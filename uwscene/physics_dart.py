@@ -48,8 +48,9 @@ from uwscene.errors import Diagnostics, SceneError, SimulationError, mesh_load_e
 from uwscene.frames import rpy_rotation
 from uwscene.layouts import EntityState, state_layout
 from uwscene.meshes import OSG_SUFFIXES, loadable_twin, unloadable_reason
-from uwscene.physics_kernels import (FREE, H_NJ, PRISMATIC, REVOLUTE, WELD, control_inputs, inputs_step,
-                                     state_into, world_buffers, world_step)
+from uwscene.physics_kernels import (AM_BODY0, AM_DOF0, AM_K, AM_LINKS, AM_NB, FREE, H_NJ, PRISMATIC, REVOLUTE, WELD,
+                                     added_mass_buffers, added_mass_forces, added_mass_views,
+                                     control_inputs, inputs_step, state_into, world_buffers, world_step)
 from uwscene.placement import initial_joint_positions, object_mesh_transform, world_from_scene, world_pose
 from uwscene.robot import Geometry, Hydro, JointSpec, RobotSpec, mass_fills
 
@@ -150,18 +151,16 @@ _FF = np.array([3, 4, 5, 0, 1, 2])   # DART's [angular; linear] rows -> hydro's 
 
 @dataclass
 class _AddedMass:
-    """An entity with added mass: its dofs, joint damping and links (body, CoB, M_A, radius)."""
+    """An entity with added mass: its skeleton, the compiled hook's buffers (physics_kernels,
+    added_mass_views) and the links whose Jacobians come from DART (those not the free root)."""
     skel: object
     dof0: int
     dof1: int
-    damping: np.ndarray                  # (n,) DART's joint damping coefficients
-    diag: tuple                          # np.diag_indices(n)
-    links: list                          # per link with added mass: (BodyNode, global body index, cob (3,), radius m)
-    MA0: np.ndarray                      # (k,6,6) the links' M_A (hydro.added_mass_matrix)
-    MA: np.ndarray                       # (k,6,6) M_A times the surface factor, this step
-    J: np.ndarray                        # (k,6,n) Jacobian at the CoB, link frame, rows [v; w]
-    dJ: np.ndarray                       # (k,6,n) its time derivative
-    R: np.ndarray                        # (k,3,3) link rotations
+    ebuf: np.ndarray
+    eibuf: np.ndarray
+    out: np.ndarray                      # (n,) view: the forces to set
+    dart_links: list                     # (BodyNode, cob (3,), J view (6,n), dJ view (6,n))
+    dart_slots: list                     # their indices among the entity's added-mass links
 
 
 @dataclass
@@ -428,46 +427,75 @@ class PhysicsWorld:
                                       tuple(collision_links)))
 
     def _add_added_mass(self, ent: _Entity, spec: RobotSpec) -> None:
-        """Register `ent` for the added-mass hook when some link has <added_mass>."""
-        links, MA = [], []
+        """Register `ent` for the added-mass hook when some link has a non-zero <added_mass>."""
+        links = []
         for i, link in enumerate(ent.links):
             h = spec.link(link).hydro
             Mi = _hydro.added_mass_matrix(h)
-            if Mi is not None:
-                links.append((ent.skel.getBodyNode(i), ent.body0 + i, np.asarray(h.cob, float),
-                              float(h.limit_radius)))
-                MA.append(Mi)
-        if links:
-            n, k = ent.dof1 - ent.dof0, len(links)
-            damping = np.array([ent.skel.getDof(d).getDampingCoefficient() for d in range(n)])
-            self._am.append(_AddedMass(ent.skel, ent.dof0, ent.dof1, damping, np.diag_indices(n),
-                                       links, np.array(MA), np.zeros((k, 6, 6)), np.zeros((k, 6, n)),
-                                       np.zeros((k, 6, n)), np.zeros((k, 3, 3))))
+            if Mi is not None and Mi.any():      # a zero M_A changes nothing: no work per step
+                links.append((i, Mi, np.asarray(h.cob, float), float(h.limit_radius)))
+        if not links:
+            return
+        n, k, nbe = ent.dof1 - ent.dof0, len(links), len(ent.links)
+        ebuf, eibuf = added_mass_buffers(n, k, nbe)
+        M, c, damping, out, MA0, cob, radius, J, dJ, dt, grav, inertia = added_mass_views(ebuf, n, k, nbe)
+        eibuf[AM_DOF0], eibuf[AM_BODY0] = ent.dof0, ent.body0
+        damping[:] = [ent.skel.getDof(d).getDampingCoefficient() for d in range(n)]
+        dt[0] = self.dt
+        grav[:] = self.gravity
+        for i in range(nbe):          # DART's own inertias, so that M and c are DART's
+            I = ent.skel.getBodyNode(i).getInertia()
+            inertia[i] = np.r_[I.getMass(), I.getLocalCOM(), np.ravel(I.getMoment())]
+        dart_links, dart_slots = [], []
+        for m, (i, Mi, cb, r) in enumerate(links):
+            MA0[m], cob[m], radius[m] = Mi, cb, r
+            root = self._jt[ent.body0 + i] == FREE      # its Jacobian is analytic (compiled)
+            eibuf[AM_LINKS + 2 * m: AM_LINKS + 2 * m + 2] = ent.body0 + i, int(root)
+            if not root:
+                dart_links.append((ent.skel.getBodyNode(i), cb, J[m], dJ[m]))
+                dart_slots.append(m)
+        self._am.append(_AddedMass(ent.skel, ent.dof0, ent.dof1, ebuf, eibuf, out, dart_links, dart_slots))
+        self._stack_added_mass()
+
+    def _stack_added_mass(self) -> None:
+        """The entities' added-mass buffers end to end (physics_kernels.added_mass_forces' abuf,
+        aibuf), each entity's ebuf and out re-pointed into the stacked copy."""
+        ne = len(self._am)
+        fo, io = [], []
+        f, i = 0, 1 + 2 * ne
+        for am in self._am:
+            fo.append(f)
+            io.append(i)
+            f += am.ebuf.size
+            i += am.eibuf.size
+        self._abuf = np.concatenate([am.ebuf for am in self._am])
+        head = np.ravel(np.column_stack([fo, io])) if ne else np.zeros(0, np.int64)
+        self._aibuf = np.concatenate([[ne], head, *[am.eibuf for am in self._am]]).astype(np.int64)
+        for am, a in zip(self._am, fo):
+            n = am.dof1 - am.dof0
+            k, nbe = int(am.eibuf[AM_K]), int(am.eibuf[AM_NB])
+            am.ebuf = self._abuf[a:a + am.ebuf.size]
+            views = added_mass_views(am.ebuf, n, k, nbe)
+            am.out = views[3]
+            am.dart_links = [(body, cob, views[7][m], views[8][m]) for (body, cob, _, _), m in
+                             zip(am.dart_links, am.dart_slots)]
 
     def _added_mass_forces(self) -> None:
         """The added-mass hook, before each DART step, for the entities with added mass only:
         sets forces gen + tau_extra so that DART's explicit step lands on the acceleration of
-        (M + sum J^T M_A J) a = ... (hydro.added_mass_correction, docs/hydro.md section 7).
+        (M + sum J^T M_A J) a = ... (physics_kernels.added_mass_forces, docs/hydro.md section 7).
 
-        DART solves (M + dt D) a = tau - c - D dq (D its joint damping, handled implicitly:
-        measured), so that is the system handed over. Each link's M_A fades out with its
-        buoyancy's surface factor. Contact and joint-limit impulses see DART's M alone.
+        One compiled call for all of them (M and c from the world's FK, a free root's Jacobian
+        analytic) and one setForces per entity; only a link that is not the free root reads
+        its Jacobian from DART. Contact and joint-limit impulses see DART's M alone.
         """
-        dt, zs = self.dt, self.surface_z
         for am in self._am:
-            skel = am.skel
-            gen = self._gen[am.dof0:am.dof1]
-            dq = self._dq[am.dof0:am.dof1]
-            M = skel.getMassMatrix()
-            M[am.diag] += dt * am.damping
-            rhs = gen - skel.getCoriolisAndGravityForces() - am.damping * dq
-            for i, (body, gi, cob, radius) in enumerate(am.links):
-                R = am.R[i] = self._R[gi]     # the compiled FK's pose (getWorldTransform: ~30 us)
-                am.J[i] = body.getJacobian(cob)[_FF]          # link frame (a Frame argument: 3x slower)
-                am.dJ[i] = body.getJacobianSpatialDeriv(cob)[_FF]
-                am.MA[i] = am.MA0[i] * _hydro.surface_k(float(self._p[gi, 2] + R[2] @ cob) - zs, radius)
-            skel.setForces(gen + _hydro.added_mass_correction(M, rhs, dq, am.J, am.dJ, am.R, am.MA,
-                                                               self._current))
+            for body, cob, J, dJ in am.dart_links:
+                J[:] = am.skel.getJacobian(body, cob)[_FF]          # link frame (a Frame argument: 3x slower)
+                dJ[:] = am.skel.getJacobianSpatialDeriv(body, cob)[_FF]
+        added_mass_forces(self._fbuf, self._ibuf, self._abuf, self._aibuf)
+        for am in self._am:
+            am.skel.setForces(am.out)
 
     def _set_mimic(self, dj, md):
         p = dj.getRevoluteJointProperties() if hasattr(dj, "getRevoluteJointProperties") \
@@ -639,6 +667,8 @@ class PhysicsWorld:
         self._effort[:] = effort
         self._gen_views = [(s, self._gen[a:b]) for s, a, b in
                            [(e.skel, e.dof0, e.dof1) for e in self._ents]]
+        am_skels = {id(am.skel) for am in self._am}     # the added-mass hook sets theirs
+        self._gen_views_plain = [(s, g) for s, g in self._gen_views if id(s) not in am_skels]
         self._qv = [(e.skel, self._q[e.dof0:e.dof1], self._dq[e.dof0:e.dof1]) for e in self._ents]
         self._dirty = True
         self._stale_inputs = False
@@ -660,11 +690,11 @@ class PhysicsWorld:
         dart_step = self.world.step
         # the buffers change only in _alloc (a new steering-thruster link, restore): not inside
         # this loop, except through the callback, after which they are looked up again
-        fbuf, ibuf, gen_views, qv = self._fbuf, self._ibuf, self._gen_views, self._qv
+        fbuf, ibuf, gen_views, qv = self._fbuf, self._ibuf, self._gen_views_plain, self._qv
         for _ in range(n):
             if callback is not None:
                 callback(self)
-                fbuf, ibuf, gen_views, qv = self._fbuf, self._ibuf, self._gen_views, self._qv
+                fbuf, ibuf, gen_views, qv = self._fbuf, self._ibuf, self._gen_views_plain, self._qv
             if self._dirty:
                 self._compute()
             elif self._stale_inputs:   # only the inputs changed: hydro's part (gen0) still holds

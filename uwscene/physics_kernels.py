@@ -99,21 +99,25 @@ IHEAD = 4      # int64 header: nb, ndof, ne, nlf
 def world_views(fbuf, ibuf):
     """WorldViews of the two packed buffers (views, nothing copied)."""
     nb, ndof, ne, nlf = ibuf[0], ibuf[1], ibuf[2], ibuf[3]
-    o = 0
-    out = []
-    for size in (ndof, ndof, ndof, ndof, ndof, ndof):
-        out.append(fbuf[o:o + size])
-        o += size
-    q, dq, effort, gen, gen0, elim = out[0], out[1], out[2], out[3], out[4], out[5]
+    # straight slices: building them through lists measured 3 us a call
+    q = fbuf[0:ndof]
+    dq = fbuf[ndof:2 * ndof]
+    effort = fbuf[2 * ndof:3 * ndof]
+    gen = fbuf[3 * ndof:4 * ndof]
+    gen0 = fbuf[4 * ndof:5 * ndof]
+    elim = fbuf[5 * ndof:6 * ndof]
+    o = 6 * ndof
     Ro = fbuf[o:o + 9 * nb].reshape((nb, 3, 3))
     o += 9 * nb
     R = fbuf[o:o + 9 * nb].reshape((nb, 3, 3))
     o += 9 * nb
-    v3 = []
-    for _ in range(6):
-        v3.append(fbuf[o:o + 3 * nb].reshape((nb, 3)))
-        o += 3 * nb
-    po, ax, cob, p, w, v = v3[0], v3[1], v3[2], v3[3], v3[4], v3[5]
+    po = fbuf[o:o + 3 * nb].reshape((nb, 3))
+    ax = fbuf[o + 3 * nb:o + 6 * nb].reshape((nb, 3))
+    cob = fbuf[o + 6 * nb:o + 9 * nb].reshape((nb, 3))
+    p = fbuf[o + 9 * nb:o + 12 * nb].reshape((nb, 3))
+    w = fbuf[o + 12 * nb:o + 15 * nb].reshape((nb, 3))
+    v = fbuf[o + 15 * nb:o + 18 * nb].reshape((nb, 3))
+    o += 18 * nb
     buoy = fbuf[o:o + nb]
     o += nb
     radius = fbuf[o:o + nb]
@@ -323,3 +327,281 @@ def state_into(fbuf, ibuf, ent, out):
         out[JOINTS + k] = q[d]
         out[JOINTS + nj + k] = dq[d]
         out[JOINTS + 2 * nj + k] = effort[d]
+
+
+# ----------------------------------------------------------------------------- added mass
+# One entity with added mass (docs/hydro.md, section 7) has its own two buffers: float64
+# `ebuf` laid out by `added_mass_views`: M (n,n) and c (n,) its mass matrix and Coriolis +
+# gravity forces (entity_dynamics: the same as DART's getMassMatrix and
+# getCoriolisAndGravityForces, without their two calls); damping (n,) DART's joint damping; out
+# (n,) the forces to set; MA0 (k,6,6), cob (k,3), radius (k,) per link; J, dJ (k,6,n) per link,
+# filled from DART for a link that is not the free root; dt (1,); gravity (3,); inertia (nbe,13)
+# per body of the entity: mass, CoM (3,) and moment about it (3,3), link frame (DART's).
+# int64 `eibuf`: [first dof, n, k, first body, nbe, then per link: body index, 1 if it is the
+# entity's free root else 0].
+AM_DOF0, AM_N, AM_K, AM_BODY0, AM_NB, AM_LINKS = 0, 1, 2, 3, 4, 5
+
+
+@_njit
+def added_mass_views(ebuf, n, k, nbe):
+    """(M, c, damping, out, MA0, cob, radius, J, dJ, dt, gravity, inertia) views of an
+    added-mass entity's ebuf."""
+    o = 0
+    M = ebuf[o:o + n * n].reshape((n, n))
+    o += n * n
+    c = ebuf[o:o + n]
+    damping = ebuf[o + n:o + 2 * n]
+    out = ebuf[o + 2 * n:o + 3 * n]
+    o += 3 * n
+    MA0 = ebuf[o:o + 36 * k].reshape((k, 6, 6))
+    o += 36 * k
+    cob = ebuf[o:o + 3 * k].reshape((k, 3))
+    o += 3 * k
+    radius = ebuf[o:o + k]
+    o += k
+    J = ebuf[o:o + 6 * n * k].reshape((k, 6, n))
+    o += 6 * n * k
+    dJ = ebuf[o:o + 6 * n * k].reshape((k, 6, n))
+    o += 6 * n * k
+    dt = ebuf[o:o + 1]
+    gravity = ebuf[o + 1:o + 4]
+    o += 4
+    inertia = ebuf[o:o + 13 * nbe].reshape((nbe, 13))
+    return M, c, damping, out, MA0, cob, radius, J, dJ, dt, gravity, inertia
+
+
+def added_mass_buffers(n: int, k: int, nbe: int):
+    """(ebuf, eibuf) zeroed for an entity of n dofs, nbe bodies and k links with added mass,
+    header written (the first dof and body stay 0)."""
+    ebuf = np.zeros(n * n + 3 * n + 40 * k + 12 * n * k + 4 + 13 * nbe)
+    eibuf = np.zeros(AM_LINKS + 2 * k, np.int64)
+    eibuf[AM_N], eibuf[AM_K], eibuf[AM_NB] = n, k, nbe
+    assert added_mass_views(ebuf, n, k, nbe)[-1].size == 13 * nbe
+    return ebuf, eibuf
+
+
+@_njit
+def _cross_into(a0, a1, a2, b0, b1, b2, out):
+    out[0] = a1 * b2 - a2 * b1
+    out[1] = a2 * b0 - a0 * b2
+    out[2] = a0 * b1 - a1 * b0
+
+
+@_njit
+def _point_jacobian(b, point, d0, par, jtype, dof, ax, R, p, J):
+    """J (6,n) = [v; w] world Jacobian of the world point `point` (3,) moving with body b, over
+    the entity's dofs (global dof - d0); the transpose of `_project`'s map."""
+    J[:, :] = 0.0
+    z = np.empty(3)
+    a = b
+    while a >= 0:
+        jt = jtype[a]
+        d = dof[a] - d0
+        rx, ry, rz = point[0] - p[a, 0], point[1] - p[a, 1], point[2] - p[a, 2]
+        if jt == REVOLUTE or jt == PRISMATIC:
+            _matvec(R[a], ax[a], z)
+            if jt == PRISMATIC:
+                J[0, d], J[1, d], J[2, d] = z[0], z[1], z[2]
+            else:
+                J[0, d] = z[1] * rz - z[2] * ry
+                J[1, d] = z[2] * rx - z[0] * rz
+                J[2, d] = z[0] * ry - z[1] * rx
+                J[3, d], J[4, d], J[5, d] = z[0], z[1], z[2]
+        elif jt == FREE:     # DART's [w_world; v_world] of the root origin
+            J[1, d], J[2, d] = -rz, ry            # e_x x r
+            J[0, d + 1], J[2, d + 1] = rz, -rx    # e_y x r
+            J[0, d + 2], J[1, d + 2] = -ry, rx    # e_z x r
+            for i in range(3):
+                J[3 + i, d + i] = 1.0
+                J[i, d + 3 + i] = 1.0
+        a = par[a]
+
+
+@_njit
+def entity_dynamics(fbuf, ibuf, ebuf, eibuf):
+    """M (n,n) and c (n,) of one entity into its ebuf: M ddq + c = tau, c the Coriolis,
+    centripetal and gravity forces (DART's getMassMatrix and getCoriolisAndGravityForces), from
+    the world's FK (R, p, w of its bodies, in parent-first order) and its bodies' inertias.
+
+    M = sum_b J_b^T diag(m_b, I_b) J_b and c = sum_b J_b^T [m_b (a_b - g); I_b al_b + w_b x I_b
+    w_b], J_b the world Jacobian at body b's CoM and a_b, al_b its CoM's acceleration and its
+    angular acceleration at ddq = 0 (a recursion from the root, whose ddq = 0 is zero
+    acceleration: DART's free-joint velocities are world [w; v] of its origin).
+    """
+    bv = world_views(fbuf, ibuf)
+    d0, n, k, b0, nbe = eibuf[AM_DOF0], eibuf[AM_N], eibuf[AM_K], eibuf[AM_BODY0], eibuf[AM_NB]
+    M, c, damping, out, MA0, cob, radius, J, dJ, dt, g, inertia = added_mass_views(ebuf, n, k, nbe)
+    R, p, w, dq, ax, par, jtype, dof = bv.R, bv.p, bv.w, bv.dq, bv.ax, bv.par, bv.jtype, bv.dof
+    M[:, :] = 0.0
+    c[:] = 0.0
+    al = np.zeros((nbe, 3))        # angular acceleration at ddq = 0, world
+    ao = np.zeros((nbe, 3))        # the body origin's acceleration at ddq = 0, world
+    Jc = np.empty((6, n))
+    MJ = np.empty((6, n))
+    z = np.empty(3)
+    t = np.empty(3)
+    rc = np.empty(3)
+    pc = np.empty(3)
+    Iw = np.empty((3, 3))
+    T = np.empty((3, 3))
+    f = np.empty(6)
+    for e in range(nbe):
+        b = b0 + e
+        a = par[b]
+        jt = jtype[b]
+        if jt != FREE:
+            ea = a - b0
+            rx, ry, rz = p[b, 0] - p[a, 0], p[b, 1] - p[a, 1], p[b, 2] - p[a, 2]
+            _cross_into(al[ea, 0], al[ea, 1], al[ea, 2], rx, ry, rz, t)     # al_a x r
+            _cross_into(w[a, 0], w[a, 1], w[a, 2], rx, ry, rz, z)           # w_a x r
+            for i in range(3):
+                ao[e, i] = ao[ea, i] + t[i]
+                al[e, i] = al[ea, i]
+            _cross_into(w[a, 0], w[a, 1], w[a, 2], z[0], z[1], z[2], t)     # w_a x (w_a x r)
+            for i in range(3):
+                ao[e, i] += t[i]
+            if jt == REVOLUTE or jt == PRISMATIC:
+                _matvec(R[b], ax[b], z)            # the joint axis, world: fixed in the parent
+                qd = dq[dof[b]]
+                _cross_into(w[a, 0], w[a, 1], w[a, 2], z[0], z[1], z[2], t)  # d/dt z = w_a x z
+                for i in range(3):
+                    if jt == REVOLUTE:
+                        al[e, i] += t[i] * qd
+                    else:
+                        ao[e, i] += 2.0 * t[i] * qd
+        m = inertia[e, 0]
+        if m == 0.0:
+            continue
+        _matvec(R[b], inertia[e, 1:4], rc)
+        for i in range(3):
+            pc[i] = p[b, i] + rc[i]
+        # CoM acceleration: a_o + al x rc + w x (w x rc)
+        _cross_into(w[b, 0], w[b, 1], w[b, 2], rc[0], rc[1], rc[2], z)
+        _cross_into(w[b, 0], w[b, 1], w[b, 2], z[0], z[1], z[2], t)
+        _cross_into(al[e, 0], al[e, 1], al[e, 2], rc[0], rc[1], rc[2], z)
+        for i in range(3):
+            f[i] = m * (ao[e, i] + z[i] + t[i] - g[i])
+        _mul33(R[b], inertia[e, 4:13].reshape((3, 3)), T)        # I_w = R I R^T
+        for i in range(3):
+            for j in range(3):
+                Iw[i, j] = T[i, 0] * R[b, j, 0] + T[i, 1] * R[b, j, 1] + T[i, 2] * R[b, j, 2]
+        _matvec(Iw, w[b], z)
+        _cross_into(w[b, 0], w[b, 1], w[b, 2], z[0], z[1], z[2], t)
+        _matvec(Iw, al[e], z)
+        for i in range(3):
+            f[3 + i] = z[i] + t[i]
+        _point_jacobian(b, pc, d0, par, jtype, dof, ax, R, p, Jc)
+        for j in range(n):
+            for i in range(3):
+                MJ[i, j] = m * Jc[i, j]
+                MJ[3 + i, j] = Iw[i, 0] * Jc[3, j] + Iw[i, 1] * Jc[4, j] + Iw[i, 2] * Jc[5, j]
+        for i in range(n):
+            s = 0.0
+            for q in range(6):
+                s += Jc[q, i] * f[q]
+            c[i] += s
+            for j in range(i, n):
+                s = 0.0
+                for q in range(6):
+                    s += Jc[q, i] * MJ[q, j]
+                M[i, j] += s
+    for i in range(n):
+        for j in range(i):
+            M[i, j] = M[j, i]
+
+
+@_njit
+def free_root_jacobian(R, w, cob, J, dJ):
+    """J and dJ/dt (6, >=6) of the CoB point `cob` (3,) of a body on a FreeJoint, in its frame,
+    rows [v; w], columns DART's [w_world; v_world] (the other columns are left as they are).
+
+    nu = [R^T (v + w x R cob); R^T w], so J = [[-S(cob) R^T, R^T], [R^T, 0]], constant in the
+    body frame but for R^T, whose derivative is -S(w_b) R^T (w_b = R^T w): no DART call needed.
+    """
+    wb = np.empty(3)
+    for a in range(3):
+        wb[a] = R[0, a] * w[0] + R[1, a] * w[1] + R[2, a] * w[2]
+    for col in range(3):
+        rt0, rt1, rt2 = R[col, 0], R[col, 1], R[col, 2]      # column col of R^T
+        # -S(w_b) R^T column: -(w_b x rt)
+        d0 = -(wb[1] * rt2 - wb[2] * rt1)
+        d1 = -(wb[2] * rt0 - wb[0] * rt2)
+        d2 = -(wb[0] * rt1 - wb[1] * rt0)
+        # -S(cob) R^T column = -(cob x rt); its derivative -(cob x d)
+        J[0, col] = -(cob[1] * rt2 - cob[2] * rt1)
+        J[1, col] = -(cob[2] * rt0 - cob[0] * rt2)
+        J[2, col] = -(cob[0] * rt1 - cob[1] * rt0)
+        dJ[0, col] = -(cob[1] * d2 - cob[2] * d1)
+        dJ[1, col] = -(cob[2] * d0 - cob[0] * d2)
+        dJ[2, col] = -(cob[0] * d1 - cob[1] * d0)
+        J[0, 3 + col], J[1, 3 + col], J[2, 3 + col] = rt0, rt1, rt2
+        J[3, col], J[4, col], J[5, col] = rt0, rt1, rt2
+        dJ[0, 3 + col], dJ[1, 3 + col], dJ[2, 3 + col] = d0, d1, d2
+        dJ[3, col], dJ[4, col], dJ[5, col] = d0, d1, d2
+        for a in range(3):
+            J[3 + a, 3 + col] = 0.0
+            dJ[3 + a, 3 + col] = 0.0
+
+
+@_njit
+def added_mass_forces(fbuf, ibuf, abuf, aibuf):
+    """`entity_added_mass_forces` of every entity with added mass, in one call: abuf and aibuf
+    are their ebuf and eibuf end to end, aibuf prefixed by [count, then per entity its ebuf
+    offset, its eibuf offset] (physics_dart builds them; a call costs more than the work)."""
+    ne = aibuf[0]
+    for e in range(ne):
+        fo, io = aibuf[1 + 2 * e], aibuf[2 + 2 * e]
+        fe = abuf[fo:abuf.shape[0]] if e == ne - 1 else abuf[fo:aibuf[3 + 2 * e]]
+        ie = aibuf[io:aibuf.shape[0]] if e == ne - 1 else aibuf[io:aibuf[4 + 2 * e]]
+        entity_added_mass_forces(fbuf, ibuf, fe, ie)
+
+
+@_njit
+def entity_added_mass_forces(fbuf, ibuf, ebuf, eibuf):
+    """The forces (ebuf's `out`, (n,)) to set on an entity with added mass before DART's step:
+    its gen plus hydro.added_mass_correction of DART's own system (M + dt D) a = gen - c - D dq
+    (D the joint damping, which DART integrates implicitly; M and c from entity_dynamics), each
+    link's M_A times its buoyancy's surface factor; links out of the water are skipped. Reads
+    the world's buffers (dq, R, p, w, gen, current) as world_step left them."""
+    bv = world_views(fbuf, ibuf)
+    d0, n, k, nbe = eibuf[AM_DOF0], eibuf[AM_N], eibuf[AM_K], eibuf[AM_NB]
+    M, c, damping, out, MA0, cob, radius, J, dJ, dt, g, inertia = added_mass_views(ebuf, n, k, nbe)
+    R, p, w, current, surface_z = bv.R, bv.p, bv.w, bv.current, bv.bounds[0]
+    gen = bv.gen[d0:d0 + n]
+    dq = bv.dq[d0:d0 + n]
+    kf = np.empty(k)
+    wet = False
+    for i in range(k):
+        b = eibuf[AM_LINKS + 2 * i]
+        z = p[b, 2] + R[b, 2, 0] * cob[i, 0] + R[b, 2, 1] * cob[i, 1] + R[b, 2, 2] * cob[i, 2]
+        kf[i] = _hydro._k(z - surface_z, radius[i])
+        wet = wet or kf[i] != 0.0
+    if not wet:                    # every link out of the water: DART's own step
+        out[:] = gen
+        return
+    entity_dynamics(fbuf, ibuf, ebuf, eibuf)
+    A = M.copy()
+    r = np.empty(n)
+    for i in range(n):
+        A[i, i] += dt[0] * damping[i]
+        r[i] = gen[i] - c[i] - damping[i] * dq[i]
+    A0 = A.copy()
+    r0 = r.copy()
+    MA = np.empty((6, 6))
+    for i in range(k):
+        if kf[i] == 0.0:
+            continue
+        b = eibuf[AM_LINKS + 2 * i]
+        if eibuf[AM_LINKS + 2 * i + 1] == 1:
+            free_root_jacobian(R[b], w[b], cob[i], J[i], dJ[i])
+        for a in range(6):
+            for m in range(6):
+                MA[a, m] = MA0[i, a, m] * kf[i]
+        _hydro.added_mass_accumulate(A, r, dq, J[i], dJ[i], R[b], MA, current)
+    acc = np.empty(n)
+    _hydro.solve_into(A, r, acc)
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += A0[i, j] * acc[j]
+        out[i] = gen[i] + s - r0[i]
