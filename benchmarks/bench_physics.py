@@ -10,11 +10,14 @@ contacts on). After 0.5 s of settling the state is snapshotted; each timed run r
     callback of benchmarks/bench_control.py: every 10th step read the state, run the PIDs and
     the allocation, hand the wrench and efforts back (the run loop's fast path).
 Runs interleave a/c/b; medians of REPS runs of STEPS steps. `measure_all(pw, callbacks)` is the
-hook for other layers.
+hook for other layers. The robots' added mass (robots/STATICS.md, section 6) is on, as in a run;
+(a) and (b) are measured again on the same world built without it (`added_mass=False`), so the
+added-mass hook's cost is the difference of the two full/bare figures of one run.
 
 Prints as its last line: bench_physics: full_over_bare=... control_over_bare=...
-control_minus_full=... rtf=... control_rtf=... bare_us=... full_us=... control_us=... and the
-same ratios from process CPU time (cpu_*; steadier while other jobs share the two cores).
+control_minus_full=... rtf=... control_rtf=... bare_us=... full_us=... control_us=...
+full_over_bare_no_am=... full_us_no_am=... and the same ratios from process CPU time (cpu_*;
+steadier while other jobs share the two cores).
 """
 from __future__ import annotations
 
@@ -63,6 +66,7 @@ def breakdown(n: int = 20_000) -> None:
         "read q, dq (2 calls per skeleton)": step_parts["read"],
         "compiled FK + hydro + projection + check": step_parts["compute"],
         "setForces (1 call per skeleton)": step_parts["set_forces"],
+        "added-mass hook (compiled call + setForces)": step_parts["added_mass"],
         "control: read_state": lambda: pw.read_state("g500"),
         "control: update (PIDs + allocation)": lambda: ctrl.update(0.01, st),
         "control: apply_control (inputs + J^T)": lambda: pw.apply_control("g500", out.body_wrench,
@@ -96,6 +100,9 @@ def main() -> None:
         print(f"{det:7s} wall: full {m['full'] * 1e6:6.1f} us bare {m['bare'] * 1e6:6.1f} us "
               f"ratio {m['full'] / m['bare']:.2f} | cpu: full {m['full_cpu'] * 1e6:6.1f} us bare "
               f"{m['bare_cpu'] * 1e6:6.1f} us ratio {m['full_cpu'] / m['bare_cpu']:.2f}")
+    no_am = measure(build_world("fcl", added_mass=False))
+    print(f"fcl without added mass: wall: full {no_am['full'] * 1e6:6.1f} us bare {no_am['bare'] * 1e6:6.1f} us "
+          f"ratio {no_am['full'] / no_am['bare']:.2f} | cpu ratio {no_am['full_cpu'] / no_am['bare_cpu']:.2f}")
     m = out["fcl"]
     print(f"fcl with 100 Hz control: wall {m['control'] * 1e6:6.1f} us ratio "
           f"{m['control'] / m['bare']:.2f} | cpu {m['control_cpu'] * 1e6:6.1f} us ratio "
@@ -108,6 +115,9 @@ def main() -> None:
                    f"{pre}control_rtf={1e-3 / ctl:.1f}"]
         if not pre:
             fields += [f"bare_us={bare * 1e6:.1f}", f"full_us={full * 1e6:.1f}", f"control_us={ctl * 1e6:.1f}"]
+        fields += [f"{pre}full_over_bare_no_am={no_am['full' + suf] / no_am['bare' + suf]:.2f}"]
+        if not pre:
+            fields += [f"full_us_no_am={no_am['full'] * 1e6:.1f}"]
     print("bench_physics: " + " ".join(fields))
 
 

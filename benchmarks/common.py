@@ -43,7 +43,7 @@ STEPS = 2000
 REPS = 7
 
 
-def build_world(collision: str = "fcl"):
+def build_world(collision: str = "fcl", added_mass: bool = True):
     from uwscene.errors import Diagnostics
     from uwscene.physics_dart import PhysicsWorld
     from uwscene.resolve import Resolver
@@ -56,7 +56,7 @@ def build_world(collision: str = "fcl"):
     scene = parse_scene(scene_path, resolver, diag)
     robots = {v.name: load_robot(v.source or v.path, resolver, diag) for v in scene.vehicles}
     pw = PhysicsWorld(scene, robots, physics_rate=1000.0, diag=diag, resolver=resolver,
-                      collision=collision)
+                      collision=collision, added_mass=added_mass)
     pw.set_current((0.0, 0.1, 0.0))
     nj = len(pw.entity_state("g500").joint_names)
     pw.apply_control("g500", (10.0, 0.0, 9.0, 0.0, 0.0, 0.5), [0.5] * nj)   # thrust is part of the step

@@ -138,6 +138,7 @@ def holding_torques(spec: RobotSpec, q: dict[str, float], load_n: float, at) -> 
 # g500 hull model behind the base-link inertia of g500.macro.xacro: (mass kg, centre (y, z) m,
 # kind) with hulls as solid cylinders along x (radius 0.15 m, length 1.5 m) and the frame,
 # thrusters and electronics as a 1.2 x 0.6 x 0.6 m box of uniform density.
+HULL_LENGTH_M = 1.5
 HULL_PARTS = ((15.0, (0.30, 0.30), "hull"), (15.0, (-0.30, 0.30), "hull"),
               (55.0, (0.0, -0.30), "hull"), (15.0, (0.0, -1.0 / 6.0), "frame"))
 
@@ -157,6 +158,54 @@ def component_inertia() -> tuple[float, np.ndarray]:
         dz = z - zg
         inertia += own + mi * np.array([y * y + dz * dz, dz * dz, y * y])
     return zg, inertia
+
+
+RHO_WATER = 1000.0     # kg/m^3: the buoyancy's compensation is relative to this water
+
+# DNV-RP-H103 (2011) table A-2, rectangular flat plate of sides a <= b moving normal to itself:
+# added mass C_A(b/a) rho pi/4 a^2 b
+DNV_PLATE = ((1.0, 0.579), (1.25, 0.642), (1.5, 0.690), (1.59, 0.704), (2.0, 0.757), (2.5, 0.801),
+             (3.0, 0.830), (4.0, 0.871), (5.0, 0.897), (6.25, 0.917), (8.0, 0.934), (10.0, 0.947))
+
+
+def spheroid_added_mass(a: float, b: float, rho: float = RHO_WATER) -> np.ndarray:
+    """(6,) diagonal added mass of a prolate spheroid (semi-axes a along x > b) at its centre,
+    on (x y z roll pitch yaw): Lamb's k-factors (Imlay 1961; Fossen, Handbook of Marine Craft
+    Hydrodynamics, sec. 6.3) times the displaced fluid m_f = rho 4/3 pi a b^2 and its moment
+    I_f = m_f (a^2 + b^2) / 5; no roll term (a body of revolution about x)."""
+    e = math.sqrt(1.0 - (b / a) ** 2)
+    log = math.log((1.0 + e) / (1.0 - e))
+    alpha0 = 2.0 * (1.0 - e * e) / e ** 3 * (0.5 * log - e)
+    beta0 = 1.0 / e ** 2 - (1.0 - e * e) / (2.0 * e ** 3) * log
+    k1, k2 = alpha0 / (2.0 - alpha0), beta0 / (2.0 - beta0)
+    k_rot = e ** 4 * (beta0 - alpha0) / ((2.0 - e * e) * (2.0 * e * e - (2.0 - e * e) * (beta0 - alpha0)))
+    m_f = rho * 4.0 / 3.0 * math.pi * a * b * b
+    i_f = m_f * (a * a + b * b) / 5.0
+    return np.array([k1 * m_f, k2 * m_f, k2 * m_f, 0.0, k_rot * i_f, k_rot * i_f])
+
+
+def box_added_mass(size, rho: float = RHO_WATER) -> np.ndarray:
+    """(6,) diagonal added mass of a box (sides size (3,) along x y z) at its centre, as flat
+    plates: along each axis the face normal to it (DNV_PLATE, interpolated in b/a); about each
+    axis the 2D flat plate of the cross-section's longer side c rotating about its middle,
+    pi rho c^4 / 128 per metre (strip theory), times the box's length along that axis."""
+    out = np.zeros(6)
+    for i in range(3):
+        s1, s2 = sorted(size[j] for j in range(3) if j != i)
+        ratio = np.array([r for r, _ in DNV_PLATE])
+        ca = float(np.interp(s2 / s1, ratio, [c for _, c in DNV_PLATE]))
+        out[i] = ca * rho * math.pi / 4.0 * s1 * s1 * s2
+        out[3 + i] = math.pi * rho * s2 ** 4 / 128.0 * size[i]
+    return out
+
+
+def g500_spheroid(veh: RobotSpec) -> tuple[float, float]:
+    """(a, b) m of the g500's equivalent prolate spheroid: the hulls' length, and the vehicle's
+    displaced volume (the volume its buoyancy implies, m comp / rho)."""
+    base = veh.link("base_link")
+    volume = base.inertial.mass * base.hydro.compensation / RHO_WATER
+    a = 0.5 * HULL_LENGTH_M
+    return a, math.sqrt(3.0 * volume / (4.0 * math.pi * a))
 
 
 def compute() -> dict:
@@ -260,6 +309,19 @@ def compute() -> dict:
     arm_len = bar_z - box_rel[2] - box.link(box.root).inertial.origin.xyz[2]   # bar to the box's CoM
     i_pivot = box.link(box.root).inertial.iyy + bb["mass"] * arm_len ** 2
     r["box_pendulum_period"] = 2 * math.pi * math.sqrt(i_pivot / (wet * arm_len))
+    # added mass (section 8 of STATICS.md): the estimates, and what the xacros carry
+    a, b = g500_spheroid(veh)
+    am_g500 = spheroid_added_mass(a, b)
+    am_box = box_added_mass(case.size)
+    r.update(g500_spheroid_ab=(a, b), g500_added_mass=am_g500,
+             g500_added_mass_urdf=np.diag(np.reshape(base.hydro.added_mass, (6, 6))).copy(),
+             box_added_mass=am_box,
+             box_added_mass_urdf=np.diag(np.reshape(box.link(box.root).hydro.added_mass, (6, 6))).copy())
+    # with added mass: the keel's periods and the box's pendulum (about the bar, pitch axis)
+    r["roll_period_am"] = 2 * math.pi * math.sqrt((ixx + am_g500[3]) / k)
+    r["pitch_period_am"] = 2 * math.pi * math.sqrt((iyy + am_g500[4]) / k)
+    i_pivot_am = i_pivot + am_box[4] + am_box[0] * arm_len ** 2
+    r["box_pendulum_period_am"] = 2 * math.pi * math.sqrt(i_pivot_am / (wet * arm_len))
     return r
 
 

@@ -137,3 +137,108 @@ def test_correction_reproduces_the_augmented_solve():
         nu_dot = J[i] @ a + dJ[i] @ dq + np.r_[np.cross(nu[3:], cb), 0, 0, 0]
         lhs += J[i].T @ (MA[i] @ nu_dot + hydro.added_mass_coriolis(MA[i], nu) @ nu)
     assert np.allclose(lhs, rhs, atol=TOL_EXACT * 1e3)
+
+
+# ---------------------------------------------------------------- the compiled hook against DART
+ROBOTS = Path(__file__).resolve().parents[1] / "robots"
+TOL_DART_REL = 1e-9         # our M, c and Jacobians against DART's: rounding only
+
+
+def arm_world(extra_added_mass: dict | None = None):
+    """The project's g500_arm in a current, in a random state (pose, twist, joints), its
+    `extra_added_mass` {link: (6,6)} added to the links' hydro."""
+    import dataclasses
+    spec = load_robot(ROBOTS / "g500" / "g500_arm.xacro", Resolver(ROBOTS), Diagnostics())
+    links = []
+    for lk in spec.links:
+        if extra_added_mass and lk.name in extra_added_mass:
+            lk = dataclasses.replace(lk, hydro=dataclasses.replace(
+                lk.hydro, added_mass=tuple(np.ravel(extra_added_mass[lk.name]))))
+        links.append(lk)
+    spec = dataclasses.replace(spec, links=tuple(links))
+    scene = Scene(path=Path("/nonexistent/test.xml"), ocean=OceanState(ocean_surface_height=0.0),
+                  sim=SimParams(), vehicles=(Vehicle(spec.name, "g500_arm.xacro", position=(0, 0, -20)),))
+    pw = PhysicsWorld(scene, {spec.name: spec}, diag=Diagnostics())
+    skel = pw.world.getSkeleton(spec.name)
+    rng = np.random.default_rng(7)
+    q = skel.getPositions()
+    q[:3] = rng.normal(size=3) * 0.5
+    q[6:] = rng.uniform(-0.4, 0.4, size=len(q) - 6)
+    skel.setPositions(q)
+    skel.setVelocities(rng.normal(size=len(q)) * 0.5)
+    pw.set_current((0.1, -0.2, 0.05))
+    pw.apply_control(spec.name, np.array([5.0, -3, 8, 0, 1, -2]), rng.normal(size=len(q) - 6))
+    pw.restore(pw.snapshot())          # re-read the state and the FK
+    return pw, skel, spec
+
+
+def test_compiled_mass_matrix_coriolis_and_free_root_jacobian_are_darts():
+    from uwscene.physics_kernels import added_mass_views, entity_dynamics, free_root_jacobian
+    pw, skel, spec = arm_world()
+    (am,) = pw._am                          # the g500's hull (robots/g500: its added mass)
+    n, k, nbe = skel.getNumDofs(), 1, skel.getNumBodyNodes()
+    entity_dynamics(pw._fbuf, pw._ibuf, am.ebuf, am.eibuf)
+    M, c, *_ = added_mass_views(am.ebuf, n, k, nbe)
+    assert np.allclose(M, skel.getMassMatrix(), rtol=0, atol=TOL_DART_REL * np.abs(skel.getMassMatrix()).max())
+    c_dart = skel.getCoriolisAndGravityForces()
+    assert np.allclose(c, c_dart, rtol=0, atol=TOL_DART_REL * np.abs(c_dart).max())
+    body = skel.getBodyNode(0)
+    cob = np.asarray(spec.link("base_link").hydro.cob, float)
+    J, dJ = np.zeros((6, n)), np.zeros((6, n))
+    free_root_jacobian(pw._R[0], pw._w[0], cob, J, dJ)
+    ff = [3, 4, 5, 0, 1, 2]                 # DART's [w; v] rows -> [v; w]
+    assert np.allclose(J, skel.getJacobian(body, cob)[ff], rtol=0, atol=TOL_DART_REL)
+    # DART's spatial derivative is another matrix with the same product on the velocities (its
+    # columns differ where its spatial and our world-frame velocity rates differ): the
+    # correction uses only dJ dq, and a finite difference of J(q) along dq gives ours
+    bias_dart = skel.getJacobianSpatialDeriv(body, cob)[ff] @ skel.getVelocities()
+    assert np.allclose(dJ @ skel.getVelocities(), bias_dart, rtol=0, atol=TOL_DART_REL * np.abs(bias_dart).max())
+    J0, h = J.copy(), 1e-7
+    skel.integratePositions(h)
+    fd = (skel.getJacobian(body, cob)[ff] - J0) / h
+    assert np.allclose(dJ, fd, rtol=0, atol=1e-5)              # first-order difference: O(h |w|^2)
+
+
+def test_compiled_hook_is_the_reference_correction_with_an_arm_link():
+    """The hook's forces on the g500_arm (hull: analytic Jacobian; forearm given added mass:
+    DART's Jacobian) equal gen + hydro.added_mass_correction of DART's own system."""
+    MA_arm = np.diag([2.0, 3.0, 4.0, 0.01, 0.02, 0.03])
+    pw, skel, spec = arm_world({"forearm": MA_arm})
+    (am,) = pw._am
+    pw._added_mass_forces()
+    n = skel.getNumDofs()
+    damping = np.array([skel.getDof(d).getDampingCoefficient() for d in range(n)])
+    gen, dq = pw._gen[:n].copy(), skel.getVelocities()
+    Mdt = skel.getMassMatrix() + np.diag(pw.dt * damping)
+    rhs = gen - skel.getCoriolisAndGravityForces() - damping * dq
+    ff = [3, 4, 5, 0, 1, 2]
+    Js, dJs, Rs, MAs = [], [], [], []
+    for link, MA in (("base_link", hydro.added_mass_matrix(spec.link("base_link").hydro)), ("forearm", MA_arm)):
+        i = [skel.getBodyNode(j).getName() for j in range(skel.getNumBodyNodes())].index(link)
+        body, cob = skel.getBodyNode(i), np.asarray(spec.link(link).hydro.cob, float)
+        Js.append(skel.getJacobian(body, cob)[ff])
+        dJs.append(skel.getJacobianSpatialDeriv(body, cob)[ff])
+        Rs.append(pw._R[i].copy())
+        MAs.append(MA)
+    expected = gen + hydro.added_mass_correction(Mdt, rhs, dq, np.array(Js), np.array(dJs), np.array(Rs),
+                                                 np.array(MAs), np.array([0.1, -0.2, 0.05]))
+    assert np.abs(expected - gen).max() > 1.0                  # the correction is not negligible here
+    assert np.allclose(am.out, expected, rtol=0, atol=TOL_DART_REL * np.abs(expected).max())
+
+
+def test_project_robots_carry_the_statics_estimates():
+    """robots/g500 and robots/blackbox: their <added_mass> is robots/statics.py's spheroid and
+    flat-plate estimate, as rounded in the xacros (3 significant figures)."""
+    import importlib.util
+    sp = importlib.util.spec_from_file_location("uwscene_robot_statics_am", ROBOTS / "statics.py")
+    st = importlib.util.module_from_spec(sp)
+    sp.loader.exec_module(st)
+    r = st.compute()
+    for est, urdf in (("g500_added_mass", "g500_added_mass_urdf"), ("box_added_mass", "box_added_mass_urdf")):
+        assert np.allclose(r[urdf], r[est], rtol=5e-3, atol=0), (est, r[est], r[urdf])
+    # Lamb's coefficients of a 4.18 : 1 spheroid (Fossen's tables: k1 0.077, k2 0.867 near a/b 4.2)
+    a, b = r["g500_spheroid_ab"]
+    m_f = 1000.0 * 4 / 3 * np.pi * a * b * b
+    assert m_f == pytest.approx(100 * 1.01, rel=TOL_EXACT)     # the vehicle's displaced water
+    assert r["g500_added_mass"][0] / m_f == pytest.approx(0.0765, abs=5e-4)
+    assert r["g500_added_mass"][1] / m_f == pytest.approx(0.8673, abs=5e-4)

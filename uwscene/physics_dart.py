@@ -183,11 +183,13 @@ class PhysicsWorld:
     """A DART world with hydro, thrust and joint efforts, stepped at `physics_rate` (Hz).
 
     Attributes: time (s), dt (s), steps, entities (dynamic entity names: vehicles then objects
-    with physics mass > 0, scene order), world_from_scene (4,4).
+    with physics mass > 0, scene order), world_from_scene (4,4). `added_mass=False` ignores the
+    robots' <added_mass> (for comparisons; the simulation always has it).
     """
 
     def __init__(self, scene, robots: dict[str, RobotSpec], *, physics_rate: float = 1000.0,
-                 diag: Diagnostics | None = None, resolver=None, collision: str = "fcl"):
+                 diag: Diagnostics | None = None, resolver=None, collision: str = "fcl",
+                 added_mass: bool = True):
         self.diag = diag if diag is not None else Diagnostics()
         self.scene = scene
         self.dt = 1.0 / float(physics_rate)
@@ -237,7 +239,8 @@ class PhysicsWorld:
                 spec = load_robot(src, resolver, self.diag)
             ent = self._add_robot(veh, spec, ndof)
             ndof = ent.dof1
-            self._add_added_mass(ent, spec)
+            if added_mass:            # False: <added_mass> ignored (benchmarks' comparison)
+                self._add_added_mass(ent, spec)
         for obj in scene.objects:
             ndof = self._add_object(obj, ndof)
 
@@ -823,9 +826,11 @@ class PhysicsWorld:
 
     def profile_parts(self) -> dict[str, "callable"]:
         """The full step's parts as callables, for profiling (benchmarks/bench_physics.py
-        --breakdown): DART state read, the compiled kinematics + hydro + projection, setForces."""
+        --breakdown): DART state read, the compiled kinematics + hydro + projection, setForces,
+        the added-mass hook."""
         return {"read": self._read, "compute": self._compute,
-                "set_forces": lambda: [s.setForces(g) for s, g in self._gen_views]}
+                "set_forces": lambda: [s.setForces(g) for s, g in self._gen_views],
+                "added_mass": self._added_mass_forces}
 
     def contact_counts(self) -> dict[str, dict[str, int]]:
         """entity -> collision link -> contact points with any other body during the last step."""

@@ -57,6 +57,16 @@
       <hydrodynamics>
         <!-- a bluff body: quadratic drag, so a swinging box keeps a lightly damped pendulum motion -->
         <drag xyz="25 25 30" rpy="0.5 0.5 0.5" type="quadratic"/>
+        <!-- at the box centre (its CoB): the case as flat plates, DNV-RP-H103 coefficients
+             (robots/STATICS.md, section 8; statics.py computes it); the handle has none -->
+        <added_mass>
+          7.06 0 0 0 0 0
+          0 9.53 0 0 0 0
+          0 0 10.8 0 0 0
+          0 0 0 0.0359 0 0
+          0 0 0 0 0.0669 0
+          0 0 0 0 0 0.0618
+        </added_mass>
       </hydrodynamics>
     </fluid>
   </link>

@@ -133,6 +133,16 @@
         </buoyancy>
         <hydrodynamics>
           <drag xyz="60 100 100" rpy="20 50 50" type="linear"/>
+          <!-- at the CoB, link frame: a prolate spheroid 1.5 m long with the vehicle's displaced
+               volume, Lamb's coefficients (robots/STATICS.md, section 8; statics.py computes it) -->
+          <added_mass>
+            7.73 0 0 0 0 0
+            0 87.6 0 0 0 0
+            0 0 87.6 0 0 0
+            0 0 0 0 0 0
+            0 0 0 0 7.54 0
+            0 0 0 0 0 7.54
+          </added_mass>
         </hydrodynamics>
       </fluid>
     </link>
