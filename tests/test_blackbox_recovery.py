@@ -46,8 +46,9 @@ log_sha256 = [None]   # the module run's log.csv digest (the fixture fills it)
 # dispatches its SIMD kernels by CPU, so the bits are pinned where they were made. A deliberate
 # change of physics, control or output format updates the digest and says so in its commit.
 DEMO_LOG_SHA256 = {
-    # (llvmlite host CPU, numba, numpy): digest       made on an AMD EPYC VM, 2026-12-18
-    ("znver1", "0.68.1", "2.4.6"): "0dec4744df94803ac0217586316998031d4ef6be91af175543ab070b2aeff414",
+    # (llvmlite host CPU, numba, numpy): digest       made on an AMD EPYC VM, 2026-12-18; changed
+    # when the g500 and the black box got their added mass (robots/STATICS.md, section 8)
+    ("znver1", "0.68.1", "2.4.6"): "fb72ec5c6e0f8741ca31fa4fb425709e61d90cf4dc4183d1b889efe13e8af8ab",
 }
 
 
