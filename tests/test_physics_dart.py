@@ -565,7 +565,9 @@ def test_links_on_fixed_joints_keep_their_hydro():
     pw = world_of({"bb": spec}, Vehicle("bb", "bb.urdf", position=(0, 0, -20)), diag=diag)
     pw.step(1)
     m = sum(masses.values())
-    a = G * (sum(masses[k] * comps[k] for k in masses) - m) / m     # from rest: no drag yet
+    # from rest: no drag yet; the case's heave added mass (robots/STATICS.md, section 8) joins m
+    m_a = np.reshape(spec.link("blackbox_link").hydro.added_mass, (6, 6))[2, 2]
+    a = G * (sum(masses[k] * comps[k] for k in masses) - m) / (m + m_a)
     assert pw.entity_state("bb").v_world[2] == pytest.approx(a * pw.dt, rel=1e-6)
 
 

@@ -419,7 +419,13 @@ def _point_jacobian(b, point, d0, par, jtype, dof, ax, R, p, J):
 
 @_njit
 def entity_dynamics(fbuf, ibuf, ebuf, eibuf):
-    """M (n,n) and c (n,) of one entity into its ebuf: M ddq + c = tau, c the Coriolis,
+    """`_entity_dynamics` on the packed world buffers (its test entry point)."""
+    _entity_dynamics(world_views(fbuf, ibuf), ebuf, eibuf)
+
+
+@_njit
+def _entity_dynamics(bv, ebuf, eibuf):
+    """M (n,n) and c (n,) of one entity into its ebuf (bv: the world's WorldViews): M ddq + c = tau, c the Coriolis,
     centripetal and gravity forces (DART's getMassMatrix and getCoriolisAndGravityForces), from
     the world's FK (R, p, w of its bodies, in parent-first order) and its bodies' inertias.
 
@@ -428,7 +434,6 @@ def entity_dynamics(fbuf, ibuf, ebuf, eibuf):
     angular acceleration at ddq = 0 (a recursion from the root, whose ddq = 0 is zero
     acceleration: DART's free-joint velocities are world [w; v] of its origin).
     """
-    bv = world_views(fbuf, ibuf)
     d0, n, k, b0, nbe = eibuf[AM_DOF0], eibuf[AM_N], eibuf[AM_K], eibuf[AM_BODY0], eibuf[AM_NB]
     M, c, damping, out, MA0, cob, radius, J, dJ, dt, g, inertia = added_mass_views(ebuf, n, k, nbe)
     R, p, w, dq, ax, par, jtype, dof = bv.R, bv.p, bv.w, bv.dq, bv.ax, bv.par, bv.jtype, bv.dof
@@ -545,25 +550,25 @@ def free_root_jacobian(R, w, cob, J, dJ):
 
 @_njit
 def added_mass_forces(fbuf, ibuf, abuf, aibuf):
-    """`entity_added_mass_forces` of every entity with added mass, in one call: abuf and aibuf
+    """`_entity_added_mass_forces` of every entity with added mass, in one call: abuf and aibuf
     are their ebuf and eibuf end to end, aibuf prefixed by [count, then per entity its ebuf
     offset, its eibuf offset] (physics_dart builds them; a call costs more than the work)."""
+    bv = world_views(fbuf, ibuf)
     ne = aibuf[0]
     for e in range(ne):
         fo, io = aibuf[1 + 2 * e], aibuf[2 + 2 * e]
         fe = abuf[fo:abuf.shape[0]] if e == ne - 1 else abuf[fo:aibuf[3 + 2 * e]]
         ie = aibuf[io:aibuf.shape[0]] if e == ne - 1 else aibuf[io:aibuf[4 + 2 * e]]
-        entity_added_mass_forces(fbuf, ibuf, fe, ie)
+        _entity_added_mass_forces(bv, fe, ie)
 
 
 @_njit
-def entity_added_mass_forces(fbuf, ibuf, ebuf, eibuf):
+def _entity_added_mass_forces(bv, ebuf, eibuf):
     """The forces (ebuf's `out`, (n,)) to set on an entity with added mass before DART's step:
     its gen plus hydro.added_mass_correction of DART's own system (M + dt D) a = gen - c - D dq
     (D the joint damping, which DART integrates implicitly; M and c from entity_dynamics), each
     link's M_A times its buoyancy's surface factor; links out of the water are skipped. Reads
-    the world's buffers (dq, R, p, w, gen, current) as world_step left them."""
-    bv = world_views(fbuf, ibuf)
+    the world's buffers (bv: dq, R, p, w, gen, current) as world_step left them."""
     d0, n, k, nbe = eibuf[AM_DOF0], eibuf[AM_N], eibuf[AM_K], eibuf[AM_NB]
     M, c, damping, out, MA0, cob, radius, J, dJ, dt, g, inertia = added_mass_views(ebuf, n, k, nbe)
     R, p, w, current, surface_z = bv.R, bv.p, bv.w, bv.current, bv.bounds[0]
@@ -579,7 +584,7 @@ def entity_added_mass_forces(fbuf, ibuf, ebuf, eibuf):
     if not wet:                    # every link out of the water: DART's own step
         out[:] = gen
         return
-    entity_dynamics(fbuf, ibuf, ebuf, eibuf)
+    _entity_dynamics(bv, ebuf, eibuf)
     A = M.copy()
     r = np.empty(n)
     for i in range(n):
