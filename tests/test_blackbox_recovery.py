@@ -47,13 +47,12 @@ log_sha256 = [None]   # the module run's log.csv digest (the fixture fills it)
 # change of physics, control or output format updates the digest and says so in its commit.
 DEMO_LOG_SHA256 = {
     # (llvmlite host CPU, numba, numpy): digest       made on an AMD EPYC VM, 2026-12-18
+    # Physics change (issue 12): the g500 and the black box got their added mass
+    # (robots/STATICS.md, section 8).
     # Output-format change (issue 14): the g500's IMU, pressure, GPS and DVL add 13
-    # g500.sensor.S.FIELD columns at the end of each row. The physics is unchanged: the log
-    # without those columns still hashes to the previous digest 0dec4744...aeff414.
-    # Output-format change (issue 14, ray sensors): the g500's altimeter adds the column
-    # g500.sensor.altimeter.range at the end of each row (its multibeam and range image go to the
-    # MCAP only). Without that column the log hashes to the digest above, 0fdff4bb...5983cd.
-    ("znver1", "0.68.1", "2.4.6"): "9ed07f7ac7109d23192dabde7a095c67d5c971cf431f687f17f55de734b15478",
+    # g500.sensor.S.FIELD columns at the end of each row, and its altimeter the column
+    # g500.sensor.altimeter.range (its multibeam and range image go to the MCAP only).
+    ("znver1", "0.68.1", "2.4.6"): "RECOMPUTE",
 }
 
 
