@@ -19,7 +19,10 @@ STUCK_FRACTION = 0.5                # of the rows 250-520 with an arm contact AN
 BOX_RISE_M = 0.5
 BOX_HOOK_MAX_M = 1.0
 EFFORT_AT_LIMIT_FRAC = 0.99         # "at its effort limit": |effort| >= 99 % of the limit
-AT_LIMIT_ROWS_MIN = 0.8             # ...in at least this fraction of the rows from 840 (measured 94-95 %)
+AT_LIMIT_ROWS_MIN = 0.75            # ...in at least this fraction of the rows from 840: measured 94-95 %
+                                    # before the robots had added mass; with it the box swings further
+                                    # at lift-off (rows 840-869) and the Shoulder leaves its limit there:
+                                    # 78.9 % (Elbow 91.7 %; robots/STATICS.md, section 6)
 ORIENT_MAX_DEG = 5.0
 ORIENT_NONZERO_DEG = 0.05           # after 840 the error is not null...
 OSC_HYSTERESIS_DEG = 0.01           # ...and oscillates: it turns back (by more than this)
