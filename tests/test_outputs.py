@@ -156,7 +156,9 @@ class _FullAfterBytes:
 
 @pytest.mark.parametrize("full", ["csv", "mcap"])
 def test_disk_full_mid_run_keeps_staging(full, tmp_path, monkeypatch, capsys):
-    rows_before_full, mcap_free = 20, 20_000
+    # the demo's range image puts 77 KB (160x120 32FC1) in log.mcap every 0.1 s from t = 0: the
+    # disk holds a few of them before it is full
+    rows_before_full, mcap_free = 20, 300_000
     if full == "csv":
         real_csv = record.open_csv
         monkeypatch.setattr(record, "open_csv", lambda path: _FullAfterRows(real_csv(path), rows_before_full))

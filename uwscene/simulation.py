@@ -279,7 +279,7 @@ class Simulation:
         if self.outdir is not None:
             from uwscene.record import Recorder
             mcap_images = frames if mcap_images is None else mcap_images and mcap
-            if (frames or mcap_images or self._range_images_publish(mcap)) and self._cameras and encode_thread:
+            if (frames or mcap_images) and self._cameras and encode_thread:
                 from uwscene.encoder import Encoder
                 self._encoder = Encoder()
             self.recorder = Recorder(self.outdir, self.layouts, mcap=mcap, encoder=self._encoder,
@@ -433,11 +433,6 @@ class Simulation:
                             ri.info_topic if ri is not None else None)
                 cams[(v.name, cam.name)] = c
         return cams
-
-    def _range_images_publish(self, mcap: bool) -> bool:
-        """True when a range image goes to the MCAP (its rosInterface): rendering and writing it
-        then run on the encoder's worker thread, as the cameras' frames do."""
-        return mcap and any(c.spec.kind == "range" and c.image_topic is not None for c in self._cameras.values())
 
     def _open_range_image_outputs(self, frames: bool, mcap: bool) -> None:
         """Range images are sensors: each with a RangeImageSensorToROSImage goes to the MCAP
