@@ -39,6 +39,7 @@ PROJECT_SCENES = [
     (REPO / "scenes" / "blackbox_recovery.xml", {}),
     (REPO / "scenes" / "sync_bench_10.xml", {}),
     (DATA / "scenes" / "full.xml", {}),
+    (DATA / "scenes" / "flat_seabed.xml", {}),
     (DATA / "scenes" / "macro_scene.xml.xacro", {"package_paths": [DATA]}),
     (DATA / "robots" / "scenes" / "sync_test.xml", {}),
 ]
