@@ -156,8 +156,8 @@ class _FullAfterBytes:
 
 @pytest.mark.parametrize("full", ["csv", "mcap"])
 def test_disk_full_mid_run_keeps_staging(full, tmp_path, monkeypatch, capsys):
-    # the demo's eye_range publishes 160x120 float32 range images (77 kB each, 10 Hz): room for
-    # a few of them and the rows between, and still full long before the 1 s run ends
+    # the demo's range image puts 77 KB (160x120 32FC1) in log.mcap every 0.1 s from t = 0: the
+    # disk holds a few of them before it is full
     rows_before_full, mcap_free = 20, 300_000
     if full == "csv":
         real_csv = record.open_csv

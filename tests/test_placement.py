@@ -40,6 +40,7 @@ PROJECT_SCENES = [
     (REPO / "scenes" / "sync_bench_10.xml", {}),
     (REPO / "scenes" / "visual_servoing.xml", {}),
     (DATA / "scenes" / "full.xml", {}),
+    (DATA / "scenes" / "flat_seabed.xml", {}),
     (DATA / "scenes" / "macro_scene.xml.xacro", {"package_paths": [DATA]}),
     (DATA / "robots" / "scenes" / "sync_test.xml", {}),
 ]
