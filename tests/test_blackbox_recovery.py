@@ -55,7 +55,7 @@ DEMO_LOG_SHA256 = {
     # Output-format change (issue 14): the g500's IMU, pressure, GPS and DVL add 13
     # g500.sensor.S.FIELD columns at the end of each row, and its altimeter the column
     # g500.sensor.altimeter.range (its multibeam and range image go to the MCAP only).
-    ("znver1", "0.68.1", "2.4.6"): "RECOMPUTE",
+    ("znver1", "0.68.1", "2.4.6"): "aab6661c9e222453eadbd3f29b02c9ec38f24779abbcac737e29756734d2c6f7",
 }
 
 

@@ -15,6 +15,7 @@ import pytest
 from mcap.reader import make_reader
 
 from uwscene.simulation import Simulation
+from scenexml import OCEAN_XML
 
 ROOT = Path(__file__).resolve().parents[1]
 ROBOTS = {"g500": ROOT / "robots" / "g500" / "g500_arm.xacro", "blackbox": ROOT / "robots" / "blackbox" / "blackbox.xacro"}
@@ -27,16 +28,7 @@ IMAGE_TOPIC = "/g500/cam/image_raw"
 # the g500 above the black box, looking down at it; no terrain, so a run takes a second
 SCENE_XML = """<?xml version="1.0"?>
 <UWSimScene>
-  <oceanState>
-    <windx>1.0</windx><windy>1.0</windy><windSpeed>12</windSpeed><depth>1000</depth>
-    <reflectionDamping>0.35</reflectionDamping><waveScale>1e-8</waveScale><isNotChoppy>0</isNotChoppy>
-    <choppyFactor>-2.5</choppyFactor><crestFoamHeight>2.2</crestFoamHeight><oceanSurfaceHeight>0</oceanSurfaceHeight>
-    <fog><density>0.1</density><color><r>0.017</r><g>0.027</g><b>0.079</b></color></fog>
-    <color><r>0.017</r><g>0.027</g><b>0.079</b></color>
-    <attenuation><r>0.015</r><g>0.0075</g><b>0.005</b></attenuation>
-  </oceanState>
-  <simParams><disableShaders>0</disableShaders><resw>800</resw><resh>600</resh></simParams>
-  <vehicle><name>g500</name><file>{g500}</file>
+""" + OCEAN_XML + """  <vehicle><name>g500</name><file>{g500}</file>
     <position><x>5</x><y>7</y><z>-11</z></position><orientation><r>0</r><p>0</p><y>0</y></orientation>
     <virtualCamera><name>cam</name><relativeTo>base_link</relativeTo><resw>{w}</resw><resh>{h}</resh>
       <position><x>0.5</x><y>0</y><z>-0.3</z></position><orientation><r>0</r><p>0</p><y>0</y></orientation>

@@ -397,8 +397,24 @@ def test_write_scenario_round_trips_the_timeline(tmp_path):
     def norm(sc):
         return replace(sc, path=None, scene=sc.scene.resolve(), current=replace(sc.current, line=0),
                        vehicles=tuple(replace(v, line=0, gains=tuple(g.resolve() for g in v.gains)) for v in sc.vehicles),
-                       timeline=tuple((a.time, tuple(replace(c, line=0) for c in a.commands)) for a in sc.timeline))
+                       timeline=tuple((a.time, tuple(replace(c, line=0) for c in a.commands)) for a in sc.timeline),
+                       success=tuple(replace(c, line=0) for c in sc.success),
+                       servo=None if sc.servo is None else replace(sc.servo, line=0))
     assert norm(w) == norm(s)
+    assert s.success     # the demo's criterion is written too
+
+
+def test_write_scenario_writes_sensors_and_servo(tmp_path):
+    """<sensors> and <servo> round-trip too (the servoing scenario, with a realistic sensor model)."""
+    from dataclasses import replace
+    from uwscene.scenario import parse_scenario, write_scenario
+    from uwscene.sensors import SensorOptions
+    s = parse_scenario(ROOT / "scenes" / "visual_servoing.scenario.xml")
+    s = replace(s, sensors=SensorOptions(model="realistic", noise=False, self_hits=True, gl=False))
+    write_scenario(s, tmp_path / "w.xml")
+    w = parse_scenario(tmp_path / "w.xml")
+    assert w.sensors == s.sensors and s.servo is not None
+    assert replace(w.servo, line=0) == replace(s.servo, line=0)
 
 
 # ------------------------------------------------------------------ the CLI's live options

@@ -19,6 +19,7 @@ from uwscene.errors import Diagnostics, SceneError
 from uwscene.record import RUN_JSON_KEYS, read_log
 from uwscene.conventions import ExitCode
 from uwscene.simulation import RunOptions, RunSummary, Simulation, run
+from scenexml import OCEAN_XML
 
 ROOT = Path(__file__).resolve().parents[1]
 PROJECT_SCENE = ROOT / "scenes" / "blackbox_recovery.xml"
@@ -32,16 +33,7 @@ SIGNAL_WAIT_S = 120.0
 # box 3 m below (no terrain, so the run is fast; the black-box scene has its own test).
 SCENE_XML = """<?xml version="1.0"?>
 <UWSimScene>
-  <oceanState>
-    <windx>1.0</windx><windy>1.0</windy><windSpeed>12</windSpeed><depth>1000</depth>
-    <reflectionDamping>0.35</reflectionDamping><waveScale>1e-8</waveScale><isNotChoppy>0</isNotChoppy>
-    <choppyFactor>-2.5</choppyFactor><crestFoamHeight>2.2</crestFoamHeight><oceanSurfaceHeight>0</oceanSurfaceHeight>
-    <fog><density>0.1</density><color><r>0.017</r><g>0.027</g><b>0.079</b></color></fog>
-    <color><r>0.017</r><g>0.027</g><b>0.079</b></color>
-    <attenuation><r>0.015</r><g>0.0075</g><b>0.005</b></attenuation>
-  </oceanState>
-  <simParams><disableShaders>0</disableShaders><resw>800</resw><resh>600</resh></simParams>
-  <vehicle><name>g500</name><file>{g500}</file>
+""" + OCEAN_XML + """  <vehicle><name>g500</name><file>{g500}</file>
     <position><x>3</x><y>6.5</y><z>-10</z></position><orientation><r>0</r><p>0</p><y>0</y></orientation>
     <virtualCamera><name>eye_in_hand</name><relativeTo>base_link</relativeTo><resw>64</resw><resh>48</resh>
       <position><x>0.5</x><y>0</y><z>-0.2</z></position></virtualCamera>

@@ -271,15 +271,19 @@ def test_servoing_converges_and_ends_at_the_goal(tmp_path):
 
 def test_turbid_water_counts_lost_frames_and_holds():
     """Ten times the fog density, the vehicle raised so the camera starts 2.4 m above the marker,
-    where the dimmed marker is missed in some frames: those are counted, each sets the zero twist
-    (the velocity setpoints of every servoed axis are 0 after it), and the vehicle never moves
-    away from the goal nor faster than the servo's vmax (no divergence)."""
+    where the dimmed marker is not detected; a depth setpoint (z, roll and pitch in position mode)
+    takes it down to 2.1 m, where it is. The servo runs on x, y and yaw: the frames without the
+    marker are counted, each sets the zero twist (the servoed axes' velocity setpoints are 0 after
+    it), and the vehicle never moves away from the goal nor faster than the servo's vmax (no
+    divergence); once the marker is seen, it converges on x, y and yaw."""
     scenario, scene, robots, res = load_run_inputs(SCENARIO, duration=12.0)
+    scenario = dataclasses.replace(scenario, servo=dataclasses.replace(scenario.servo, axes=("x", "y", "yaw")))
     oc, v = scene.ocean, scene.vehicles[0]
     scene = dataclasses.replace(
         scene, ocean=dataclasses.replace(oc, fog=dataclasses.replace(oc.fog, density=10 * oc.fog.density)),
         vehicles=(dataclasses.replace(v, position=(v.position[0], v.position[1], -10.58)),))
     sim = Simulation(scenario, scene, robots, resolver=res)
+    sim.set_body_setpoint("g500", "depth", z=-10.9)
     ctl = sim.controller("g500")
     goal = _goal(scene)[:3, 3]
     seen = []
@@ -288,18 +292,20 @@ def test_turbid_water_counts_lost_frames_and_holds():
         st = sim.state("g500")
         vsp = [ctl.pid_state(a).velocity_setpoint for a in sim.servo.ibvs.axes]
         seen.append((sim.servo.last.detected, np.abs(vsp).max(), np.linalg.norm(st.position - goal),
-                     np.linalg.norm(st.v_world)))
+                     np.linalg.norm(st.v_world), np.linalg.norm((st.position - goal)[:2])))
     sim.on_image("g500", "down_cam", probe)
     try:
         sim.run()
     finally:
         sim.close()
-    detected, vsp, dist, speed = (np.array(c) for c in zip(*seen))
-    assert sim.servo.summary() == {"servo_frames": 120, "servo_lost": int((~detected.astype(bool)).sum())}
-    assert 0 < sim.servo.ibvs.lost < 120
-    assert not vsp[~detected.astype(bool)].any()             # lost: zero velocity setpoints
+    detected, vsp, dist, speed, dxy = (np.array(c) for c in zip(*seen))
+    lost = ~detected.astype(bool)
+    assert sim.servo.summary() == {"servo_frames": 120, "servo_lost": int(lost.sum())}
+    assert 0 < sim.servo.ibvs.lost < 120 and lost[0]
+    assert not vsp[lost].any()                                # lost: zero velocity setpoints
     assert dist.max() <= dist[0] + 0.02 and dist[-1] < dist[0]
     assert speed.max() < 0.3 + 0.05
+    assert dxy[-1] < 0.05 < dxy[0]                            # converged on x and y once seen
 
 
 def test_example_closes_the_loop_through_on_image():

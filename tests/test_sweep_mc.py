@@ -68,7 +68,8 @@ def test_overrides_replace_the_robot_values_and_gains_become_a_command_at_t0(mod
     assert rb["blackbox"].link("handle").hydro.compensation == 0.695         # only the named link
     g = rb["g500"].link("base_link").hydro
     assert g.linear == (60.0, 100.0, 100.0, 20.0, 50.0, 7.0)
-    assert g.added_mass == tuple(-3.5 if i == 4 else 0.0 for i in range(36))
+    g0 = robots["g500"].link("base_link").hydro.added_mass      # the g500's own (robots/STATICS.md)
+    assert g.added_mass == tuple(-3.5 if i == 4 else g0[i] for i in range(36)) and g0[4] != -3.5
     assert [t.effort for t in rb["g500"].thrusters] == [30.0, 30.0, 45.0, 30.0, 30.0]
     assert rb["g500"].joint("Elbow").effort == 9.0 and rb["g500"].joint("Slew").effort == 3.0
     assert sc.timeline[0].time == 0.0 and sc.timeline[1:] == scenario.timeline

@@ -23,6 +23,8 @@ from typing import Callable
 
 import numpy as np
 
+from uwscene.errors import mesh_load_errors
+
 #: What load_mesh_file reads (trimesh; .dae through pycollada).
 MESH_SUFFIXES = (".obj", ".stl", ".dae", ".ply", ".glb", ".gltf", ".off")
 #: The twins looked for beside a mesh, in order: the formats that Gazebo and trimesh both load.
@@ -310,3 +312,20 @@ def load_mesh_file(path: Path) -> list[MeshData]:
     if not out:
         raise ValueError("no triangles")
     return out
+
+
+def load_mesh_cached(path: Path, cache: dict, warn: Callable[[Path, str], None]) -> list[MeshData]:
+    """The sub-meshes of mesh `path` through its loadable twin (an .osg/.ive: its twin or its
+    osgconv conversion), loaded once per `cache` ({str path: parts}); a missing or unreadable
+    file calls `warn(the file tried, reason)` once and gives []."""
+    path = loadable_twin(path) or path
+    key = str(path)
+    if key not in cache:
+        try:
+            if path.suffix.lower() in OSG_SUFFIXES and path.is_file():
+                raise ValueError(unloadable_reason(path))
+            cache[key] = load_mesh_file(path)
+        except mesh_load_errors() as exc:
+            warn(path, str(exc))
+            cache[key] = []
+    return cache[key]

@@ -14,6 +14,18 @@ from uwscene.errors import writing
 from uwscene.record import EntityLayout, read_log
 
 
+
+def _save(fig, path: Path, mkdir: bool = False) -> None:
+    """Write `fig` to `path` (PNG, 100 dpi) and close it; an OSError is OutputError (writing)."""
+    import matplotlib.pyplot as plt
+    try:
+        with writing(path):
+            if mkdir:
+                path.parent.mkdir(parents=True, exist_ok=True)
+            fig.savefig(path, dpi=100)
+    finally:
+        plt.close(fig)
+
 def write_plots(csv_path: str | Path, plots_dir: str | Path, layouts: Sequence[EntityLayout],
                 key_iterations: Sequence[int] = ()) -> list[Path]:
     """Per controlled vehicle: E_position.png (fig. 6a), E_orientation_error.png (fig. 6b, deg),
@@ -42,11 +54,7 @@ def write_plots(csv_path: str | Path, plots_dir: str | Path, layouts: Sequence[E
             ax.legend(loc="best", fontsize=8)
         fig.tight_layout()
         path = out / name
-        try:
-            with writing(path):
-                fig.savefig(path, dpi=100)
-        finally:
-            plt.close(fig)
+        _save(fig, path)
         written.append(path)
 
     for lay in layouts:
@@ -164,12 +172,7 @@ def write_sensor_plots(csv_path: str | Path, plots_dir: str | Path, sensors: Seq
         ax.legend(loc="best", fontsize=8)
         fig.tight_layout()
         path = out / name
-        try:
-            with writing(path):
-                out.mkdir(parents=True, exist_ok=True)
-                fig.savefig(path, dpi=100)
-        finally:
-            plt.close(fig)
+        _save(fig, path, mkdir=True)
         written.append(path)
     return written
 def servo_error(ax, it: np.ndarray, log: dict) -> None:
@@ -256,10 +259,6 @@ def write_success_plots(rows: Sequence[tuple[dict, bool]], keys: Sequence[str],
         ax.grid(alpha=0.3)
         fig.tight_layout()
         path = out / f"success_vs_{key.replace('/', '_')}.png"
-        try:
-            with writing(path):
-                fig.savefig(path, dpi=100)
-        finally:
-            plt.close(fig)
+        _save(fig, path)
         written.append(path)
     return written

@@ -28,9 +28,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import Diagnostics, mesh_load_errors
+from .errors import Diagnostics
 from .frames import homogeneous, rpy_rotation
-from .meshes import OSG_SUFFIXES, load_mesh_file, loadable_twin, primitive_mesh, unloadable_reason
+from .meshes import load_mesh_cached, primitive_mesh
 from .placement import object_mesh_transform, world_pose
 
 BACKENDS = ("embree", "numpy")
@@ -123,17 +123,8 @@ class RayScene:
 
     def _mesh_file(self, path: Path, line: int) -> list:
         """Sub-meshes of a mesh file, loaded once (a loadable twin stands in for .osg/.ive)."""
-        path = loadable_twin(path) or path
-        key = str(path)
-        if key not in self._files:
-            try:
-                if path.suffix.lower() in OSG_SUFFIXES and path.is_file():
-                    raise ValueError(unloadable_reason(path))
-                self._files[key] = load_mesh_file(path)
-            except mesh_load_errors() as exc:
-                self.diag.warn(self.scene.path, line, f"mesh '{path}' is not hit by ray casts: {exc}")
-                self._files[key] = []
-        return self._files[key]
+        return load_mesh_cached(path, self._files, lambda p, why: self.diag.warn(
+            self.scene.path, line, f"mesh '{p}' is not hit by ray casts: {why}"))
 
     def _geometry(self, scene, robots):
         """(entity, link, source, (4,4) mesh -> part frame, [MeshData]) of every drawn element."""

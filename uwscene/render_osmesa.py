@@ -27,9 +27,9 @@ import numpy as np
 
 from . import render_backend_osmesa as _backend  # sets PYOPENGL_PLATFORM before OpenGL loads
 from .camera import CameraInfo, CameraSpec, scene_cameras
-from .errors import Diagnostics, SceneError, mesh_load_errors, writing
+from .errors import Diagnostics, SceneError, writing
 from .frames import homogeneous, rpy_rotation
-from .meshes import OSG_SUFFIXES, MeshData, load_mesh_file, loadable_twin, primitive_mesh, unloadable_reason
+from .meshes import MeshData, load_mesh_cached, primitive_mesh
 from .placement import initial_link_poses, object_mesh_transform, world_pose
 from .water import (AMBIENT, DIFFUSE, INSCATTER_DEPTH_K, SPECULAR, SPECULAR_EXPONENT,
                     SUN_DIRECTION, WATER_MODELS, WaterModel)
@@ -418,17 +418,9 @@ class Renderer:
         return img
 
     def _mesh_file(self, path: Path, where, line: int) -> list[MeshData]:
-        path = loadable_twin(path) or path   # an .osg/.ive is drawn from its twin or conversion
-        key = str(path)
-        if key not in self._file_cache:
-            try:
-                if path.suffix.lower() in OSG_SUFFIXES and path.is_file():
-                    raise ValueError(unloadable_reason(path))
-                self._file_cache[key] = load_mesh_file(path)
-            except mesh_load_errors() as exc:  # a missing/unreadable mesh is a warning
-                self.diag.warn(where, line, f"mesh '{path}' not drawn: {exc}")
-                self._file_cache[key] = []
-        return self._file_cache[key]
+        # an .osg/.ive is drawn from its twin or conversion; a missing/unreadable mesh is a warning
+        return load_mesh_cached(path, self._file_cache,
+                                lambda p, why: self.diag.warn(where, line, f"mesh '{p}' not drawn: {why}"))
 
     def _geometry_draws(self, g, entity: str, link: str, where) -> list[_Draw]:
         origin = homogeneous(rpy_rotation(g.origin.rpy), g.origin.xyz)

@@ -458,6 +458,8 @@ class SuccessCondition:
         """True when the condition holds on `log` ({column: (rows,) array}, read_log's); False
         when no row is at or after after_iteration (a run that ended earlier) or on NaN."""
         col = np.asarray(log[self.column], dtype=float)
+        if col.size == 0:           # closed before its first row
+            return False
         if self.relative == "initial":
             col = col - col[0]
         col = col[np.asarray(log["iteration"]) >= self.after_iteration]
@@ -597,6 +599,23 @@ def write_scenario(scenario: Scenario, path: str | Path) -> None:
             e.set("gains", " ".join(str(Path(g).resolve()) for g in v.gains))
     if scenario.current is not None:
         root.append(_current_xml("current", scenario.current))
+    so = scenario.sensors
+    if so != SensorOptions():
+        onoff = ("off", "on")
+        etree.SubElement(root, "sensors", model=so.model, noise=onoff[so.noise], selfHits=onoff[so.self_hits],
+                         gl=onoff[so.gl])
+    sv = scenario.servo
+    if sv is not None:
+        e = etree.SubElement(root, "servo", vehicle=sv.vehicle, camera=sv.camera, marker=str(sv.marker),
+                             dictionary=sv.dictionary, **{k: repr(float(getattr(sv, k))) for k in
+                                                          ("size", "gain", "goal_depth", "vmax", "wmax")})
+        if sv.axes:
+            e.set("axes", " ".join(sv.axes))
+    if scenario.success:
+        e = etree.SubElement(root, "success")
+        for c in scenario.success:
+            etree.SubElement(e, "condition", column=c.column, op=c.op, value=repr(float(c.value)),
+                             after_iteration=str(c.after_iteration), reduce=c.reduce, relative=c.relative)
     for at in scenario.timeline:
         e = etree.SubElement(root, "at", time=repr(float(at.time)))
         for cmd in at.commands:
