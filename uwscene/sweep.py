@@ -220,7 +220,7 @@ def summary_metrics(log_csv: str | Path) -> dict:
     out: dict = {}
     if not log or len(log["t"]) == 0:
         return out
-    entities = [c[:-3] for c in log if c.endswith(".qw")]
+    entities = [c[:-3] for c in log if c.endswith(".qw") and ".sensor." not in c]   # not an IMU's qw
     for e in entities:
         for axis in ("x", "y", "z"):
             out[f"{e}.final.{axis}"] = _finite_or_none(log[f"{e}.{axis}"][-1])
