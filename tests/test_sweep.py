@@ -157,12 +157,21 @@ def test_metrics_are_those_of_the_log(local_2x2):
 
 
 def test_seed_alone_changes_nothing_and_the_gain_changes_the_arm(local_2x2):
-    """The scenario has a constant current and no noise: seeds 0 and 1 give the same log; the
-    Shoulder's position gain changes how fast the joint reaches its setpoint."""
+    """The scenario has a constant current and no noise but the scene's sensors': seeds 0 and 1
+    give the same log apart from the E.sensor.* columns (each sensor's noise is seeded from the
+    scenario seed, docs/sensors.md); the Shoulder's position gain changes how fast the joint
+    reaches its setpoint."""
     _, results, _ = local_2x2
-    logs = [(r.outdir / "log.csv").read_bytes() for r in results]
-    assert logs[0] == logs[2] and logs[1] == logs[3]
-    assert logs[0] != logs[1]
+
+    def split(path):      # (the log's text without the sensor columns, the sensor columns' text)
+        rows = [line.split(",") for line in path.read_text().splitlines()]
+        sensor = [i for i, c in enumerate(rows[0]) if ".sensor." in c]
+        return ("\n".join(",".join(f for i, f in enumerate(r) if i not in sensor) for r in rows),
+                "\n".join(",".join(r[i] for i in sensor) for r in rows))
+    logs = [split(r.outdir / "log.csv") for r in results]
+    assert logs[0][0] == logs[2][0] and logs[1][0] == logs[3][0]
+    assert logs[0][1] != logs[2][1]           # the seed reaches the sensors' noise
+    assert logs[0][0] != logs[1][0]
     low, high = (read_log(results[k].outdir / "log.csv") for k in (0, 1))
     err = [abs(lg["g500.joint.Shoulder.sp"][-1] - lg["g500.joint.Shoulder.pos"][-1]) for lg in (low, high)]
     assert err[0] < err[1]
