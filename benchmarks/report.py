@@ -86,6 +86,9 @@ ROWS = (
         "world with contacts", "{full_us:.1f} us a step, {rtf:.1f}x real time",
         "DART's bare `world.step`: {bare_us:.1f} us", "full/bare {full_over_bare:.2f}",
         (Goal("full_over_bare", "<=", 1.8, "full/bare <= 1.8"), Goal("rtf", ">=", 15.0, ">= 15x real time"))),
+    Row("bench_physics", "the same full step without the robots' added mass (issue 12's reference)",
+        "{full_us_no_am:.1f} us a step", "with added mass: {full_us:.1f} us",
+        "full/bare {full_over_bare_no_am:.2f}", (Goal("full_over_bare", "<=", 1.6, "with added mass <= 1.6"),)),
     Row("bench_physics", "the same step with the 100 Hz controller", "{control_us:.1f} us a step",
         "the full step: {full_us:.1f} us", "control/bare {control_over_bare:.2f}",
         (Goal("control_minus_full", "<=", 0.15, "<= full/bare + 0.15"),)),
@@ -97,6 +100,12 @@ ROWS = (
         "loop/DART {loop_over_dart:.2f}", (Goal("rtf", ">=", 12.0, ">= 12x real time"),)),
     Row("bench_run", "the whole `uwscene run` process of that demo (imports, world build, numba cache, "
         "close, plots)", "{process_rtf:.1f}x real time", "its stepping loop: {rtf:.1f}x"),
+    Row("bench_run", "`make demo`'s run: the eye-in-hand camera at 10 Hz with frames (PNG, H.264, MCAP images "
+        "on the encoder thread; its drain at close counted)", "{frames_rtf:.2f}x real time",
+        "the same, encoded inline: {frames_rtf_inline:.2f}x", "-", (Goal("frames_rtf", ">=", 8.0, ">= 8x real time"),)),
+    Row("bench_run", "visual servoing: scenes/visual_servoing.scenario.xml, render + ArUco detection + IBVS at "
+        "every 10 Hz camera tick (320x240)", "{servo_rtf:.2f}x real time", "-", "-",
+        (Goal("servo_rtf", ">=", 5.0, ">= 5x real time"),)),
     Row("bench_render", "`bench_render`: 640x480 eye-in-hand frames (fog, attenuation, shader noise, silt, "
         "read back), poses held", "{fps_640:.0f} FPS",
         "pyrender OffscreenRenderer (OSMesa), same meshes and camera: {pyrender_fps:.1f} FPS",
