@@ -390,12 +390,18 @@ class Simulation:
     def _threaded(self) -> bool:
         return self._encoder is not None and self._encoder.threaded
 
+    def _image_interface(self, kind: str, camera: str):
+        """The scene's rosInterface of `kind` (VirtualCameraToROSImage, RangeImageSensorToROSImage)
+        that names `camera`, or None."""
+        return next((ri for ri in getattr(self.scene, "ros_interfaces", ())
+                     if getattr(ri, "kind", "") == kind and getattr(ri, "camera_name", None) == camera), None)
+
     def _camera_interface(self, vehicle: str, camera: str) -> tuple[float, str, str]:
         """(rate Hz, image topic, info topic) from the scene's VirtualCameraToROSImage for the
         camera, else UWSim's default 10 Hz and /VEHICLE/CAMERA/image_raw, camera_info."""
-        for ri in getattr(self.scene, "ros_interfaces", ()):
-            if getattr(ri, "kind", "") == "VirtualCameraToROSImage" and getattr(ri, "camera_name", None) == camera:
-                return float(ri.rate or _DEFAULT_CAMERA_RATE), ri.image_topic, ri.info_topic
+        ri = self._image_interface("VirtualCameraToROSImage", camera)
+        if ri is not None:
+            return float(ri.rate or _DEFAULT_CAMERA_RATE), ri.image_topic, ri.info_topic
         return _DEFAULT_CAMERA_RATE, f"/{vehicle}/{camera}/image_raw", f"/{vehicle}/{camera}/camera_info"
 
     # ----------------------------------------------- ray-cast sensors and range images (issue 14)
@@ -429,9 +435,7 @@ class Simulation:
                 spec = specs.get(cam.name)
                 if spec is None:
                     continue
-                ri = next((r for r in getattr(self.scene, "ros_interfaces", ())
-                           if getattr(r, "kind", "") == "RangeImageSensorToROSImage"
-                           and getattr(r, "camera_name", None) == cam.name), None)
+                ri = self._image_interface("RangeImageSensorToROSImage", cam.name)
                 if not self.scenario.sensors.gl:
                     self.diag.warn(self.scene.path, cam.line, f"range image '{cam.name}' is off "
                                    "(<sensors gl=\"off\"/>): not rendered")
