@@ -200,12 +200,12 @@ def test_compiled_mass_matrix_coriolis_and_free_root_jacobian_are_darts():
 
 
 def test_compiled_hook_is_the_reference_correction_with_an_arm_link():
-    """The hook's forces on the g500_arm (hull: analytic Jacobian; forearm given added mass:
-    DART's Jacobian) equal gen + hydro.added_mass_correction of DART's own system."""
+    """The compiled step's forces on the g500_arm (hull: analytic Jacobian; forearm given added
+    mass: DART's Jacobian), as the state read (arm_world's restore) left them, equal gen +
+    hydro.added_mass_correction of DART's own system."""
     MA_arm = np.diag([2.0, 3.0, 4.0, 0.01, 0.02, 0.03])
     pw, skel, spec = arm_world({"forearm": MA_arm})
     (am,) = pw._am
-    pw._added_mass_forces()
     n = skel.getNumDofs()
     damping = np.array([skel.getDof(d).getDampingCoefficient() for d in range(n)])
     gen, dq = pw._gen[:n].copy(), skel.getVelocities()

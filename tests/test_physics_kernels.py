@@ -35,7 +35,7 @@ v.buoy[1] = {B}
 v.bounds[:] = 0.0, 1e4, 1e3                          # surface z, |p| and |v| limits
 v.q[3:6] = (0.0, 0.0, {ROOT_Z})                      # FreeJoint: [rotation vector; position]
 v.q[6] = {THETA}
-bad = world_step(fbuf, ibuf)
+bad = world_step(fbuf, ibuf, np.zeros(0), np.zeros(1, np.int64))   # no added mass
 print(json.dumps({{"bad": int(bad), "gen0": v.gen0.tolist(), "gen": v.gen.tolist(),
                   "R1": v.R[1].tolist(), "p1": v.p[1].tolist(), "dartpy": "dartpy" in sys.modules}}))
 """

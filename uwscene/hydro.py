@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from uwscene.conventions import G_STD
-from uwscene.kernels import njit
+from uwscene.kernels import as2, njit
 from uwscene.robot import Hydro
 
 
@@ -61,41 +61,51 @@ def link_wrenches(R: np.ndarray, p: np.ndarray, v: np.ndarray, w: np.ndarray,
     comp density (N); radius (n,) fall-off radius (m); lin, quad (n,6) damping already scaled
     by density, on (x y z roll pitch yaw) of the link frame; current (3,) world m/s.
     Returns (p_cob (n,3), force (n,3) applied at p_cob, torque (n,3)).
-
-    A plain loop over links: compiled by numba it costs well under a microsecond for a vehicle
-    with its arm, where numpy's per-call overhead would cost tens.
     """
     n = R.shape[0]
     p_cob = np.empty((n, 3))
     force = np.empty((n, 3))
     torque = np.empty((n, 3))
-    rc = np.empty(3)
-    vr = np.empty(3)
-    fl = np.empty(3)
-    tl = np.empty(3)
+    link_wrenches_into(R, p, v, w, cob, buoy, radius, lin, quad, current, surface_z, p_cob, force, torque)
+    return p_cob, force, torque
+
+
+def link_wrenches_into(R, p, v, w, cob, buoy, radius, lin, quad, current, surface_z, p_cob, force, torque):
+    """`link_wrenches` into p_cob, force, torque (n,3) given: a plain loop over links with
+    scalar temporaries, compiled by numba it costs well under a microsecond for a vehicle with
+    its arm (the step calls it at 1 kHz; numpy's per-call overhead, or an allocation, would cost
+    more than the arithmetic)."""
+    n = R.shape[0]
     for i in range(n):
         for a in range(3):
-            rc[a] = R[i, a, 0] * cob[i, 0] + R[i, a, 1] * cob[i, 1] + R[i, a, 2] * cob[i, 2]
-            p_cob[i, a] = p[i, a] + rc[a]
+            p_cob[i, a] = p[i, a] + (R[i, a, 0] * cob[i, 0] + R[i, a, 1] * cob[i, 1] + R[i, a, 2] * cob[i, 2])
         # the link origin's velocity relative to the water, as freefloating damps it (its
         # fluid plugin reads Gazebo's WorldLinearVel, the origin's, not the CoB's)
+        vr0, vr1, vr2 = v[i, 0] - current[0], v[i, 1] - current[1], v[i, 2] - current[2]
+        w0, w1, w2 = w[i, 0], w[i, 1], w[i, 2]
+        # link frame: nu = R^T vr, w_body = R^T w; then the damping force and torque there
+        nl = R[i, 0, 0] * vr0 + R[i, 1, 0] * vr1 + R[i, 2, 0] * vr2
+        na = R[i, 0, 0] * w0 + R[i, 1, 0] * w1 + R[i, 2, 0] * w2
+        fl0 = -(lin[i, 0] * nl + quad[i, 0] * nl * abs(nl))
+        tl0 = -(lin[i, 3] * na + quad[i, 3] * na * abs(na))
+        nl = R[i, 0, 1] * vr0 + R[i, 1, 1] * vr1 + R[i, 2, 1] * vr2
+        na = R[i, 0, 1] * w0 + R[i, 1, 1] * w1 + R[i, 2, 1] * w2
+        fl1 = -(lin[i, 1] * nl + quad[i, 1] * nl * abs(nl))
+        tl1 = -(lin[i, 4] * na + quad[i, 4] * na * abs(na))
+        nl = R[i, 0, 2] * vr0 + R[i, 1, 2] * vr1 + R[i, 2, 2] * vr2
+        na = R[i, 0, 2] * w0 + R[i, 1, 2] * w1 + R[i, 2, 2] * w2
+        fl2 = -(lin[i, 2] * nl + quad[i, 2] * nl * abs(nl))
+        tl2 = -(lin[i, 5] * na + quad[i, 5] * na * abs(na))
         for a in range(3):
-            vr[a] = v[i, a] - current[a]
-        for a in range(3):   # link frame: nu = R^T vr, w_body = R^T w
-            nl = R[i, 0, a] * vr[0] + R[i, 1, a] * vr[1] + R[i, 2, a] * vr[2]
-            na = R[i, 0, a] * w[i, 0] + R[i, 1, a] * w[i, 1] + R[i, 2, a] * w[i, 2]
-            fl[a] = -(lin[i, a] * nl + quad[i, a] * nl * abs(nl))
-            tl[a] = -(lin[i, 3 + a] * na + quad[i, 3 + a] * na * abs(na))
-        for a in range(3):
-            force[i, a] = R[i, a, 0] * fl[0] + R[i, a, 1] * fl[1] + R[i, a, 2] * fl[2]
-            torque[i, a] = R[i, a, 0] * tl[0] + R[i, a, 1] * tl[1] + R[i, a, 2] * tl[2]
+            force[i, a] = R[i, a, 0] * fl0 + R[i, a, 1] * fl1 + R[i, a, 2] * fl2
+            torque[i, a] = R[i, a, 0] * tl0 + R[i, a, 1] * tl1 + R[i, a, 2] * tl2
         force[i, 2] += buoy[i] * _k(p_cob[i, 2] - surface_z, radius[i])
-    return p_cob, force, torque
 
 
 # compiled for the 1 kHz loop (physics_dart calls them from compiled code)
 _k = njit(_k)
 surface_factor = njit(surface_factor)
+link_wrenches_into = njit(link_wrenches_into)
 link_wrenches = njit(link_wrenches)
 
 
@@ -162,22 +172,29 @@ def added_mass_coriolis(MA: np.ndarray, nu: np.ndarray) -> np.ndarray:
     return C
 
 
+ACCUMULATE_WORK = 27        # added_mass_accumulate's scratch: nu, b (6,), R^T v_c (3,), [p; h], f (6,)
+
+
 def added_mass_accumulate(A: np.ndarray, r: np.ndarray, dq: np.ndarray, J: np.ndarray,
-                          dJ: np.ndarray, R: np.ndarray, MA: np.ndarray, current: np.ndarray) -> None:
+                          dJ: np.ndarray, R: np.ndarray, MA: np.ndarray, current: np.ndarray,
+                          work: np.ndarray) -> None:
     """Add one link's added mass to the system A a = r, in place: A += J^T M_A J and
     r -= J^T (M_A b + C_A(nu) nu) (see added_mass_correction for J, dJ, R, nu and b).
 
-    A (n,n), r (n,), dq (n,); J, dJ (6,n); R (3,3); MA (6,6); current (3,) world. Plain loops:
-    compiled, these 6 x n products cost less than BLAS's dispatch (measured 10 us with `@`).
+    A (n,n), r (n,), dq (n,); J, dJ (6,n); R (3,3); MA (6,6); current (3,) world; work
+    (>= ACCUMULATE_WORK + 6 n,) scratch, overwritten. Plain loops: compiled, these 6 x n products
+    cost less than BLAS's dispatch (measured 10 us with `@`); no allocation (it runs per step).
     """
     n = dq.shape[0]
-    nu = np.zeros(6)
-    b = np.zeros(6)
+    nu = work[0:6]
+    b = work[6:12]
+    nu[:] = 0.0
+    b[:] = 0.0
     for i in range(6):
         for j in range(n):
             nu[i] += J[i, j] * dq[j]
             b[i] += dJ[i, j] * dq[j]
-    cb = np.empty(3)
+    cb = work[12:15]
     for a in range(3):       # the current in the link frame, R^T v_c
         cb[a] = R[0, a] * current[0] + R[1, a] * current[1] + R[2, a] * current[2]
     for a in range(3):
@@ -186,8 +203,10 @@ def added_mass_accumulate(A: np.ndarray, r: np.ndarray, dq: np.ndarray, J: np.nd
     b[0] += nu[4] * cb[2] - nu[5] * cb[1]
     b[1] += nu[5] * cb[0] - nu[3] * cb[2]
     b[2] += nu[3] * cb[1] - nu[4] * cb[0]
-    ph = np.zeros(6)                               # [p; h] = M_A nu: C_A(nu) nu = [w x p; w x h + v x p]
-    f = np.zeros(6)                                # M_A b, then plus C_A(nu) nu
+    ph = work[15:21]                               # [p; h] = M_A nu: C_A(nu) nu = [w x p; w x h + v x p]
+    f = work[21:27]                                # M_A b, then plus C_A(nu) nu
+    ph[:] = 0.0
+    f[:] = 0.0
     for i in range(6):
         for j in range(6):
             ph[i] += MA[i, j] * nu[j]
@@ -198,7 +217,8 @@ def added_mass_accumulate(A: np.ndarray, r: np.ndarray, dq: np.ndarray, J: np.nd
     f[3] += nu[4] * ph[5] - nu[5] * ph[4] + nu[1] * ph[2] - nu[2] * ph[1]
     f[4] += nu[5] * ph[3] - nu[3] * ph[5] + nu[2] * ph[0] - nu[0] * ph[2]
     f[5] += nu[3] * ph[4] - nu[4] * ph[3] + nu[0] * ph[1] - nu[1] * ph[0]
-    MJ = np.zeros((6, n))
+    MJ = as2(work[ACCUMULATE_WORK:ACCUMULATE_WORK + 6 * n], 6, n)
+    MJ[:, :] = 0.0
     for i in range(6):
         for m in range(6):
             if MA[i, m] != 0.0:
@@ -259,8 +279,9 @@ def added_mass_correction(M: np.ndarray, rhs: np.ndarray, dq: np.ndarray, J: np.
     """
     A = M.copy()
     r = rhs.copy()
+    work = np.empty(ACCUMULATE_WORK + 6 * rhs.shape[0])
     for i in range(J.shape[0]):
-        added_mass_accumulate(A, r, dq, J[i], dJ[i], R[i], MA[i], current)
+        added_mass_accumulate(A, r, dq, J[i], dJ[i], R[i], MA[i], current, work)
     a = np.empty(rhs.shape[0])
     solve_into(A, r, a)
     return M @ a - rhs

@@ -31,6 +31,68 @@ def _cache_dir() -> str:
     return str(here / "__pycache__" / f"numba-{h.hexdigest()[:16]}")
 
 
+def _view_intrinsics(nb):
+    """as2, as3, borrow for compiled code.
+
+    as2, as3: a C-contiguous 1-D array seen as (n0, n1) or (n0, n1, n2), its size not checked
+    (the callers slice exactly that many items). numba's own reshape calls a C helper and
+    measured 25 ns a call, 20 times these; the packed step buffers take about 40 views a call.
+
+    borrow(a): the same array without its owner (meminfo), so that numba does not count the
+    references of its views: on the step's buffers its atomic increments and decrements took a
+    third of the added-mass kernel's time (perf, here). Only for an argument the caller keeps
+    alive for the call, and never for an array that goes back to Python (it would not keep its
+    memory alive).
+    """
+    from numba.core import types
+    from numba.core.imputils import impl_ret_borrowed
+    from numba.extending import intrinsic
+    from numba.np.arrayobj import make_array, populate_array
+
+    def codegen_for(nd):
+        def codegen(context, builder, sig, args):
+            a = make_array(sig.args[0])(context, builder, args[0])
+            shape = [context.cast(builder, v, t, types.intp) for v, t in zip(args[1:], sig.args[1:])]
+            strides, s = [None] * nd, a.itemsize
+            for i in reversed(range(nd)):        # C order
+                strides[i] = s
+                s = builder.mul(s, shape[i])
+            out = make_array(sig.return_type)(context, builder)
+            populate_array(out, data=a.data, shape=shape, strides=strides, itemsize=a.itemsize,
+                           meminfo=a.meminfo, parent=a.parent)      # a view: shares a's owner
+            return impl_ret_borrowed(context, builder, sig.return_type, out._getvalue())
+        return codegen
+
+    @intrinsic
+    def borrow(typingctx, ary):
+        if not isinstance(ary, types.Array):
+            raise nb.errors.TypingError("borrow: an array expected")
+
+        def codegen(context, builder, sig, args):
+            a = make_array(sig.args[0])(context, builder, args[0])
+            out = make_array(sig.return_type)(context, builder)
+            populate_array(out, data=a.data, shape=a.shape, strides=a.strides, itemsize=a.itemsize,
+                           meminfo=None)
+            return out._getvalue()
+        return ary(ary), codegen
+
+    def check(ary):
+        if not (isinstance(ary, types.Array) and ary.ndim == 1 and ary.layout == "C"):
+            raise nb.errors.TypingError("as2/as3: a C-contiguous 1-D array expected")
+
+    @intrinsic
+    def as2(typingctx, ary, n0, n1):
+        check(ary)
+        return types.Array(ary.dtype, 2, "C")(ary, n0, n1), codegen_for(2)
+
+    @intrinsic
+    def as3(typingctx, ary, n0, n1, n2):
+        check(ary)
+        return types.Array(ary.dtype, 3, "C")(ary, n0, n1, n2), codegen_for(3)
+
+    return as2, as3, borrow
+
+
 try:
     import numba as _numba
     from numba.extending import register_jitable
@@ -38,12 +100,22 @@ try:
     if not _os.environ.get("NUMBA_CACHE_DIR"):    # a user's own cache folder wins
         _numba.config.CACHE_DIR = _cache_dir()
     njit = _numba.njit(cache=True)
+    as2, as3, borrow = _view_intrinsics(_numba)
 except ImportError:  # pragma: no cover - numba is a dependency; plain Python, same results, slow
     def njit(f):
         return f
 
     def register_jitable(f):
         return f
+
+    def as2(a, n0, n1):
+        return a.reshape((n0, n1))
+
+    def as3(a, n0, n1, n2):
+        return a.reshape((n0, n1, n2))
+
+    def borrow(a):
+        return a
 
 # frames' array loops call frames.shepperd_into by name: registered, it compiles inside them
 register_jitable(_frames.shepperd_into)

@@ -10,9 +10,11 @@ forces are [torque about the body origin; force], world frame).
 Speed: each step reads every dynamic skeleton's positions and velocities (one call each), then one
 compiled function (physics_kernels.world_step, numba) does the forward kinematics of all bodies,
 the hydro of every link (hydro.link_wrenches) projected onto generalized forces (J^T w, kept as
-`gen0`), adds thrust, steering forces and joint efforts on top and checks for divergence; one
-`setForces` per skeleton and `world.step(False)` finish the step (`step_bare` is that last part
-alone: the benchmarks' baseline). No per-body dartpy call in the loop. A controller between two
+`gen0`), adds thrust, steering forces and joint efforts on top, checks for divergence and, for
+the entities with added mass, works out the forces that give the added-mass acceleration (their
+M and c from the same FK; physics_kernels.added_mass_forces); one `setForces` per skeleton and
+`world.step(False)` finish the step (`step_bare` is that last part alone, with gen and no added
+mass: the benchmarks' baseline). No per-body dartpy call in the loop. A controller between two
 steps reads `read_state` (one compiled call from those buffers, laid out by layouts.StateLayout;
 `entity_state` names it) and hands its output to `apply_control` (one compiled call that
 recomputes only the inputs' part on top of `gen0`): the one input path of wrench and efforts.
@@ -227,7 +229,9 @@ class PhysicsWorld:
         self._ents: list[_Entity] = []
         self._body_owner: list[tuple[str, str]] = []
         ndof = 0
-        self._am: list[_AddedMass] = []     # entities with added mass: the per-step hook's list
+        self._am: list[_AddedMass] = []     # entities with added mass (world_step's abuf, aibuf)
+        self._abuf, self._aibuf = np.zeros(0), np.zeros(1, np.int64)
+        self._am_jacobians: list = []
         for veh in scene.vehicles:
             spec = robots.get(veh.name)
             if spec is None:
@@ -441,23 +445,23 @@ class PhysicsWorld:
             return
         n, k, nbe = ent.dof1 - ent.dof0, len(links), len(ent.links)
         ebuf, eibuf = added_mass_buffers(n, k, nbe)
-        M, c, damping, out, MA0, cob, radius, J, dJ, dt, grav, inertia = added_mass_views(ebuf, n, k, nbe)
+        av = added_mass_views(ebuf, n, k, nbe)
         eibuf[AM_DOF0], eibuf[AM_BODY0] = ent.dof0, ent.body0
-        damping[:] = [ent.skel.getDof(d).getDampingCoefficient() for d in range(n)]
-        dt[0] = self.dt
-        grav[:] = self.gravity
+        av.damping[:] = [ent.skel.getDof(d).getDampingCoefficient() for d in range(n)]
+        av.dt[0] = self.dt
+        av.gravity[:] = self.gravity
         for i in range(nbe):          # DART's own inertias, so that M and c are DART's
             I = ent.skel.getBodyNode(i).getInertia()
-            inertia[i] = np.r_[I.getMass(), I.getLocalCOM(), np.ravel(I.getMoment())]
+            av.inertia[i] = np.r_[I.getMass(), I.getLocalCOM(), np.ravel(I.getMoment())]
         dart_links, dart_slots = [], []
         for m, (i, Mi, cb, r) in enumerate(links):
-            MA0[m], cob[m], radius[m] = Mi, cb, r
+            av.MA0[m], av.cob[m], av.radius[m] = Mi, cb, r
             root = self._jt[ent.body0 + i] == FREE      # its Jacobian is analytic (compiled)
             eibuf[AM_LINKS + 2 * m: AM_LINKS + 2 * m + 2] = ent.body0 + i, int(root)
             if not root:
-                dart_links.append((ent.skel.getBodyNode(i), cb, J[m], dJ[m]))
+                dart_links.append((ent.skel.getBodyNode(i), cb, av.J[m], av.dJ[m]))
                 dart_slots.append(m)
-        self._am.append(_AddedMass(ent.skel, ent.dof0, ent.dof1, ebuf, eibuf, out, dart_links, dart_slots))
+        self._am.append(_AddedMass(ent.skel, ent.dof0, ent.dof1, ebuf, eibuf, av.out, dart_links, dart_slots))
         self._stack_added_mass()
 
     def _stack_added_mass(self) -> None:
@@ -479,26 +483,18 @@ class PhysicsWorld:
             k, nbe = int(am.eibuf[AM_K]), int(am.eibuf[AM_NB])
             am.ebuf = self._abuf[a:a + am.ebuf.size]
             views = added_mass_views(am.ebuf, n, k, nbe)
-            am.out = views[3]
-            am.dart_links = [(body, cob, views[7][m], views[8][m]) for (body, cob, _, _), m in
+            am.out = views.out
+            am.dart_links = [(body, cob, views.J[m], views.dJ[m]) for (body, cob, _, _), m in
                              zip(am.dart_links, am.dart_slots)]
+        self._am_jacobians = [(am.skel, body, cob, J, dJ) for am in self._am
+                              for body, cob, J, dJ in am.dart_links]
 
-    def _added_mass_forces(self) -> None:
-        """The added-mass hook, before each DART step, for the entities with added mass only:
-        sets forces gen + tau_extra so that DART's explicit step lands on the acceleration of
-        (M + sum J^T M_A J) a = ... (physics_kernels.added_mass_forces, docs/hydro.md section 7).
-
-        One compiled call for all of them (M and c from the world's FK, a free root's Jacobian
-        analytic) and one setForces per entity; only a link that is not the free root reads
-        its Jacobian from DART. Contact and joint-limit impulses see DART's M alone.
-        """
-        for am in self._am:
-            for body, cob, J, dJ in am.dart_links:
-                J[:] = am.skel.getJacobian(body, cob)[_FF]          # link frame (a Frame argument: 3x slower)
-                dJ[:] = am.skel.getJacobianSpatialDeriv(body, cob)[_FF]
-        added_mass_forces(self._fbuf, self._ibuf, self._abuf, self._aibuf)
-        for am in self._am:
-            am.skel.setForces(am.out)
+    def _read_am_jacobians(self) -> None:
+        """Before world_step: DART's CoB Jacobians of the added-mass links that are not a free
+        root (the compiled call works out the free roots' own); none on the project's robots."""
+        for skel, body, cob, J, dJ in self._am_jacobians:
+            J[:] = skel.getJacobian(body, cob)[_FF]          # link frame (a Frame argument: 3x slower)
+            dJ[:] = skel.getJacobianSpatialDeriv(body, cob)[_FF]
 
     def _set_mimic(self, dj, md):
         p = dj.getRevoluteJointProperties() if hasattr(dj, "getRevoluteJointProperties") \
@@ -643,6 +639,7 @@ class PhysicsWorld:
         for skel, q, dq in self._qv:
             q[:] = skel.getPositions()
             dq[:] = skel.getVelocities()
+        self._read_am_jacobians()
 
     def _alloc(self, lf_body, lf_force, current, ent_wrench, effort):
         """(Re)build the packed buffers of the compiled step and the views the API writes into."""
@@ -670,14 +667,14 @@ class PhysicsWorld:
         self._effort[:] = effort
         self._gen_views = [(s, self._gen[a:b]) for s, a, b in
                            [(e.skel, e.dof0, e.dof1) for e in self._ents]]
-        am_skels = {id(am.skel) for am in self._am}     # the added-mass hook sets theirs
-        self._gen_views_plain = [(s, g) for s, g in self._gen_views if id(s) not in am_skels]
+        am_out = {id(am.skel): am.out for am in self._am}     # world_step's forces with added mass
+        self._force_views = [(s, am_out.get(id(s), g)) for s, g in self._gen_views]
         self._qv = [(e.skel, self._q[e.dof0:e.dof1], self._dq[e.dof0:e.dof1]) for e in self._ents]
         self._dirty = True
         self._stale_inputs = False
 
     def _compute(self):
-        bad = world_step(self._fbuf, self._ibuf)
+        bad = world_step(self._fbuf, self._ibuf, self._abuf, self._aibuf)
         self._dirty = self._stale_inputs = False
         if bad >= 0:
             ent, link = self._body_owner[bad]
@@ -693,26 +690,28 @@ class PhysicsWorld:
         dart_step = self.world.step
         # the buffers change only in _alloc (a new steering-thruster link, restore): not inside
         # this loop, except through the callback, after which they are looked up again
-        fbuf, ibuf, gen_views, qv = self._fbuf, self._ibuf, self._gen_views_plain, self._qv
+        fbuf, ibuf, abuf, aibuf = self._fbuf, self._ibuf, self._abuf, self._aibuf
+        force_views, qv, am_jac = self._force_views, self._qv, self._am_jacobians
         for _ in range(n):
             if callback is not None:
                 callback(self)
-                fbuf, ibuf, gen_views, qv = self._fbuf, self._ibuf, self._gen_views_plain, self._qv
+                fbuf, ibuf, force_views, qv = self._fbuf, self._ibuf, self._force_views, self._qv
             if self._dirty:
                 self._compute()
             elif self._stale_inputs:   # only the inputs changed: hydro's part (gen0) still holds
-                inputs_step(fbuf, ibuf)
+                inputs_step(fbuf, ibuf, abuf, aibuf)
                 self._stale_inputs = False
-            for skel, gen in gen_views:
-                skel.setForces(gen)
-            if self._am:
-                self._added_mass_forces()
+            for skel, forces in force_views:      # gen, or gen + the added-mass correction
+                skel.setForces(forces)
             dart_step(False)           # keeps the forces just set; every step sets all of them
             self.steps += 1
             for skel, q, dq in qv:
                 q[:] = skel.getPositions()
                 dq[:] = skel.getVelocities()
-            if world_step(fbuf, ibuf) >= 0:
+            if am_jac:
+                self._read_am_jacobians()
+            # FK, hydro, inputs and the added-mass forces of the next step, in one compiled call
+            if world_step(fbuf, ibuf, abuf, aibuf) >= 0:
                 self._compute()        # raises SimulationError with the details
 
     def step_bare(self, n: int = 1) -> None:
@@ -776,7 +775,7 @@ class PhysicsWorld:
         if wrench.shape != (6,) or efforts.shape != (info[H_NJ],):   # the compiled call reads blindly
             raise ValueError(f"apply_control('{entity}'): wrench (6,) and efforts ({info[H_NJ]},) expected, "
                              f"got {wrench.shape} and {efforts.shape}")
-        control_inputs(self._fbuf, self._ibuf, info, wrench, efforts)
+        control_inputs(self._fbuf, self._ibuf, self._abuf, self._aibuf, info, wrench, efforts)
 
     def _ent_info(self, entity: str) -> np.ndarray:
         """The compiled calls' handle of `entity` (int64, physics_kernels.H_*)."""
@@ -826,11 +825,11 @@ class PhysicsWorld:
 
     def profile_parts(self) -> dict[str, "callable"]:
         """The full step's parts as callables, for profiling (benchmarks/bench_physics.py
-        --breakdown): DART state read, the compiled kinematics + hydro + projection, setForces,
-        the added-mass hook."""
+        --breakdown): DART state read, the compiled step (kinematics, hydro, projection, added
+        mass), setForces, and the added-mass part of the compiled step alone."""
         return {"read": self._read, "compute": self._compute,
-                "set_forces": lambda: [s.setForces(g) for s, g in self._gen_views],
-                "added_mass": self._added_mass_forces}
+                "set_forces": lambda: [s.setForces(g) for s, g in self._force_views],
+                "added_mass": lambda: added_mass_forces(self._fbuf, self._ibuf, self._abuf, self._aibuf)}
 
     def contact_counts(self) -> dict[str, dict[str, int]]:
         """entity -> collision link -> contact points with any other body during the last step."""

@@ -21,6 +21,7 @@ FREE, REVOLUTE, PRISMATIC, WELD = 0, 1, 2, 3     # joint type codes of a body's 
 H_ENTITY, H_BODY, H_NJ, H_DOFS = 0, 1, 2, 3
 
 _njit = _kernels.njit
+_as2, _as3, _borrow = _kernels.as2, _kernels.as3, _kernels.borrow
 _shepperd = _kernels.shepperd
 _axis_angle = _kernels.axis_angle
 _matrix_rpy = _kernels.matrix_rpy
@@ -86,12 +87,15 @@ def _project(b, point, f, tau, par, jtype, dof, ax, R, p, gen):
 #   cob (nb,3), buoy, radius (nb,), lin, quad (nb,6): hydro.HydroParams;
 #   current (3,) world m/s; bounds (3,): surface z, |p| and |v| limits; scene_from_world (3,4);
 #   ent_wrench (ne,6) held base-link wrenches; lf_force (nlf,3) held link forces (link frame);
+#   wcob, wforce, wtorque (nb,3), tmp (24,): the step's scratch (no allocation per step);
 #   int64: par, jtype, dof (nb,) parent body, joint type code, first dof; ent_base (ne,) base
 #   body per entity; lf_body (nlf,) body of each link force; size: floats used.
 WorldViews = namedtuple("WorldViews", (
     "q", "dq", "effort", "gen", "gen0", "elim", "Ro", "R", "po", "ax", "cob", "p", "w", "v",
     "buoy", "radius", "lin", "quad", "current", "bounds", "scene_from_world", "ent_wrench",
-    "lf_force", "par", "jtype", "dof", "ent_base", "lf_body", "size"))
+    "lf_force", "wcob", "wforce", "wtorque", "tmp", "par", "jtype", "dof", "ent_base", "lf_body",
+    "size"))
+WORLD_TMP = 24
 IHEAD = 4      # int64 header: nb, ndof, ne, nlf
 
 
@@ -107,33 +111,39 @@ def world_views(fbuf, ibuf):
     gen0 = fbuf[4 * ndof:5 * ndof]
     elim = fbuf[5 * ndof:6 * ndof]
     o = 6 * ndof
-    Ro = fbuf[o:o + 9 * nb].reshape((nb, 3, 3))
+    Ro = _as3(fbuf[o:o + 9 * nb], nb, 3, 3)
     o += 9 * nb
-    R = fbuf[o:o + 9 * nb].reshape((nb, 3, 3))
+    R = _as3(fbuf[o:o + 9 * nb], nb, 3, 3)
     o += 9 * nb
-    po = fbuf[o:o + 3 * nb].reshape((nb, 3))
-    ax = fbuf[o + 3 * nb:o + 6 * nb].reshape((nb, 3))
-    cob = fbuf[o + 6 * nb:o + 9 * nb].reshape((nb, 3))
-    p = fbuf[o + 9 * nb:o + 12 * nb].reshape((nb, 3))
-    w = fbuf[o + 12 * nb:o + 15 * nb].reshape((nb, 3))
-    v = fbuf[o + 15 * nb:o + 18 * nb].reshape((nb, 3))
+    po = _as2(fbuf[o:o + 3 * nb], nb, 3)
+    ax = _as2(fbuf[o + 3 * nb:o + 6 * nb], nb, 3)
+    cob = _as2(fbuf[o + 6 * nb:o + 9 * nb], nb, 3)
+    p = _as2(fbuf[o + 9 * nb:o + 12 * nb], nb, 3)
+    w = _as2(fbuf[o + 12 * nb:o + 15 * nb], nb, 3)
+    v = _as2(fbuf[o + 15 * nb:o + 18 * nb], nb, 3)
     o += 18 * nb
     buoy = fbuf[o:o + nb]
     o += nb
     radius = fbuf[o:o + nb]
     o += nb
-    lin = fbuf[o:o + 6 * nb].reshape((nb, 6))
+    lin = _as2(fbuf[o:o + 6 * nb], nb, 6)
     o += 6 * nb
-    quad = fbuf[o:o + 6 * nb].reshape((nb, 6))
+    quad = _as2(fbuf[o:o + 6 * nb], nb, 6)
     o += 6 * nb
     current = fbuf[o:o + 3]
     bounds = fbuf[o + 3:o + 6]
-    scene_from_world = fbuf[o + 6:o + 18].reshape((3, 4))
+    scene_from_world = _as2(fbuf[o + 6:o + 18], 3, 4)
     o += 18
-    ent_wrench = fbuf[o:o + 6 * ne].reshape((ne, 6))
+    ent_wrench = _as2(fbuf[o:o + 6 * ne], ne, 6)
     o += 6 * ne
-    lf_force = fbuf[o:o + 3 * nlf].reshape((nlf, 3))
+    lf_force = _as2(fbuf[o:o + 3 * nlf], nlf, 3)
     o += 3 * nlf
+    wcob = _as2(fbuf[o:o + 3 * nb], nb, 3)
+    wforce = _as2(fbuf[o + 3 * nb:o + 6 * nb], nb, 3)
+    wtorque = _as2(fbuf[o + 6 * nb:o + 9 * nb], nb, 3)
+    o += 9 * nb
+    tmp = fbuf[o:o + WORLD_TMP]
+    o += WORLD_TMP
     i = IHEAD
     par = ibuf[i:i + nb]
     jtype = ibuf[i + nb:i + 2 * nb]
@@ -141,14 +151,22 @@ def world_views(fbuf, ibuf):
     ent_base = ibuf[i + 3 * nb:i + 3 * nb + ne]
     lf_body = ibuf[i + 3 * nb + ne:i + 3 * nb + ne + nlf]
     return WorldViews(q, dq, effort, gen, gen0, elim, Ro, R, po, ax, cob, p, w, v, buoy, radius,
-                      lin, quad, current, bounds, scene_from_world, ent_wrench, lf_force, par,
-                      jtype, dof, ent_base, lf_body, o)
+                      lin, quad, current, bounds, scene_from_world, ent_wrench, lf_force, wcob,
+                      wforce, wtorque, tmp, par, jtype, dof, ent_base, lf_body, o)
+
+
+@_njit
+def _views(fbuf, ibuf):
+    """world_views of the buffers borrowed (kernels.borrow: no reference counting on the views),
+    for the compiled calls, whose caller keeps fbuf and ibuf alive; nothing of it goes back to
+    Python."""
+    return world_views(_borrow(fbuf), _borrow(ibuf))
 
 
 def world_buffers(nb: int, ndof: int, ne: int, nlf: int):
     """(fbuf, ibuf, WorldViews): zeroed buffers for nb bodies, ndof dofs, ne entities, nlf link
     forces, their header written."""
-    nf = 6 * ndof + 36 * nb + 2 * nb + 12 * nb + 18 + 6 * ne + 3 * nlf
+    nf = 6 * ndof + 36 * nb + 2 * nb + 12 * nb + 18 + 6 * ne + 3 * nlf + 9 * nb + WORLD_TMP
     fbuf, ibuf = np.zeros(nf), np.zeros(IHEAD + 3 * nb + ne + nlf, np.int64)
     ibuf[:IHEAD] = nb, ndof, ne, nlf
     views = world_views(fbuf, ibuf)
@@ -157,22 +175,24 @@ def world_buffers(nb: int, ndof: int, ne: int, nlf: int):
 
 
 @_njit
-def world_step(fbuf, ibuf):
+def world_step(fbuf, ibuf, abuf, aibuf):
     """FK of all bodies into R, p, w, v (world) from q, dq; hydro's generalized forces into
-    gen0, gen0 plus the inputs' (`_add_inputs`) into gen (WorldViews' names).
+    gen0, gen0 plus the inputs' (`_add_inputs`) into gen (WorldViews' names); then the forces
+    of the entities with added mass (abuf, aibuf: `added_mass_forces`; aibuf [0] for none).
 
     Returns -1, or the index of the first body whose state is non-finite or beyond the limits.
     """
+    bv = _views(fbuf, ibuf)
     # unpacked whole, in WorldViews' order: picking fields by name measured 0.4 us (7 %) slower here
     (q, dq, effort, gen, gen0, elim, Ro, R, po, ax, cob, p, w, v, buoy, radius, lin, quad, current,
-     bounds, scene_from_world, ent_wrench, lf_force, par, jtype, dof, ent_base, lf_body,
-     size) = world_views(fbuf, ibuf)
+     bounds, scene_from_world, ent_wrench, lf_force, wcob, wforce, wtorque, tmp, par, jtype, dof,
+     ent_base, lf_body, size) = bv
     surface_z, lim_p, lim_v = bounds[0], bounds[1], bounds[2]
     nb = par.shape[0]
     bad = -1
-    M = np.empty((3, 3))
-    L = np.empty((3, 3))
-    z = np.empty(3)
+    M = _as2(tmp[0:9], 3, 3)
+    L = _as2(tmp[9:18], 3, 3)
+    z = tmp[18:21]
     for b in range(nb):
         jt = jtype[b]
         d = dof[b]
@@ -233,26 +253,29 @@ def world_step(fbuf, ibuf):
     if bad >= 0:
         return bad
     gen0[:] = 0.0
-    p_cob, force, torque = _hydro.link_wrenches(R, p, v, w, cob, buoy, radius, lin, quad,
-                                                current, surface_z)
+    _hydro.link_wrenches_into(R, p, v, w, cob, buoy, radius, lin, quad, current, surface_z,
+                              wcob, wforce, wtorque)
     for b in range(nb):
         if buoy[b] != 0.0 or lin[b].any() or quad[b].any():
-            _project(b, p_cob[b], force[b], torque[b], par, jtype, dof, ax, R, p, gen0)
+            _project(b, wcob[b], wforce[b], wtorque[b], par, jtype, dof, ax, R, p, gen0)
     _add_inputs(effort, gen, gen0, R, p, ax, surface_z, ent_wrench, lf_force, par, jtype, dof,
-                ent_base, lf_body)
+                ent_base, lf_body, tmp)
+    _added_mass_all(bv, abuf, aibuf)
     return -1
 
 
 @_njit
 def _add_inputs(effort, gen, gen0, R, p, ax, surface_z, ent_wrench, lf_force, par, jtype, dof,
-                ent_base, lf_body):
+                ent_base, lf_body, tmp):
     """gen = gen0 + joint efforts + J^T of the thrust wrenches and link forces (under water only),
-    at the state `world_step` last evaluated: the inputs' part, cheap to redo when only they change."""
+    at the state `world_step` last evaluated: the inputs' part, cheap to redo when only they change.
+    tmp (>= 9,): scratch."""
     for i in range(gen.shape[0]):
         gen[i] = gen0[i] + effort[i]
-    fw = np.empty(3)
-    tw = np.empty(3)
-    zero = np.zeros(3)
+    fw = tmp[0:3]
+    tw = tmp[3:6]
+    zero = tmp[6:9]
+    zero[:] = 0.0
     for e in range(ent_base.shape[0]):
         b = ent_base[e]
         if p[b, 2] >= surface_z:        # thrusters push only under water
@@ -269,18 +292,20 @@ def _add_inputs(effort, gen, gen0, R, p, ax, surface_z, ent_wrench, lf_force, pa
 
 
 @_njit
-def inputs_step(fbuf, ibuf):
-    """`_add_inputs` on the packed buffers (after set_link_force)."""
-    bv = world_views(fbuf, ibuf)
+def inputs_step(fbuf, ibuf, abuf, aibuf):
+    """`_add_inputs` on the packed buffers (after set_link_force), then the added-mass forces."""
+    bv = _views(fbuf, ibuf)
     _add_inputs(bv.effort, bv.gen, bv.gen0, bv.R, bv.p, bv.ax, bv.bounds[0], bv.ent_wrench, bv.lf_force,
-                bv.par, bv.jtype, bv.dof, bv.ent_base, bv.lf_body)
+                bv.par, bv.jtype, bv.dof, bv.ent_base, bv.lf_body, bv.tmp)
+    _added_mass_all(bv, abuf, aibuf)
 
 
 @_njit
-def control_inputs(fbuf, ibuf, ent, wrench, efforts):
+def control_inputs(fbuf, ibuf, abuf, aibuf, ent, wrench, efforts):
     """One entity's held inputs in one call: wrench (6,) base-link frame; efforts (nj,) in its
-    joint order, clamped to the effort limits; then `_add_inputs`. ent: the entity's handle (H_*)."""
-    bv = world_views(fbuf, ibuf)
+    joint order, clamped to the effort limits; then `_add_inputs` and the added-mass forces
+    (abuf, aibuf as for world_step). ent: the entity's handle (H_*)."""
+    bv = _views(fbuf, ibuf)
     effort, elim, ent_wrench = bv.effort, bv.elim, bv.ent_wrench
     e, nj = ent[H_ENTITY], ent[H_NJ]
     for i in range(6):
@@ -289,7 +314,8 @@ def control_inputs(fbuf, ibuf, ent, wrench, efforts):
         d = ent[H_DOFS + k]
         effort[d] = min(max(efforts[k], -elim[d]), elim[d])
     _add_inputs(effort, bv.gen, bv.gen0, bv.R, bv.p, bv.ax, bv.bounds[0], ent_wrench, bv.lf_force,
-                bv.par, bv.jtype, bv.dof, bv.ent_base, bv.lf_body)
+                bv.par, bv.jtype, bv.dof, bv.ent_base, bv.lf_body, bv.tmp)
+    _added_mass_all(bv, abuf, aibuf)
 
 
 @_njit
@@ -306,7 +332,7 @@ def _quat_rpy(R):
 @_njit
 def state_into(fbuf, ibuf, ent, out):
     """One entity's state into out (layouts.StateLayout(nj).size,); ent: its handle (H_*)."""
-    bv = world_views(fbuf, ibuf)
+    bv = _views(fbuf, ibuf)
     q, dq, effort, R, p, w, v = bv.q, bv.dq, bv.effort, bv.R, bv.p, bv.w, bv.v
     b, nj = ent[H_BODY], ent[H_NJ]
     W = bv.scene_from_world
@@ -331,52 +357,78 @@ def state_into(fbuf, ibuf, ent, out):
 
 # ----------------------------------------------------------------------------- added mass
 # One entity with added mass (docs/hydro.md, section 7) has its own two buffers: float64
-# `ebuf` laid out by `added_mass_views`: M (n,n) and c (n,) its mass matrix and Coriolis +
-# gravity forces (entity_dynamics: the same as DART's getMassMatrix and
+# `ebuf` laid out by `added_mass_views` (AMViews): M (n,n) and c (n,) its mass matrix and
+# Coriolis + gravity forces (entity_dynamics: the same as DART's getMassMatrix and
 # getCoriolisAndGravityForces, without their two calls); damping (n,) DART's joint damping; out
 # (n,) the forces to set; MA0 (k,6,6), cob (k,3), radius (k,) per link; J, dJ (k,6,n) per link,
 # filled from DART for a link that is not the free root; dt (1,); gravity (3,); inertia (nbe,13)
-# per body of the entity: mass, CoM (3,) and moment about it (3,3), link frame (DART's).
+# per body of the entity: mass, CoM (3,) and moment about it (3,3), link frame (DART's); then
+# the scratch of the per-step computation (al ... accw), so that it allocates nothing.
 # int64 `eibuf`: [first dof, n, k, first body, nbe, then per link: body index, 1 if it is the
 # entity's free root else 0].
 AM_DOF0, AM_N, AM_K, AM_BODY0, AM_NB, AM_LINKS = 0, 1, 2, 3, 4, 5
+AMViews = namedtuple("AMViews", (
+    "M", "c", "damping", "out", "MA0", "cob", "radius", "J", "dJ", "dt", "gravity", "inertia",
+    "al", "ao", "Jc", "MJ", "A", "A0", "r", "r0", "acc", "kf", "MA", "small", "accw", "size"))
 
 
 @_njit
 def added_mass_views(ebuf, n, k, nbe):
-    """(M, c, damping, out, MA0, cob, radius, J, dJ, dt, gravity, inertia) views of an
-    added-mass entity's ebuf."""
+    """AMViews of an added-mass entity's ebuf (views, nothing copied)."""
     o = 0
-    M = ebuf[o:o + n * n].reshape((n, n))
+    M = _as2(ebuf[o:o + n * n], n, n)
     o += n * n
     c = ebuf[o:o + n]
     damping = ebuf[o + n:o + 2 * n]
     out = ebuf[o + 2 * n:o + 3 * n]
     o += 3 * n
-    MA0 = ebuf[o:o + 36 * k].reshape((k, 6, 6))
+    MA0 = _as3(ebuf[o:o + 36 * k], k, 6, 6)
     o += 36 * k
-    cob = ebuf[o:o + 3 * k].reshape((k, 3))
+    cob = _as2(ebuf[o:o + 3 * k], k, 3)
     o += 3 * k
     radius = ebuf[o:o + k]
     o += k
-    J = ebuf[o:o + 6 * n * k].reshape((k, 6, n))
+    J = _as3(ebuf[o:o + 6 * n * k], k, 6, n)
     o += 6 * n * k
-    dJ = ebuf[o:o + 6 * n * k].reshape((k, 6, n))
+    dJ = _as3(ebuf[o:o + 6 * n * k], k, 6, n)
     o += 6 * n * k
     dt = ebuf[o:o + 1]
     gravity = ebuf[o + 1:o + 4]
     o += 4
-    inertia = ebuf[o:o + 13 * nbe].reshape((nbe, 13))
-    return M, c, damping, out, MA0, cob, radius, J, dJ, dt, gravity, inertia
+    inertia = _as2(ebuf[o:o + 13 * nbe], nbe, 13)
+    o += 13 * nbe
+    al = _as2(ebuf[o:o + 3 * nbe], nbe, 3)
+    ao = _as2(ebuf[o + 3 * nbe:o + 6 * nbe], nbe, 3)
+    o += 6 * nbe
+    Jc = _as2(ebuf[o:o + 6 * n], 6, n)
+    MJ = _as2(ebuf[o + 6 * n:o + 12 * n], 6, n)
+    o += 12 * n
+    A = _as2(ebuf[o:o + n * n], n, n)
+    A0 = _as2(ebuf[o + n * n:o + 2 * n * n], n, n)
+    o += 2 * n * n
+    r = ebuf[o:o + n]
+    r0 = ebuf[o + n:o + 2 * n]
+    acc = ebuf[o + 2 * n:o + 3 * n]
+    o += 3 * n
+    kf = ebuf[o:o + k]
+    o += k
+    MA = _as2(ebuf[o:o + 36], 6, 6)
+    small = ebuf[o + 36:o + 72]
+    o += 72
+    accw = ebuf[o:o + _hydro.ACCUMULATE_WORK + 6 * n]
+    o += _hydro.ACCUMULATE_WORK + 6 * n
+    return AMViews(M, c, damping, out, MA0, cob, radius, J, dJ, dt, gravity, inertia, al, ao, Jc,
+                   MJ, A, A0, r, r0, acc, kf, MA, small, accw, o)
 
 
 def added_mass_buffers(n: int, k: int, nbe: int):
     """(ebuf, eibuf) zeroed for an entity of n dofs, nbe bodies and k links with added mass,
     header written (the first dof and body stay 0)."""
-    ebuf = np.zeros(n * n + 3 * n + 40 * k + 12 * n * k + 4 + 13 * nbe)
+    size = 3 * n * n + 24 * n + 41 * k + 12 * n * k + 19 * nbe + 76 + _hydro.ACCUMULATE_WORK
+    ebuf = np.zeros(size)
     eibuf = np.zeros(AM_LINKS + 2 * k, np.int64)
     eibuf[AM_N], eibuf[AM_K], eibuf[AM_NB] = n, k, nbe
-    assert added_mass_views(ebuf, n, k, nbe)[-1].size == 13 * nbe
+    assert added_mass_views(ebuf, n, k, nbe).size == size
     return ebuf, eibuf
 
 
@@ -392,21 +444,22 @@ def _point_jacobian(b, point, d0, par, jtype, dof, ax, R, p, J):
     """J (6,n) = [v; w] world Jacobian of the world point `point` (3,) moving with body b, over
     the entity's dofs (global dof - d0); the transpose of `_project`'s map."""
     J[:, :] = 0.0
-    z = np.empty(3)
     a = b
     while a >= 0:
         jt = jtype[a]
         d = dof[a] - d0
         rx, ry, rz = point[0] - p[a, 0], point[1] - p[a, 1], point[2] - p[a, 2]
         if jt == REVOLUTE or jt == PRISMATIC:
-            _matvec(R[a], ax[a], z)
+            z0 = R[a, 0, 0] * ax[a, 0] + R[a, 0, 1] * ax[a, 1] + R[a, 0, 2] * ax[a, 2]
+            z1 = R[a, 1, 0] * ax[a, 0] + R[a, 1, 1] * ax[a, 1] + R[a, 1, 2] * ax[a, 2]
+            z2 = R[a, 2, 0] * ax[a, 0] + R[a, 2, 1] * ax[a, 1] + R[a, 2, 2] * ax[a, 2]
             if jt == PRISMATIC:
-                J[0, d], J[1, d], J[2, d] = z[0], z[1], z[2]
+                J[0, d], J[1, d], J[2, d] = z0, z1, z2
             else:
-                J[0, d] = z[1] * rz - z[2] * ry
-                J[1, d] = z[2] * rx - z[0] * rz
-                J[2, d] = z[0] * ry - z[1] * rx
-                J[3, d], J[4, d], J[5, d] = z[0], z[1], z[2]
+                J[0, d] = z1 * rz - z2 * ry
+                J[1, d] = z2 * rx - z0 * rz
+                J[2, d] = z0 * ry - z1 * rx
+                J[3, d], J[4, d], J[5, d] = z0, z1, z2
         elif jt == FREE:     # DART's [w_world; v_world] of the root origin
             J[1, d], J[2, d] = -rz, ry            # e_x x r
             J[0, d + 1], J[2, d + 1] = rz, -rx    # e_y x r
@@ -420,12 +473,13 @@ def _point_jacobian(b, point, d0, par, jtype, dof, ax, R, p, J):
 @_njit
 def entity_dynamics(fbuf, ibuf, ebuf, eibuf):
     """`_entity_dynamics` on the packed world buffers (its test entry point)."""
-    _entity_dynamics(world_views(fbuf, ibuf), ebuf, eibuf)
+    _entity_dynamics(_views(fbuf, ibuf), added_mass_views(_borrow(ebuf), eibuf[AM_N], eibuf[AM_K],
+                                                          eibuf[AM_NB]), eibuf)
 
 
 @_njit
-def _entity_dynamics(bv, ebuf, eibuf):
-    """M (n,n) and c (n,) of one entity into its ebuf (bv: the world's WorldViews): M ddq + c = tau, c the Coriolis,
+def _entity_dynamics(bv, av, eibuf):
+    """M (n,n) and c (n,) of one entity into its ebuf (bv: the world's WorldViews, av: the entity's AMViews): M ddq + c = tau, c the Coriolis,
     centripetal and gravity forces (DART's getMassMatrix and getCoriolisAndGravityForces), from
     the world's FK (R, p, w of its bodies, in parent-first order) and its bodies' inertias.
 
@@ -434,22 +488,21 @@ def _entity_dynamics(bv, ebuf, eibuf):
     angular acceleration at ddq = 0 (a recursion from the root, whose ddq = 0 is zero
     acceleration: DART's free-joint velocities are world [w; v] of its origin).
     """
-    d0, n, k, b0, nbe = eibuf[AM_DOF0], eibuf[AM_N], eibuf[AM_K], eibuf[AM_BODY0], eibuf[AM_NB]
-    M, c, damping, out, MA0, cob, radius, J, dJ, dt, g, inertia = added_mass_views(ebuf, n, k, nbe)
+    d0, n, b0, nbe = eibuf[AM_DOF0], eibuf[AM_N], eibuf[AM_BODY0], eibuf[AM_NB]
+    M, c, g, inertia, al, ao, Jc, MJ = av.M, av.c, av.gravity, av.inertia, av.al, av.ao, av.Jc, av.MJ
     R, p, w, dq, ax, par, jtype, dof = bv.R, bv.p, bv.w, bv.dq, bv.ax, bv.par, bv.jtype, bv.dof
     M[:, :] = 0.0
     c[:] = 0.0
-    al = np.zeros((nbe, 3))        # angular acceleration at ddq = 0, world
-    ao = np.zeros((nbe, 3))        # the body origin's acceleration at ddq = 0, world
-    Jc = np.empty((6, n))
-    MJ = np.empty((6, n))
-    z = np.empty(3)
-    t = np.empty(3)
-    rc = np.empty(3)
-    pc = np.empty(3)
-    Iw = np.empty((3, 3))
-    T = np.empty((3, 3))
-    f = np.empty(6)
+    al[:, :] = 0.0     # angular acceleration at ddq = 0, world
+    ao[:, :] = 0.0     # the body origin's acceleration at ddq = 0, world
+    small = av.small
+    z = small[0:3]
+    t = small[3:6]
+    rc = small[6:9]
+    pc = small[9:12]
+    Iw = _as2(small[12:21], 3, 3)
+    T = _as2(small[21:30], 3, 3)
+    f = small[30:36]
     for e in range(nbe):
         b = b0 + e
         a = par[b]
@@ -486,7 +539,7 @@ def _entity_dynamics(bv, ebuf, eibuf):
         _cross_into(al[e, 0], al[e, 1], al[e, 2], rc[0], rc[1], rc[2], z)
         for i in range(3):
             f[i] = m * (ao[e, i] + z[i] + t[i] - g[i])
-        _mul33(R[b], inertia[e, 4:13].reshape((3, 3)), T)        # I_w = R I R^T
+        _mul33(R[b], _as2(inertia[e, 4:13], 3, 3), T)        # I_w = R I R^T
         for i in range(3):
             for j in range(3):
                 Iw[i, j] = T[i, 0] * R[b, j, 0] + T[i, 1] * R[b, j, 1] + T[i, 2] * R[b, j, 2]
@@ -523,15 +576,15 @@ def free_root_jacobian(R, w, cob, J, dJ):
     nu = [R^T (v + w x R cob); R^T w], so J = [[-S(cob) R^T, R^T], [R^T, 0]], constant in the
     body frame but for R^T, whose derivative is -S(w_b) R^T (w_b = R^T w): no DART call needed.
     """
-    wb = np.empty(3)
-    for a in range(3):
-        wb[a] = R[0, a] * w[0] + R[1, a] * w[1] + R[2, a] * w[2]
+    wb0 = R[0, 0] * w[0] + R[1, 0] * w[1] + R[2, 0] * w[2]
+    wb1 = R[0, 1] * w[0] + R[1, 1] * w[1] + R[2, 1] * w[2]
+    wb2 = R[0, 2] * w[0] + R[1, 2] * w[1] + R[2, 2] * w[2]
     for col in range(3):
         rt0, rt1, rt2 = R[col, 0], R[col, 1], R[col, 2]      # column col of R^T
         # -S(w_b) R^T column: -(w_b x rt)
-        d0 = -(wb[1] * rt2 - wb[2] * rt1)
-        d1 = -(wb[2] * rt0 - wb[0] * rt2)
-        d2 = -(wb[0] * rt1 - wb[1] * rt0)
+        d0 = -(wb1 * rt2 - wb2 * rt1)
+        d1 = -(wb2 * rt0 - wb0 * rt2)
+        d2 = -(wb0 * rt1 - wb1 * rt0)
         # -S(cob) R^T column = -(cob x rt); its derivative -(cob x d)
         J[0, col] = -(cob[1] * rt2 - cob[2] * rt1)
         J[1, col] = -(cob[2] * rt0 - cob[0] * rt2)
@@ -550,11 +603,18 @@ def free_root_jacobian(R, w, cob, J, dJ):
 
 @_njit
 def added_mass_forces(fbuf, ibuf, abuf, aibuf):
-    """`_entity_added_mass_forces` of every entity with added mass, in one call: abuf and aibuf
-    are their ebuf and eibuf end to end, aibuf prefixed by [count, then per entity its ebuf
-    offset, its eibuf offset] (physics_dart builds them; a call costs more than the work)."""
-    bv = world_views(fbuf, ibuf)
+    """`_added_mass_all` on the packed buffers (world_step, inputs_step and control_inputs end
+    with it; this entry point is for tests and profiling)."""
+    _added_mass_all(_views(fbuf, ibuf), abuf, aibuf)
+
+
+@_njit
+def _added_mass_all(bv, abuf, aibuf):
+    """`_entity_added_mass_forces` of every entity with added mass: abuf and aibuf are their
+    ebuf and eibuf end to end, aibuf prefixed by [count, then per entity its ebuf offset, its
+    eibuf offset] (physics_dart builds them; [0] when no entity has added mass)."""
     ne = aibuf[0]
+    abuf, aibuf = _borrow(abuf), _borrow(aibuf)
     for e in range(ne):
         fo, io = aibuf[1 + 2 * e], aibuf[2 + 2 * e]
         fe = abuf[fo:abuf.shape[0]] if e == ne - 1 else abuf[fo:aibuf[3 + 2 * e]]
@@ -570,11 +630,13 @@ def _entity_added_mass_forces(bv, ebuf, eibuf):
     link's M_A times its buoyancy's surface factor; links out of the water are skipped. Reads
     the world's buffers (bv: dq, R, p, w, gen, current) as world_step left them."""
     d0, n, k, nbe = eibuf[AM_DOF0], eibuf[AM_N], eibuf[AM_K], eibuf[AM_NB]
-    M, c, damping, out, MA0, cob, radius, J, dJ, dt, g, inertia = added_mass_views(ebuf, n, k, nbe)
+    av = added_mass_views(ebuf, n, k, nbe)
+    M, c, damping, out, MA0, cob, radius, J, dJ, dt = av.M, av.c, av.damping, av.out, av.MA0, \
+        av.cob, av.radius, av.J, av.dJ, av.dt
+    A, A0, r, r0, acc, kf, MA = av.A, av.A0, av.r, av.r0, av.acc, av.kf, av.MA
     R, p, w, current, surface_z = bv.R, bv.p, bv.w, bv.current, bv.bounds[0]
     gen = bv.gen[d0:d0 + n]
     dq = bv.dq[d0:d0 + n]
-    kf = np.empty(k)
     wet = False
     for i in range(k):
         b = eibuf[AM_LINKS + 2 * i]
@@ -584,15 +646,13 @@ def _entity_added_mass_forces(bv, ebuf, eibuf):
     if not wet:                    # every link out of the water: DART's own step
         out[:] = gen
         return
-    _entity_dynamics(bv, ebuf, eibuf)
-    A = M.copy()
-    r = np.empty(n)
+    _entity_dynamics(bv, av, eibuf)
+    A[:, :] = M
     for i in range(n):
         A[i, i] += dt[0] * damping[i]
         r[i] = gen[i] - c[i] - damping[i] * dq[i]
-    A0 = A.copy()
-    r0 = r.copy()
-    MA = np.empty((6, 6))
+    A0[:, :] = A
+    r0[:] = r
     for i in range(k):
         if kf[i] == 0.0:
             continue
@@ -602,8 +662,7 @@ def _entity_added_mass_forces(bv, ebuf, eibuf):
         for a in range(6):
             for m in range(6):
                 MA[a, m] = MA0[i, a, m] * kf[i]
-        _hydro.added_mass_accumulate(A, r, dq, J[i], dJ[i], R[b], MA, current)
-    acc = np.empty(n)
+        _hydro.added_mass_accumulate(A, r, dq, J[i], dJ[i], R[b], MA, current, av.accw)
     _hydro.solve_into(A, r, acc)
     for i in range(n):
         s = 0.0
