@@ -369,7 +369,8 @@ def state_into(fbuf, ibuf, ent, out):
 AM_DOF0, AM_N, AM_K, AM_BODY0, AM_NB, AM_LINKS = 0, 1, 2, 3, 4, 5
 AMViews = namedtuple("AMViews", (
     "M", "c", "damping", "out", "MA0", "cob", "radius", "J", "dJ", "dt", "gravity", "inertia",
-    "al", "ao", "Jc", "MJ", "A", "A0", "r", "r0", "acc", "kf", "MA", "small", "accw", "size"))
+    "al", "ao", "Jc", "MJ", "A", "A0", "r", "r0", "acc", "kf", "MA", "small", "accw", "IA", "pA",
+    "K6", "T6", "KT", "v6", "size"))
 
 
 @_njit
@@ -417,14 +418,22 @@ def added_mass_views(ebuf, n, k, nbe):
     o += 72
     accw = ebuf[o:o + _hydro.ACCUMULATE_WORK + 6 * n]
     o += _hydro.ACCUMULATE_WORK + 6 * n
+    IA = _as3(ebuf[o:o + 36 * nbe], nbe, 6, 6)
+    pA = _as2(ebuf[o + 36 * nbe:o + 42 * nbe], nbe, 6)
+    o += 42 * nbe
+    K6 = _as2(ebuf[o:o + 36], 6, 6)
+    T6 = _as2(ebuf[o + 36:o + 72], 6, 6)
+    KT = _as2(ebuf[o + 72:o + 108], 6, 6)
+    v6 = ebuf[o + 108:o + 156]
+    o += 156
     return AMViews(M, c, damping, out, MA0, cob, radius, J, dJ, dt, gravity, inertia, al, ao, Jc,
-                   MJ, A, A0, r, r0, acc, kf, MA, small, accw, o)
+                   MJ, A, A0, r, r0, acc, kf, MA, small, accw, IA, pA, K6, T6, KT, v6, o)
 
 
 def added_mass_buffers(n: int, k: int, nbe: int):
     """(ebuf, eibuf) zeroed for an entity of n dofs, nbe bodies and k links with added mass,
     header written (the first dof and body stay 0)."""
-    size = 3 * n * n + 24 * n + 41 * k + 12 * n * k + 19 * nbe + 76 + _hydro.ACCUMULATE_WORK
+    size = 3 * n * n + 24 * n + 41 * k + 12 * n * k + 61 * nbe + 232 + _hydro.ACCUMULATE_WORK
     ebuf = np.zeros(size)
     eibuf = np.zeros(AM_LINKS + 2 * k, np.int64)
     eibuf[AM_N], eibuf[AM_K], eibuf[AM_NB] = n, k, nbe
@@ -626,17 +635,17 @@ def _added_mass_all(bv, abuf, aibuf):
 def _entity_added_mass_forces(bv, ebuf, eibuf):
     """The forces (ebuf's `out`, (n,)) to set on an entity with added mass before DART's step:
     its gen plus hydro.added_mass_correction of DART's own system (M + dt D) a = gen - c - D dq
-    (D the joint damping, which DART integrates implicitly; M and c from entity_dynamics), each
-    link's M_A times its buoyancy's surface factor; links out of the water are skipped. Reads
-    the world's buffers (bv: dq, R, p, w, gen, current) as world_step left them."""
+    (D the joint damping, which DART integrates implicitly), each link's M_A times its
+    buoyancy's surface factor; links out of the water are skipped. Reads the world's buffers
+    (bv: dq, R, p, w, gen, current) as world_step left them.
+
+    When the free root is the entity's only link with added mass (the project's robots),
+    `_root_added_mass_forces` (articulated inertia of the root, O(bodies)); otherwise
+    `_general_added_mass_forces` (M and c, O(bodies n^2)). The two agree to rounding (tested)."""
     d0, n, k, nbe = eibuf[AM_DOF0], eibuf[AM_N], eibuf[AM_K], eibuf[AM_NB]
     av = added_mass_views(ebuf, n, k, nbe)
-    M, c, damping, out, MA0, cob, radius, J, dJ, dt = av.M, av.c, av.damping, av.out, av.MA0, \
-        av.cob, av.radius, av.J, av.dJ, av.dt
-    A, A0, r, r0, acc, kf, MA = av.A, av.A0, av.r, av.r0, av.acc, av.kf, av.MA
-    R, p, w, current, surface_z = bv.R, bv.p, bv.w, bv.current, bv.bounds[0]
-    gen = bv.gen[d0:d0 + n]
-    dq = bv.dq[d0:d0 + n]
+    R, p, cob, radius, kf = bv.R, bv.p, av.cob, av.radius, av.kf
+    surface_z = bv.bounds[0]
     wet = False
     for i in range(k):
         b = eibuf[AM_LINKS + 2 * i]
@@ -644,8 +653,260 @@ def _entity_added_mass_forces(bv, ebuf, eibuf):
         kf[i] = _hydro._k(z - surface_z, radius[i])
         wet = wet or kf[i] != 0.0
     if not wet:                    # every link out of the water: DART's own step
-        out[:] = gen
-        return
+        av.out[:] = bv.gen[d0:d0 + n]
+    elif k == 1 and eibuf[AM_LINKS + 1] == 1:
+        _root_added_mass_forces(bv, av, eibuf)
+    else:
+        _general_added_mass_forces(bv, av, eibuf)
+
+
+@_njit
+def _root_added_mass_forces(bv, av, eibuf):
+    """`_entity_added_mass_forces` when the free root is the only link with added mass: the
+    correction acts on the root's 6 dofs only, so the root's articulated inertia K (6,6) and
+    bias pA (6,) of DART's system (M + dt D) suffice, from one inward pass of the articulated-body
+    algorithm (Featherstone, RBDA ch. 7) instead of M (n,n), c and an n x n solve.
+
+    Spatial vectors are in world axes about O = the root's origin (fixed at this instant), so
+    that the root's velocity is DART's [w; v] and its joint force DART's [torque; force]: motion
+    V = (w; v_O), force (n_O; f). With T = J^-1 (J the CoB Jacobian, free_root_jacobian) and
+    Kb = T^T K T the root's articulated inertia at the CoB in the link frame, the CoB's
+    acceleration solves (Kb + M_A) nu_dot = Kb b + T^T (K e + tau - pA) - C_A(nu) nu, with
+    e = (0; w x v) (DART's root acceleration minus the spatial one) and b as in
+    hydro.added_mass_accumulate; the root's force adds J^T (-M_A nu_dot - C_A(nu) nu).
+    """
+    d0, n, b0, nbe = eibuf[AM_DOF0], eibuf[AM_N], eibuf[AM_BODY0], eibuf[AM_NB]
+    R, p, w, v, dq, ax, par, jtype, dof = bv.R, bv.p, bv.w, bv.v, bv.dq, bv.ax, bv.par, bv.jtype, bv.dof
+    gen, current = bv.gen, bv.current
+    inertia, damping, dt, g = av.inertia, av.damping, av.dt[0], av.gravity
+    IA, pA, vO, K, T, KT, v6 = av.IA, av.pA, av.ao, av.K6, av.T6, av.KT, av.v6
+    small = av.small
+    Ic = _as2(small[0:9], 3, 3)
+    Tm = _as2(small[9:18], 3, 3)
+    ox, oy, oz = p[b0, 0], p[b0, 1], p[b0, 2]
+    # bodies: spatial inertia about O and bias force V x* I V - I (0; g)
+    for e in range(nbe):
+        b = b0 + e
+        rx, ry, rz = p[b, 0] - ox, p[b, 1] - oy, p[b, 2] - oz
+        w0, w1, w2 = w[b, 0], w[b, 1], w[b, 2]
+        vO[e, 0] = v[b, 0] - (w1 * rz - w2 * ry)        # v_O = v - w x r
+        vO[e, 1] = v[b, 1] - (w2 * rx - w0 * rz)
+        vO[e, 2] = v[b, 2] - (w0 * ry - w1 * rx)
+        m = inertia[e, 0]
+        I = IA[e]
+        if m == 0.0:
+            I[:, :] = 0.0
+            pA[e, :] = 0.0
+            continue
+        lc = inertia[e, 1:4]
+        cx = rx + R[b, 0, 0] * lc[0] + R[b, 0, 1] * lc[1] + R[b, 0, 2] * lc[2]
+        cy = ry + R[b, 1, 0] * lc[0] + R[b, 1, 1] * lc[1] + R[b, 1, 2] * lc[2]
+        cz = rz + R[b, 2, 0] * lc[0] + R[b, 2, 1] * lc[1] + R[b, 2, 2] * lc[2]
+        _mul33(R[b], _as2(inertia[e, 4:13], 3, 3), Tm)
+        for i in range(3):
+            for j in range(3):
+                Ic[i, j] = Tm[i, 0] * R[b, j, 0] + Tm[i, 1] * R[b, j, 1] + Tm[i, 2] * R[b, j, 2]
+        cc = cx * cx + cy * cy + cz * cz
+        I[0, 0] = Ic[0, 0] + m * (cc - cx * cx)
+        I[1, 1] = Ic[1, 1] + m * (cc - cy * cy)
+        I[2, 2] = Ic[2, 2] + m * (cc - cz * cz)
+        I[0, 1] = I[1, 0] = Ic[0, 1] - m * cx * cy
+        I[0, 2] = I[2, 0] = Ic[0, 2] - m * cx * cz
+        I[1, 2] = I[2, 1] = Ic[1, 2] - m * cy * cz
+        # m S(c) top right, its transpose bottom left, m 1 bottom right
+        I[0, 3], I[0, 4], I[0, 5] = 0.0, -m * cz, m * cy
+        I[1, 3], I[1, 4], I[1, 5] = m * cz, 0.0, -m * cx
+        I[2, 3], I[2, 4], I[2, 5] = -m * cy, m * cx, 0.0
+        for i in range(3):
+            for j in range(3):
+                I[3 + i, j] = I[j, 3 + i]
+                I[3 + i, 3 + j] = m if i == j else 0.0
+        V3, V4, V5 = vO[e, 0], vO[e, 1], vO[e, 2]
+        h = v6[0:6]
+        for i in range(6):
+            h[i] = I[i, 0] * w0 + I[i, 1] * w1 + I[i, 2] * w2 + I[i, 3] * V3 + I[i, 4] * V4 + I[i, 5] * V5
+        # V x* h = (w x h_n + v x h_f; w x h_f), minus gravity's (m c x g; m g)
+        pA[e, 0] = w1 * h[2] - w2 * h[1] + V4 * h[5] - V5 * h[4] - m * (cy * g[2] - cz * g[1])
+        pA[e, 1] = w2 * h[0] - w0 * h[2] + V5 * h[3] - V3 * h[5] - m * (cz * g[0] - cx * g[2])
+        pA[e, 2] = w0 * h[1] - w1 * h[0] + V3 * h[4] - V4 * h[3] - m * (cx * g[1] - cy * g[0])
+        pA[e, 3] = w1 * h[5] - w2 * h[4] - m * g[0]
+        pA[e, 4] = w2 * h[3] - w0 * h[5] - m * g[1]
+        pA[e, 5] = w0 * h[4] - w1 * h[3] - m * g[2]
+    # inward pass: each body's articulated inertia and bias into its parent's
+    S = v6[6:12]
+    U = v6[12:18]
+    cv = v6[18:24]
+    for e in range(nbe - 1, 0, -1):
+        b = b0 + e
+        ea = par[b] - b0
+        jt = jtype[b]
+        I = IA[e]
+        if jt == REVOLUTE or jt == PRISMATIC:
+            z0 = R[b, 0, 0] * ax[b, 0] + R[b, 0, 1] * ax[b, 1] + R[b, 0, 2] * ax[b, 2]
+            z1 = R[b, 1, 0] * ax[b, 0] + R[b, 1, 1] * ax[b, 1] + R[b, 1, 2] * ax[b, 2]
+            z2 = R[b, 2, 0] * ax[b, 0] + R[b, 2, 1] * ax[b, 1] + R[b, 2, 2] * ax[b, 2]
+            if jt == REVOLUTE:        # (z; r x z), the axis through the body origin r
+                rx, ry, rz = p[b, 0] - ox, p[b, 1] - oy, p[b, 2] - oz
+                S[0], S[1], S[2] = z0, z1, z2
+                S[3], S[4], S[5] = ry * z2 - rz * z1, rz * z0 - rx * z2, rx * z1 - ry * z0
+            else:
+                S[0], S[1], S[2], S[3], S[4], S[5] = 0.0, 0.0, 0.0, z0, z1, z2
+            d = dof[b]
+            dd = damping[d - d0]
+            qd = dq[d]
+            D = dt * dd
+            u = gen[d] - dd * qd
+            for i in range(6):
+                U[i] = I[i, 0] * S[0] + I[i, 1] * S[1] + I[i, 2] * S[2] + I[i, 3] * S[3] + \
+                    I[i, 4] * S[4] + I[i, 5] * S[5]
+                D += S[i] * U[i]
+                u -= S[i] * pA[e, i]
+            # velocity-product acceleration V_parent x S qd (motion cross product)
+            a0, a1, a2 = w[par[b], 0], w[par[b], 1], w[par[b], 2]
+            a3, a4, a5 = vO[ea, 0], vO[ea, 1], vO[ea, 2]
+            cv[0] = (a1 * S[2] - a2 * S[1]) * qd
+            cv[1] = (a2 * S[0] - a0 * S[2]) * qd
+            cv[2] = (a0 * S[1] - a1 * S[0]) * qd
+            cv[3] = (a1 * S[5] - a2 * S[4] + a4 * S[2] - a5 * S[1]) * qd
+            cv[4] = (a2 * S[3] - a0 * S[5] + a5 * S[0] - a3 * S[2]) * qd
+            cv[5] = (a0 * S[4] - a1 * S[3] + a3 * S[1] - a4 * S[0]) * qd
+            for i in range(6):
+                for j in range(6):
+                    I[i, j] -= U[i] * U[j] / D
+            for i in range(6):
+                pA[e, i] += I[i, 0] * cv[0] + I[i, 1] * cv[1] + I[i, 2] * cv[2] + I[i, 3] * cv[3] + \
+                    I[i, 4] * cv[4] + I[i, 5] * cv[5] + U[i] * u / D
+        for i in range(6):           # a weld passes its body's inertia and bias on as they are
+            pA[ea, i] += pA[e, i]
+            for j in range(6):
+                IA[ea, i, j] += I[i, j]
+    # the root (its dofs the entity's first six): K a_O + pA = tau - D_r (dq + dt ddq), ddq = a_O + e
+    rd = 0
+    w0, w1, w2 = w[b0, 0], w[b0, 1], w[b0, 2]
+    ev = v6[24:30]
+    ev[0], ev[1], ev[2] = 0.0, 0.0, 0.0
+    ev[3] = w1 * v[b0, 2] - w2 * v[b0, 1]
+    ev[4] = w2 * v[b0, 0] - w0 * v[b0, 2]
+    ev[5] = w0 * v[b0, 1] - w1 * v[b0, 0]
+    rr = v6[30:36]
+    for i in range(6):
+        for j in range(6):
+            K[i, j] = IA[0, i, j]
+        K[i, i] += dt * damping[rd + i]
+    for i in range(6):
+        dd = damping[rd + i]
+        rr[i] = gen[d0 + rd + i] - dd * dq[d0 + rd + i] - dt * dd * ev[i] - pA[0, i]
+        for j in range(6):
+            rr[i] += K[i, j] * ev[j]
+    # T = J^-1 = [[0, R], [R, R S(cob)]] (rows w, v; columns nu_v, nu_w)
+    cb = av.cob[0]
+    Jr, dJr = av.J[0], av.dJ[0]
+    free_root_jacobian(R[b0], w[b0], cb, Jr, dJr)
+    for i in range(3):
+        for j in range(3):
+            T[i, j] = 0.0
+            T[i, 3 + j] = R[b0, i, j]
+            T[3 + i, j] = R[b0, i, j]
+        T[3 + i, 3] = R[b0, i, 1] * cb[2] - R[b0, i, 2] * cb[1]      # R S(cob), column by column
+        T[3 + i, 4] = R[b0, i, 2] * cb[0] - R[b0, i, 0] * cb[2]
+        T[3 + i, 5] = R[b0, i, 0] * cb[1] - R[b0, i, 1] * cb[0]
+    for i in range(6):
+        for j in range(6):
+            s = 0.0
+            for q in range(6):
+                s += K[i, q] * T[q, j]
+            KT[i, j] = s
+    for i in range(6):               # Kb = T^T K T, into K
+        for j in range(6):
+            s = 0.0
+            for q in range(6):
+                s += T[q, i] * KT[q, j]
+            K[i, j] = s
+    # nu (relative to the water), b, C_A(nu) nu: hydro.added_mass_accumulate's terms
+    MA = av.MA
+    kf = av.kf[0]
+    for i in range(6):
+        for j in range(6):
+            MA[i, j] = av.MA0[0, i, j] * kf
+    nu = v6[36:42]
+    bb = v6[42:48]
+    for i in range(6):
+        s0 = 0.0
+        s1 = 0.0
+        for j in range(6):
+            s0 += Jr[i, rd + j] * dq[d0 + rd + j]
+            s1 += dJr[i, rd + j] * dq[d0 + rd + j]
+        nu[i] = s0
+        bb[i] = s1
+    cb0 = R[b0, 0, 0] * current[0] + R[b0, 1, 0] * current[1] + R[b0, 2, 0] * current[2]
+    cb1 = R[b0, 0, 1] * current[0] + R[b0, 1, 1] * current[1] + R[b0, 2, 1] * current[2]
+    cb2 = R[b0, 0, 2] * current[0] + R[b0, 1, 2] * current[1] + R[b0, 2, 2] * current[2]
+    nu[0] -= cb0
+    nu[1] -= cb1
+    nu[2] -= cb2
+    bb[0] += nu[4] * cb2 - nu[5] * cb1
+    bb[1] += nu[5] * cb0 - nu[3] * cb2
+    bb[2] += nu[3] * cb1 - nu[4] * cb0
+    ph = v6[0:6]                      # [p; h] = M_A nu
+    for i in range(6):
+        s0 = 0.0
+        for j in range(6):
+            s0 += MA[i, j] * nu[j]
+        ph[i] = s0
+    cn = v6[6:12]                     # C_A(nu) nu = [w x p; w x h + v x p]
+    cn[0] = nu[4] * ph[2] - nu[5] * ph[1]
+    cn[1] = nu[5] * ph[0] - nu[3] * ph[2]
+    cn[2] = nu[3] * ph[1] - nu[4] * ph[0]
+    cn[3] = nu[4] * ph[5] - nu[5] * ph[4] + nu[1] * ph[2] - nu[2] * ph[1]
+    cn[4] = nu[5] * ph[3] - nu[3] * ph[5] + nu[2] * ph[0] - nu[0] * ph[2]
+    cn[5] = nu[3] * ph[4] - nu[4] * ph[3] + nu[0] * ph[1] - nu[1] * ph[0]
+    # (Kb + M_A) nu_dot = Kb b + T^T rr - C_A nu
+    rhs = v6[12:18]
+    for i in range(6):
+        s0 = -cn[i]
+        for j in range(6):
+            s0 += K[i, j] * bb[j] + T[j, i] * rr[j]
+        rhs[i] = s0
+    for i in range(6):
+        for j in range(6):
+            K[i, j] += MA[i, j]
+    nud = v6[18:24]
+    _hydro.solve_into(K, rhs, nud)
+    f = v6[24:30]
+    for i in range(6):
+        s0 = -cn[i]
+        for j in range(6):
+            s0 -= MA[i, j] * nud[j]
+        f[i] = s0
+    out = av.out
+    for i in range(n):
+        out[i] = gen[d0 + i]
+    for j in range(6):
+        s0 = 0.0
+        for i in range(6):
+            s0 += Jr[i, rd + j] * f[i]
+        out[rd + j] += s0
+
+
+@_njit
+def added_mass_forces_general(fbuf, ibuf, ebuf, eibuf):
+    """`_general_added_mass_forces` of one entity on the packed buffers, its surface factors as
+    `_entity_added_mass_forces` left them (the test entry point of the fast path's check)."""
+    _general_added_mass_forces(_views(fbuf, ibuf), added_mass_views(_borrow(ebuf), eibuf[AM_N],
+                                                                    eibuf[AM_K], eibuf[AM_NB]), eibuf)
+
+
+@_njit
+def _general_added_mass_forces(bv, av, eibuf):
+    """`_entity_added_mass_forces` for any links: (M + dt D + sum J^T M_A J) a = gen - c - D dq
+    - sum J^T (M_A b + C_A nu), M and c from `_entity_dynamics` (av.kf: the links' surface factors)."""
+    d0, n, k = eibuf[AM_DOF0], eibuf[AM_N], eibuf[AM_K]
+    M, c, damping, out, MA0, cob, J, dJ, dt = av.M, av.c, av.damping, av.out, av.MA0, \
+        av.cob, av.J, av.dJ, av.dt
+    A, A0, r, r0, acc, kf, MA = av.A, av.A0, av.r, av.r0, av.acc, av.kf, av.MA
+    R, w, current = bv.R, bv.w, bv.current
+    gen = bv.gen[d0:d0 + n]
+    dq = bv.dq[d0:d0 + n]
     _entity_dynamics(bv, av, eibuf)
     A[:, :] = M
     for i in range(n):
