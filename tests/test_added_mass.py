@@ -144,11 +144,15 @@ ROBOTS = Path(__file__).resolve().parents[1] / "robots"
 TOL_DART_REL = 1e-9         # our M, c and Jacobians against DART's: rounding only
 
 
-def arm_world(extra_added_mass: dict | None = None):
+def arm_world(extra_added_mass: dict | None = None, prismatic: str | None = None):
     """The project's g500_arm in a current, in a random state (pose, twist, joints), its
-    `extra_added_mass` {link: (6,6)} added to the links' hydro."""
+    `extra_added_mass` {link: (6,6)} added to the links' hydro, the joint `prismatic` made a
+    prismatic one."""
     import dataclasses
     spec = load_robot(ROBOTS / "g500" / "g500_arm.xacro", Resolver(ROBOTS), Diagnostics())
+    if prismatic:
+        spec = dataclasses.replace(spec, joints=tuple(
+            dataclasses.replace(j, type="prismatic") if j.name == prismatic else j for j in spec.joints))
     links = []
     for lk in spec.links:
         if extra_added_mass and lk.name in extra_added_mass:
@@ -224,6 +228,27 @@ def test_compiled_hook_is_the_reference_correction_with_an_arm_link():
                                                  np.array(MAs), np.array([0.1, -0.2, 0.05]))
     assert np.abs(expected - gen).max() > 1.0                  # the correction is not negligible here
     assert np.allclose(am.out, expected, rtol=0, atol=TOL_DART_REL * np.abs(expected).max())
+
+
+@pytest.mark.parametrize("prismatic", [None, "Shoulder"])
+def test_root_only_added_mass_fast_path_is_the_general_solve(prismatic):
+    """With added mass on the free root alone (the project's robots), the step uses the root's
+    articulated inertia (physics_kernels._root_added_mass_forces); it equals the general
+    M + J^T M_A J solve, which the test above holds to DART, with joint damping on every dof
+    (the implicit dt D terms), a revolute or a prismatic joint in the arm."""
+    from uwscene.physics_kernels import added_mass_forces, added_mass_forces_general, added_mass_views
+    pw, skel, spec = arm_world(prismatic=prismatic)
+    (am,) = pw._am
+    n, nbe = skel.getNumDofs(), skel.getNumBodyNodes()
+    av = added_mass_views(am.ebuf, n, 1, nbe)
+    av.damping[:] = np.random.default_rng(3).uniform(0.5, 20.0, n)     # both paths read it
+    added_mass_forces(pw._fbuf, pw._ibuf, pw._abuf, pw._aibuf)
+    fast = am.out.copy()
+    added_mass_forces_general(pw._fbuf, pw._ibuf, am.ebuf, am.eibuf)
+    gen = pw._gen[:n]
+    assert np.abs(am.out - gen).max() > 1.0                     # the correction is not negligible
+    assert np.array_equal(fast[6:], gen[6:])                    # it acts on the root's dofs only
+    assert np.allclose(fast, am.out, rtol=0, atol=TOL_DART_REL * np.abs(am.out).max())
 
 
 def test_project_robots_carry_the_statics_estimates():

@@ -52,7 +52,8 @@ from uwscene.layouts import EntityState, state_layout
 from uwscene.meshes import OSG_SUFFIXES, loadable_twin, unloadable_reason
 from uwscene.physics_kernels import (AM_BODY0, AM_DOF0, AM_K, AM_LINKS, AM_NB, FREE, H_NJ, PRISMATIC, REVOLUTE, WELD,
                                      added_mass_buffers, added_mass_forces, added_mass_views,
-                                     control_inputs, inputs_step, state_into, world_buffers, world_step)
+                                     control_inputs, inputs_step, read_step, state_into, world_buffers,
+                                     world_step)
 from uwscene.placement import initial_joint_positions, object_mesh_transform, world_from_scene, world_pose
 from uwscene.robot import Geometry, Hydro, JointSpec, RobotSpec, mass_fills
 
@@ -149,6 +150,23 @@ def _set_link_inertia(body, lk, fill: str | None) -> float:
 
 
 _FF = np.array([3, 4, 5, 0, 1, 2])   # DART's [angular; linear] rows -> hydro's [linear; angular]
+
+
+def _state_reader(getters: list):
+    """() -> tuple of what each getter returns, for read_step: written out for up to three
+    entities (a tuple display measured 1.5 us a step cheaper than tuple() of a comprehension)."""
+    if not getters:
+        return lambda: (np.zeros(0),)       # no dynamic entity: read_step copies nothing
+    if len(getters) == 2:
+        g0, g1 = getters
+        return lambda: (g0(), g1())
+    if len(getters) == 4:
+        g0, g1, g2, g3 = getters
+        return lambda: (g0(), g1(), g2(), g3())
+    if len(getters) == 6:
+        g0, g1, g2, g3, g4, g5 = getters
+        return lambda: (g0(), g1(), g2(), g3(), g4(), g5())
+    return lambda: tuple([g() for g in getters])
 
 
 @dataclass
@@ -670,6 +688,12 @@ class PhysicsWorld:
         am_out = {id(am.skel): am.out for am in self._am}     # world_step's forces with added mass
         self._force_views = [(s, am_out.get(id(s), g)) for s, g in self._gen_views]
         self._qv = [(e.skel, self._q[e.dof0:e.dof1], self._dq[e.dof0:e.dof1]) for e in self._ents]
+        # the step loop's bound methods: setForces with the array it is given, DART's getters
+        # (read_step copies what they return to these offsets)
+        self._setters = [(s.setForces, f) for s, f in self._force_views]
+        self._read_state = _state_reader([g for e in self._ents for g in (e.skel.getPositions,
+                                                                          e.skel.getVelocities)])
+        self._read_offsets = np.array([o for e in self._ents for o in (e.dof0, ndof + e.dof0)] or [0], np.int64)
         self._dirty = True
         self._stale_inputs = False
 
@@ -691,27 +715,26 @@ class PhysicsWorld:
         # the buffers change only in _alloc (a new steering-thruster link, restore): not inside
         # this loop, except through the callback, after which they are looked up again
         fbuf, ibuf, abuf, aibuf = self._fbuf, self._ibuf, self._abuf, self._aibuf
-        force_views, qv, am_jac = self._force_views, self._qv, self._am_jacobians
+        setters, read_state, offsets = self._setters, self._read_state, self._read_offsets
+        am_jac = self._am_jacobians
         for _ in range(n):
             if callback is not None:
                 callback(self)
-                fbuf, ibuf, force_views, qv = self._fbuf, self._ibuf, self._force_views, self._qv
+                fbuf, ibuf, setters, read_state, offsets = self._fbuf, self._ibuf, self._setters, \
+                    self._read_state, self._read_offsets
             if self._dirty:
                 self._compute()
             elif self._stale_inputs:   # only the inputs changed: hydro's part (gen0) still holds
                 inputs_step(fbuf, ibuf, abuf, aibuf)
                 self._stale_inputs = False
-            for skel, forces in force_views:      # gen, or gen + the added-mass correction
-                skel.setForces(forces)
+            for set_forces, forces in setters:     # gen, or gen + the added-mass correction
+                set_forces(forces)
             dart_step(False)           # keeps the forces just set; every step sets all of them
             self.steps += 1
-            for skel, q, dq in qv:
-                q[:] = skel.getPositions()
-                dq[:] = skel.getVelocities()
             if am_jac:
                 self._read_am_jacobians()
-            # FK, hydro, inputs and the added-mass forces of the next step, in one compiled call
-            if world_step(fbuf, ibuf, abuf, aibuf) >= 0:
+            # read-back, FK, hydro, inputs and the added-mass forces of the next step: one call
+            if read_step(fbuf, ibuf, abuf, aibuf, offsets, read_state()) >= 0:
                 self._compute()        # raises SimulationError with the details
 
     def step_bare(self, n: int = 1) -> None:

@@ -265,6 +265,20 @@ def world_step(fbuf, ibuf, abuf, aibuf):
 
 
 @_njit
+def read_step(fbuf, ibuf, abuf, aibuf, offsets, states):
+    """world_step after copying DART's state into q and dq: states (2 ne arrays) each skeleton's
+    getPositions() and getVelocities(), in that order, copied at offsets (int64 (2 ne,), their
+    first index in fbuf): the step's read-back in the compiled call (numpy's slice assignments
+    measured 2 to 5 us a step more)."""
+    for k in range(len(states)):
+        a = states[k]
+        o = offsets[k]
+        for i in range(a.shape[0]):
+            fbuf[o + i] = a[i]
+    return world_step(fbuf, ibuf, abuf, aibuf)
+
+
+@_njit
 def _add_inputs(effort, gen, gen0, R, p, ax, surface_z, ent_wrench, lf_force, par, jtype, dof,
                 ent_base, lf_body, tmp):
     """gen = gen0 + joint efforts + J^T of the thrust wrenches and link forces (under water only),
