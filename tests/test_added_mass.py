@@ -230,25 +230,63 @@ def test_compiled_hook_is_the_reference_correction_with_an_arm_link():
     assert np.allclose(am.out, expected, rtol=0, atol=TOL_DART_REL * np.abs(expected).max())
 
 
+def paths_agree(pw, am, n: int, fast_path: int) -> np.ndarray:
+    """The entity's forces by `fast_path` and by the general solve (physics_kernels' entry
+    point), held equal to rounding; returns the fast ones."""
+    from uwscene.physics_kernels import AM_GENERAL, AM_PATH, added_mass_forces, added_mass_forces_path
+    assert am.eibuf[AM_PATH] == fast_path                       # the path the step takes
+    added_mass_forces(pw._fbuf, pw._ibuf, pw._abuf, pw._aibuf)
+    fast = am.out.copy()
+    added_mass_forces_path(pw._fbuf, pw._ibuf, am.ebuf, am.eibuf, AM_GENERAL)
+    gen = pw._gen[am.dof0:am.dof0 + n]
+    assert np.abs(am.out - gen).max() > 1.0                     # the correction is not negligible
+    assert np.array_equal(fast[6:], gen[6:])                    # it acts on the root's dofs only
+    assert np.allclose(fast, am.out, rtol=0, atol=TOL_DART_REL * np.abs(am.out).max())
+    return fast
+
+
 @pytest.mark.parametrize("prismatic", [None, "Shoulder"])
 def test_root_only_added_mass_fast_path_is_the_general_solve(prismatic):
-    """With added mass on the free root alone (the project's robots), the step uses the root's
-    articulated inertia (physics_kernels._root_added_mass_forces); it equals the general
-    M + J^T M_A J solve, which the test above holds to DART, with joint damping on every dof
-    (the implicit dt D terms), a revolute or a prismatic joint in the arm."""
-    from uwscene.physics_kernels import added_mass_forces, added_mass_forces_general, added_mass_views
+    """With added mass on the free root alone (the g500), the step uses the root's articulated
+    inertia (physics_kernels._root_added_mass_forces); it equals the general M + J^T M_A J
+    solve, which the test above holds to DART, with joint damping on every dof (the implicit
+    dt D terms), a revolute or a prismatic joint in the arm."""
+    from uwscene.physics_kernels import AM_ROOT, added_mass_views
     pw, skel, spec = arm_world(prismatic=prismatic)
     (am,) = pw._am
     n, nbe = skel.getNumDofs(), skel.getNumBodyNodes()
     av = added_mass_views(am.ebuf, n, 1, nbe)
     av.damping[:] = np.random.default_rng(3).uniform(0.5, 20.0, n)     # both paths read it
-    added_mass_forces(pw._fbuf, pw._ibuf, pw._abuf, pw._aibuf)
-    fast = am.out.copy()
-    added_mass_forces_general(pw._fbuf, pw._ibuf, am.ebuf, am.eibuf)
-    gen = pw._gen[:n]
-    assert np.abs(am.out - gen).max() > 1.0                     # the correction is not negligible
-    assert np.array_equal(fast[6:], gen[6:])                    # it acts on the root's dofs only
-    assert np.allclose(fast, am.out, rtol=0, atol=TOL_DART_REL * np.abs(am.out).max())
+    paths_agree(pw, am, n, AM_ROOT)
+
+
+@pytest.mark.parametrize("depth", [20.0, 0.05])
+def test_rigid_added_mass_fast_path_is_the_general_solve(depth):
+    """The black box (two bodies, welded): its constant inertia at the CoB (AM_RIGID) gives the
+    general solve's forces, deep (the precomputed inverse) and at the surface (M_A scaled by
+    the fall-off: a solve), in a current, tumbling, under a held wrench."""
+    from uwscene.physics_kernels import AM_RIGID, AM_ROOT, added_mass_forces_path, added_mass_views
+    spec = load_robot(ROBOTS / "blackbox" / "blackbox.xacro", Resolver(ROBOTS), Diagnostics())
+    scene = Scene(path=Path("/nonexistent/test.xml"), ocean=OceanState(ocean_surface_height=0.0),
+                  sim=SimParams(), vehicles=(Vehicle(spec.name, "blackbox.xacro", position=(0, 0, -depth)),))
+    pw = PhysicsWorld(scene, {spec.name: spec}, diag=Diagnostics())
+    skel = pw.world.getSkeleton(spec.name)
+    assert skel.getNumBodyNodes() > 1                            # the handle is a welded body
+    rng = np.random.default_rng(11)
+    q = skel.getPositions()
+    q[:3] = rng.normal(size=3) * 0.7
+    skel.setPositions(q)
+    skel.setVelocities(rng.normal(size=6) * 0.8)
+    pw.set_current((0.2, -0.1, 0.05))
+    pw.apply_control(spec.name, np.array([3.0, -2, 5, 0.5, -1, 2]), np.zeros(0))
+    pw.restore(pw.snapshot())
+    (am,) = pw._am
+    kf = added_mass_views(am.ebuf, 6, 1, skel.getNumBodyNodes()).kf[0]      # the surface factor
+    assert (kf == 1.0) == (depth > 1.0)
+    fast = paths_agree(pw, am, 6, AM_RIGID)
+    added_mass_forces_path(pw._fbuf, pw._ibuf, am.ebuf, am.eibuf, AM_ROOT)
+    assert np.allclose(am.out, fast, rtol=0, atol=TOL_DART_REL * np.abs(fast).max())
+
 
 
 def test_project_robots_carry_the_statics_estimates():

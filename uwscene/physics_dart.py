@@ -50,7 +50,8 @@ from uwscene.errors import Diagnostics, SceneError, SimulationError, mesh_load_e
 from uwscene.frames import rpy_rotation
 from uwscene.layouts import EntityState, state_layout
 from uwscene.meshes import OSG_SUFFIXES, loadable_twin, unloadable_reason
-from uwscene.physics_kernels import (AM_BODY0, AM_DOF0, AM_K, AM_LINKS, AM_NB, FREE, H_NJ, PRISMATIC, REVOLUTE, WELD,
+from uwscene.physics_kernels import (AM_BODY0, AM_DOF0, AM_GENERAL, AM_K, AM_LINKS, AM_NB, AM_PATH, AM_RIGID,
+                                     AM_ROOT, FREE, H_NJ, PRISMATIC, REVOLUTE, WELD,
                                      added_mass_buffers, added_mass_forces, added_mass_views,
                                      control_inputs, inputs_step, read_step, state_into, world_buffers,
                                      world_step)
@@ -479,8 +480,40 @@ class PhysicsWorld:
             if not root:
                 dart_links.append((ent.skel.getBodyNode(i), cb, av.J[m], av.dJ[m]))
                 dart_slots.append(m)
+        eibuf[AM_PATH] = self._added_mass_path(ent, links, av)
         self._am.append(_AddedMass(ent.skel, ent.dof0, ent.dof1, ebuf, eibuf, av.out, dart_links, dart_slots))
         self._stack_added_mass()
+
+    def _added_mass_path(self, ent: _Entity, links: list, av) -> int:
+        """physics_kernels' AM_* computation for `ent` (its added-mass links, its AMViews): AM_ROOT
+        when the free root alone has added mass; AM_RIGID when moreover every body is welded to
+        it and the root's dofs have no damping, with av.Mb, av.Mbinv filled (the constant
+        inertia at the CoB, link frame, (v; w)); else AM_GENERAL."""
+        nbe = len(ent.links)
+        if len(links) != 1 or links[0][0] != 0 or self._jt[ent.body0] != FREE:
+            return AM_GENERAL
+        welded = all(self._jt[ent.body0 + i] == WELD for i in range(1, nbe))
+        if not welded or np.any(av.damping[:6]):
+            return AM_ROOT
+        # each body's pose in the root's frame: the chain of its fixed joints' origins
+        Rb, pb = [np.eye(3)], [np.zeros(3)]
+        for i in range(1, nbe):
+            a = self._par[ent.body0 + i] - ent.body0
+            Rb.append(Rb[a] @ np.reshape(self._Ro[ent.body0 + i], (3, 3)))
+            pb.append(pb[a] + Rb[a] @ np.reshape(self._po[ent.body0 + i], 3))
+        cob = av.cob[0]
+        m = float(av.inertia[:, 0].sum())
+        mc = np.zeros(3)
+        J = np.zeros((3, 3))
+        for i in range(nbe):
+            mi, lc, Ii = av.inertia[i, 0], av.inertia[i, 1:4], np.reshape(av.inertia[i, 4:13], (3, 3))
+            d = pb[i] + Rb[i] @ lc - cob
+            mc += mi * d
+            J += Rb[i] @ Ii @ Rb[i].T + mi * (d @ d * np.eye(3) - np.outer(d, d))
+        S = np.array([[0.0, -mc[2], mc[1]], [mc[2], 0.0, -mc[0]], [-mc[1], mc[0], 0.0]])   # m S(cg)
+        av.Mb[:] = np.block([[m * np.eye(3), -S], [S, J]])
+        av.Mbinv[:] = np.linalg.inv(av.Mb + av.MA0[0])
+        return AM_RIGID
 
     def _stack_added_mass(self) -> None:
         """The entities' added-mass buffers end to end (physics_kernels.added_mass_forces' abuf,

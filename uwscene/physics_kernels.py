@@ -378,13 +378,15 @@ def state_into(fbuf, ibuf, ent, out):
 # filled from DART for a link that is not the free root; dt (1,); gravity (3,); inertia (nbe,13)
 # per body of the entity: mass, CoM (3,) and moment about it (3,3), link frame (DART's); then
 # the scratch of the per-step computation (al ... accw), so that it allocates nothing.
-# int64 `eibuf`: [first dof, n, k, first body, nbe, then per link: body index, 1 if it is the
-# entity's free root else 0].
-AM_DOF0, AM_N, AM_K, AM_BODY0, AM_NB, AM_LINKS = 0, 1, 2, 3, 4, 5
+# int64 `eibuf`: [first dof, n, k, first body, nbe, path (AM_GENERAL, AM_ROOT or AM_RIGID: which
+# computation `_entity_added_mass_forces` runs), then per link: body index, 1 if it is the
+# entity's free root else 0]. Mb (6,6), Mbinv: AM_RIGID's constant inertia (below).
+AM_DOF0, AM_N, AM_K, AM_BODY0, AM_NB, AM_PATH, AM_LINKS = 0, 1, 2, 3, 4, 5, 6
+AM_GENERAL, AM_ROOT, AM_RIGID = 0, 1, 2
 AMViews = namedtuple("AMViews", (
     "M", "c", "damping", "out", "MA0", "cob", "radius", "J", "dJ", "dt", "gravity", "inertia",
     "al", "ao", "Jc", "MJ", "A", "A0", "r", "r0", "acc", "kf", "MA", "small", "accw", "IA", "pA",
-    "K6", "T6", "KT", "v6", "size"))
+    "K6", "T6", "KT", "v6", "Mb", "Mbinv", "size"))
 
 
 @_njit
@@ -440,14 +442,17 @@ def added_mass_views(ebuf, n, k, nbe):
     KT = _as2(ebuf[o + 72:o + 108], 6, 6)
     v6 = ebuf[o + 108:o + 156]
     o += 156
+    Mb = _as2(ebuf[o:o + 36], 6, 6)
+    Mbinv = _as2(ebuf[o + 36:o + 72], 6, 6)
+    o += 72
     return AMViews(M, c, damping, out, MA0, cob, radius, J, dJ, dt, gravity, inertia, al, ao, Jc,
-                   MJ, A, A0, r, r0, acc, kf, MA, small, accw, IA, pA, K6, T6, KT, v6, o)
+                   MJ, A, A0, r, r0, acc, kf, MA, small, accw, IA, pA, K6, T6, KT, v6, Mb, Mbinv, o)
 
 
 def added_mass_buffers(n: int, k: int, nbe: int):
     """(ebuf, eibuf) zeroed for an entity of n dofs, nbe bodies and k links with added mass,
     header written (the first dof and body stay 0)."""
-    size = 3 * n * n + 24 * n + 41 * k + 12 * n * k + 61 * nbe + 232 + _hydro.ACCUMULATE_WORK
+    size = 3 * n * n + 24 * n + 41 * k + 12 * n * k + 61 * nbe + 304 + _hydro.ACCUMULATE_WORK
     ebuf = np.zeros(size)
     eibuf = np.zeros(AM_LINKS + 2 * k, np.int64)
     eibuf[AM_N], eibuf[AM_K], eibuf[AM_NB] = n, k, nbe
@@ -653,9 +658,11 @@ def _entity_added_mass_forces(bv, ebuf, eibuf):
     buoyancy's surface factor; links out of the water are skipped. Reads the world's buffers
     (bv: dq, R, p, w, gen, current) as world_step left them.
 
-    When the free root is the entity's only link with added mass (the project's robots),
-    `_root_added_mass_forces` (articulated inertia of the root, O(bodies)); otherwise
-    `_general_added_mass_forces` (M and c, O(bodies n^2)). The two agree to rounding (tested)."""
+    eibuf[AM_PATH] chooses (physics_dart, at build): the free root the entity's only link with
+    added mass, AM_ROOT, `_root_added_mass_forces` (articulated inertia of the root, O(bodies)),
+    or AM_RIGID, `_rigid_added_mass_forces`, when moreover every other body is welded to it
+    (the black box: its inertia is constant in its frame); otherwise AM_GENERAL,
+    `_general_added_mass_forces` (M and c, O(bodies n^2)). The three agree to rounding (tested)."""
     d0, n, k, nbe = eibuf[AM_DOF0], eibuf[AM_N], eibuf[AM_K], eibuf[AM_NB]
     av = added_mass_views(ebuf, n, k, nbe)
     R, p, cob, radius, kf = bv.R, bv.p, av.cob, av.radius, av.kf
@@ -668,7 +675,9 @@ def _entity_added_mass_forces(bv, ebuf, eibuf):
         wet = wet or kf[i] != 0.0
     if not wet:                    # every link out of the water: DART's own step
         av.out[:] = bv.gen[d0:d0 + n]
-    elif k == 1 and eibuf[AM_LINKS + 1] == 1:
+    elif eibuf[AM_PATH] == AM_RIGID:
+        _rigid_added_mass_forces(bv, av, eibuf)
+    elif eibuf[AM_PATH] == AM_ROOT:
         _root_added_mass_forces(bv, av, eibuf)
     else:
         _general_added_mass_forces(bv, av, eibuf)
@@ -903,11 +912,139 @@ def _root_added_mass_forces(bv, av, eibuf):
 
 
 @_njit
-def added_mass_forces_general(fbuf, ibuf, ebuf, eibuf):
-    """`_general_added_mass_forces` of one entity on the packed buffers, its surface factors as
-    `_entity_added_mass_forces` left them (the test entry point of the fast path's check)."""
-    _general_added_mass_forces(_views(fbuf, ibuf), added_mass_views(_borrow(ebuf), eibuf[AM_N],
-                                                                    eibuf[AM_K], eibuf[AM_NB]), eibuf)
+def _rigid_added_mass_forces(bv, av, eibuf):
+    """`_root_added_mass_forces` for an entity whose bodies are all welded to its free root:
+    its spatial inertia Mb (6,6) at the CoB in the root's frame, rows and columns (v; w), is
+    constant (physics_dart computes it, and Mbinv = (Mb + M_A)^-1, once), so
+    (Mb + M_A) nu_dot = Mb (b + J e) + tau_b - nu x* Mb nu + g_b - C_A(nu) nu, with tau_b the
+    root's force at the CoB in its frame and g_b gravity's (the same system as the articulated
+    one, whose inertia is then Mb: no per-body work and no solve under water)."""
+    d0, n, b0 = eibuf[AM_DOF0], eibuf[AM_N], eibuf[AM_BODY0]
+    R, w, v, dq, gen, current, g = bv.R, bv.w, bv.v, bv.dq, bv.gen, bv.current, av.gravity
+    Mb, v6, cb = av.Mb, av.v6, av.cob[0]
+    Jr, dJr = av.J[0], av.dJ[0]
+    R0 = R[b0]
+    free_root_jacobian(R0, w[b0], cb, Jr, dJr)
+    MA = av.MA
+    kf = av.kf[0]
+    for i in range(6):
+        for j in range(6):
+            MA[i, j] = av.MA0[0, i, j] * kf
+    Vb = v6[0:6]          # the CoB's twist (v; w), link frame
+    nu = v6[6:12]         # relative to the water
+    bb = v6[12:18]
+    for i in range(6):
+        s0 = 0.0
+        s1 = 0.0
+        for j in range(6):
+            s0 += Jr[i, j] * dq[d0 + j]
+            s1 += dJr[i, j] * dq[d0 + j]
+        Vb[i] = s0
+        nu[i] = s0
+        bb[i] = s1
+    cb0 = R0[0, 0] * current[0] + R0[1, 0] * current[1] + R0[2, 0] * current[2]
+    cb1 = R0[0, 1] * current[0] + R0[1, 1] * current[1] + R0[2, 1] * current[2]
+    cb2 = R0[0, 2] * current[0] + R0[1, 2] * current[1] + R0[2, 2] * current[2]
+    nu[0] -= cb0
+    nu[1] -= cb1
+    nu[2] -= cb2
+    bb[0] += nu[4] * cb2 - nu[5] * cb1
+    bb[1] += nu[5] * cb0 - nu[3] * cb2
+    bb[2] += nu[3] * cb1 - nu[4] * cb0
+    # J e, e = (0; w x v) on DART's root coordinates (its linear part: columns 3..5)
+    w0, w1, w2 = w[b0, 0], w[b0, 1], w[b0, 2]
+    e3 = w1 * v[b0, 2] - w2 * v[b0, 1]
+    e4 = w2 * v[b0, 0] - w0 * v[b0, 2]
+    e5 = w0 * v[b0, 1] - w1 * v[b0, 0]
+    for i in range(6):
+        bb[i] += Jr[i, 3] * e3 + Jr[i, 4] * e4 + Jr[i, 5] * e5
+    h = v6[18:24]         # Mb Vb: momentum (p; h)
+    for i in range(6):
+        s0 = 0.0
+        for j in range(6):
+            s0 += Mb[i, j] * Vb[j]
+        h[i] = s0
+    # gravity in the link frame, and the root's force: (f; n - cob x f) at the CoB
+    gb0 = R0[0, 0] * g[0] + R0[1, 0] * g[1] + R0[2, 0] * g[2]
+    gb1 = R0[0, 1] * g[0] + R0[1, 1] * g[1] + R0[2, 1] * g[2]
+    gb2 = R0[0, 2] * g[0] + R0[1, 2] * g[1] + R0[2, 2] * g[2]
+    tf0 = R0[0, 0] * gen[d0 + 3] + R0[1, 0] * gen[d0 + 4] + R0[2, 0] * gen[d0 + 5]
+    tf1 = R0[0, 1] * gen[d0 + 3] + R0[1, 1] * gen[d0 + 4] + R0[2, 1] * gen[d0 + 5]
+    tf2 = R0[0, 2] * gen[d0 + 3] + R0[1, 2] * gen[d0 + 4] + R0[2, 2] * gen[d0 + 5]
+    tn0 = R0[0, 0] * gen[d0] + R0[1, 0] * gen[d0 + 1] + R0[2, 0] * gen[d0 + 2]
+    tn1 = R0[0, 1] * gen[d0] + R0[1, 1] * gen[d0 + 1] + R0[2, 1] * gen[d0 + 2]
+    tn2 = R0[0, 2] * gen[d0] + R0[1, 2] * gen[d0 + 1] + R0[2, 2] * gen[d0 + 2]
+    rhs = v6[24:30]
+    rhs[0], rhs[1], rhs[2] = tf0, tf1, tf2
+    rhs[3] = tn0 - (cb[1] * tf2 - cb[2] * tf1)
+    rhs[4] = tn1 - (cb[2] * tf0 - cb[0] * tf2)
+    rhs[5] = tn2 - (cb[0] * tf1 - cb[1] * tf0)
+    # - Vb x* (p; h) = -(w x p; w x h + v x p)
+    rhs[0] -= Vb[4] * h[2] - Vb[5] * h[1]
+    rhs[1] -= Vb[5] * h[0] - Vb[3] * h[2]
+    rhs[2] -= Vb[3] * h[1] - Vb[4] * h[0]
+    rhs[3] -= Vb[4] * h[5] - Vb[5] * h[4] + Vb[1] * h[2] - Vb[2] * h[1]
+    rhs[4] -= Vb[5] * h[3] - Vb[3] * h[5] + Vb[2] * h[0] - Vb[0] * h[2]
+    rhs[5] -= Vb[3] * h[4] - Vb[4] * h[3] + Vb[0] * h[1] - Vb[1] * h[0]
+    ph = v6[30:36]        # [p; h] = M_A nu, then C_A(nu) nu = [w x p; w x h + v x p]
+    for i in range(6):
+        s0 = 0.0
+        for j in range(6):
+            s0 += MA[i, j] * nu[j]
+        ph[i] = s0
+    cn = v6[36:42]
+    cn[0] = nu[4] * ph[2] - nu[5] * ph[1]
+    cn[1] = nu[5] * ph[0] - nu[3] * ph[2]
+    cn[2] = nu[3] * ph[1] - nu[4] * ph[0]
+    cn[3] = nu[4] * ph[5] - nu[5] * ph[4] + nu[1] * ph[2] - nu[2] * ph[1]
+    cn[4] = nu[5] * ph[3] - nu[3] * ph[5] + nu[2] * ph[0] - nu[0] * ph[2]
+    cn[5] = nu[3] * ph[4] - nu[4] * ph[3] + nu[0] * ph[1] - nu[1] * ph[0]
+    for i in range(6):    # + Mb (b + J e) + Mb (g_b; 0) - C_A nu
+        s0 = Mb[i, 0] * gb0 + Mb[i, 1] * gb1 + Mb[i, 2] * gb2 - cn[i]
+        for j in range(6):
+            s0 += Mb[i, j] * bb[j]
+        rhs[i] += s0
+    nud = v6[42:48]
+    if kf == 1.0:
+        for i in range(6):
+            s0 = 0.0
+            for j in range(6):
+                s0 += av.Mbinv[i, j] * rhs[j]
+            nud[i] = s0
+    else:                 # near the surface: M_A scaled by the buoyancy's fall-off
+        K = av.K6
+        for i in range(6):
+            for j in range(6):
+                K[i, j] = Mb[i, j] + MA[i, j]
+        _hydro.solve_into(K, rhs, nud)
+    out = av.out
+    for i in range(n):
+        out[i] = gen[d0 + i]
+    for i in range(6):
+        s0 = -cn[i]
+        for j in range(6):
+            s0 -= MA[i, j] * nud[j]
+        ph[i] = s0        # the water's force on the CoB, f
+    for j in range(6):
+        s0 = 0.0
+        for i in range(6):
+            s0 += Jr[i, j] * ph[i]
+        out[j] += s0
+
+
+@_njit
+def added_mass_forces_path(fbuf, ibuf, ebuf, eibuf, path):
+    """One entity's added-mass forces by the computation `path` (AM_GENERAL, AM_ROOT, AM_RIGID),
+    its surface factors as `_entity_added_mass_forces` left them: the test entry point that
+    holds the fast paths to the general one."""
+    bv = _views(fbuf, ibuf)
+    av = added_mass_views(_borrow(ebuf), eibuf[AM_N], eibuf[AM_K], eibuf[AM_NB])
+    if path == AM_RIGID:
+        _rigid_added_mass_forces(bv, av, eibuf)
+    elif path == AM_ROOT:
+        _root_added_mass_forces(bv, av, eibuf)
+    else:
+        _general_added_mass_forces(bv, av, eibuf)
 
 
 @_njit
