@@ -501,13 +501,13 @@ def _point_jacobian(b, point, d0, par, jtype, dof, ax, R, p, J):
 @_njit
 def entity_dynamics(fbuf, ibuf, ebuf, eibuf):
     """`_entity_dynamics` on the packed world buffers (its test entry point)."""
-    _entity_dynamics(_views(fbuf, ibuf), added_mass_views(_borrow(ebuf), eibuf[AM_N], eibuf[AM_K],
+    _entity_dynamics(_kin(_views(fbuf, ibuf)), added_mass_views(_borrow(ebuf), eibuf[AM_N], eibuf[AM_K],
                                                           eibuf[AM_NB]), eibuf)
 
 
 @_njit
 def _entity_dynamics(bv, av, eibuf):
-    """M (n,n) and c (n,) of one entity into its ebuf (bv: the world's WorldViews, av: the entity's AMViews): M ddq + c = tau, c the Coriolis,
+    """M (n,n) and c (n,) of one entity into its ebuf (bv: the world's KinViews, av: the entity's AMViews): M ddq + c = tau, c the Coriolis,
     centripetal and gravity forces (DART's getMassMatrix and getCoriolisAndGravityForces), from
     the world's FK (R, p, w of its bodies, in parent-first order) and its bodies' inertias.
 
@@ -636,6 +636,19 @@ def added_mass_forces(fbuf, ibuf, abuf, aibuf):
     _added_mass_all(_views(fbuf, ibuf), abuf, aibuf)
 
 
+# The part of WorldViews the added-mass computations read: passed instead of the whole (numba
+# passes a tuple's arrays as separate arguments, about ten each: the smaller, the cheaper a call).
+KinViews = namedtuple("KinViews", ("R", "p", "w", "v", "dq", "ax", "par", "jtype", "dof", "gen",
+                                   "current", "bounds"))
+
+
+@_njit
+def _kin(bv):
+    """KinViews of WorldViews bv."""
+    return KinViews(bv.R, bv.p, bv.w, bv.v, bv.dq, bv.ax, bv.par, bv.jtype, bv.dof, bv.gen,
+                    bv.current, bv.bounds)
+
+
 @_njit
 def _added_mass_all(bv, abuf, aibuf):
     """`_entity_added_mass_forces` of every entity with added mass: abuf and aibuf are their
@@ -643,11 +656,12 @@ def _added_mass_all(bv, abuf, aibuf):
     eibuf offset] (physics_dart builds them; [0] when no entity has added mass)."""
     ne = aibuf[0]
     abuf, aibuf = _borrow(abuf), _borrow(aibuf)
+    kv = _kin(bv)
     for e in range(ne):
         fo, io = aibuf[1 + 2 * e], aibuf[2 + 2 * e]
         fe = abuf[fo:abuf.shape[0]] if e == ne - 1 else abuf[fo:aibuf[3 + 2 * e]]
         ie = aibuf[io:aibuf.shape[0]] if e == ne - 1 else aibuf[io:aibuf[4 + 2 * e]]
-        _entity_added_mass_forces(bv, fe, ie)
+        _entity_added_mass_forces(kv, fe, ie)
 
 
 @_njit
@@ -674,7 +688,8 @@ def _entity_added_mass_forces(bv, ebuf, eibuf):
         kf[i] = _hydro._k(z - surface_z, radius[i])
         wet = wet or kf[i] != 0.0
     if not wet:                    # every link out of the water: DART's own step
-        av.out[:] = bv.gen[d0:d0 + n]
+        for i in range(n):
+            av.out[i] = bv.gen[d0 + i]
     elif eibuf[AM_PATH] == AM_RIGID:
         _rigid_added_mass_forces(bv, av, eibuf)
     elif eibuf[AM_PATH] == AM_ROOT:
@@ -793,12 +808,13 @@ def _root_added_mass_forces(bv, av, eibuf):
             cv[3] = (a1 * S[5] - a2 * S[4] + a4 * S[2] - a5 * S[1]) * qd
             cv[4] = (a2 * S[3] - a0 * S[5] + a5 * S[0] - a3 * S[2]) * qd
             cv[5] = (a0 * S[4] - a1 * S[3] + a3 * S[1] - a4 * S[0]) * qd
+            iD = 1.0 / D                  # one division (and one zero check), not 42
             for i in range(6):
                 for j in range(6):
-                    I[i, j] -= U[i] * U[j] / D
+                    I[i, j] -= U[i] * U[j] * iD
             for i in range(6):
                 pA[e, i] += I[i, 0] * cv[0] + I[i, 1] * cv[1] + I[i, 2] * cv[2] + I[i, 3] * cv[3] + \
-                    I[i, 4] * cv[4] + I[i, 5] * cv[5] + U[i] * u / D
+                    I[i, 4] * cv[4] + I[i, 5] * cv[5] + U[i] * u * iD
         for i in range(6):           # a weld passes its body's inertia and bias on as they are
             pA[ea, i] += pA[e, i]
             for j in range(6):
@@ -1037,7 +1053,7 @@ def added_mass_forces_path(fbuf, ibuf, ebuf, eibuf, path):
     """One entity's added-mass forces by the computation `path` (AM_GENERAL, AM_ROOT, AM_RIGID),
     its surface factors as `_entity_added_mass_forces` left them: the test entry point that
     holds the fast paths to the general one."""
-    bv = _views(fbuf, ibuf)
+    bv = _kin(_views(fbuf, ibuf))
     av = added_mass_views(_borrow(ebuf), eibuf[AM_N], eibuf[AM_K], eibuf[AM_NB])
     if path == AM_RIGID:
         _rigid_added_mass_forces(bv, av, eibuf)
