@@ -12,7 +12,7 @@ contacts on). After 0.5 s of settling the state is snapshotted; each timed run r
 Runs interleave a/c/b; medians of REPS runs of STEPS steps. `measure_all(pw, callbacks)` is the
 hook for other layers. The robots' added mass (robots/STATICS.md, section 6) is on, as in a run;
 (a) and (b) are measured again on the same world built without it (`added_mass=False`), so the
-added-mass hook's cost is the difference of the two full/bare figures of one run.
+added mass's cost is the difference of the two full/bare figures of one run.
 
 Prints as its last line: bench_physics: full_over_bare=... control_over_bare=...
 control_minus_full=... rtf=... control_rtf=... bare_us=... full_us=... control_us=...
@@ -64,9 +64,9 @@ def breakdown(n: int = 20_000) -> None:
     step_parts = pw.profile_parts()
     parts = {
         "read q, dq (2 calls per skeleton)": step_parts["read"],
-        "compiled FK + hydro + projection + check": step_parts["compute"],
+        "compiled step (FK, hydro, inputs, added mass)": step_parts["compute"],
         "setForces (1 call per skeleton)": step_parts["set_forces"],
-        "added-mass hook (compiled call + setForces)": step_parts["added_mass"],
+        "added mass alone (its part of the compiled call)": step_parts["added_mass"],
         "control: read_state": lambda: pw.read_state("g500"),
         "control: update (PIDs + allocation)": lambda: ctrl.update(0.01, st),
         "control: apply_control (inputs + J^T)": lambda: pw.apply_control("g500", out.body_wrench,

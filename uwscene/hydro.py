@@ -11,8 +11,8 @@ numpy arrays in, numpy arrays out; no DART. The paper's eq. (1)-(3) as freefloat
 
 Added mass (section 7): `added_mass_matrix`, its Coriolis term `added_mass_coriolis` and the
 implicit correction force `added_mass_correction`, built from `added_mass_accumulate` (one
-link's terms) and `solve_into`, which physics_kernels.added_mass_forces calls per step for the
-entities that have added mass.
+link's terms) and `solve_into`, which physics_kernels' general added-mass path calls per step
+(its faster paths, for added mass on a free root, are held to this one by the tests).
 
 `link_wrenches` evaluates all links of the world at once from stacked arrays ((n,3), (n,3,3)):
 one call per step, compiled by numba (a project dependency) and called from physics_dart's
@@ -275,7 +275,8 @@ def added_mass_correction(M: np.ndarray, rhs: np.ndarray, dq: np.ndarray, J: np.
     MA (k,6,6); current (3,) world. nu = J dq - [R^T v_c; 0] is the CoB's velocity relative to
     the water and nu_dot = J a + b with b = dJ dq + [w x R^T v_c; 0]; then
     (M + sum J^T M_A J) a = rhs - sum J^T (M_A b + C_A(nu) nu), and tau_extra = M a - rhs.
-    physics_kernels.added_mass_forces is the same per-step computation on the world's buffers.
+    physics_kernels._general_added_mass_forces is the same per-step computation on the world's
+    buffers.
     """
     A = M.copy()
     r = rhs.copy()

@@ -53,6 +53,7 @@ from uwscene.meshes import OSG_SUFFIXES, loadable_twin, unloadable_reason
 from uwscene.physics_kernels import (AM_BODY0, AM_DOF0, AM_GENERAL, AM_K, AM_LINKS, AM_NB, AM_PATH, AM_RIGID,
                                      AM_ROOT, FREE, H_NJ, PRISMATIC, REVOLUTE, WELD,
                                      added_mass_buffers, added_mass_forces, added_mass_views,
+                                     general_added_mass_forces,
                                      control_inputs, inputs_step, read_step, state_into, world_buffers,
                                      world_step)
 from uwscene.placement import initial_joint_positions, object_mesh_transform, world_from_scene, world_pose
@@ -172,8 +173,9 @@ def _state_reader(getters: list):
 
 @dataclass
 class _AddedMass:
-    """An entity with added mass: its skeleton, the compiled hook's buffers (physics_kernels,
-    added_mass_views) and the links whose Jacobians come from DART (those not the free root)."""
+    """An entity with added mass: its skeleton, the compiled step's added-mass buffers
+    (physics_kernels, added_mass_views) and the links whose Jacobians come from DART (those not
+    the free root)."""
     skel: object
     dof0: int
     dof1: int
@@ -251,6 +253,7 @@ class PhysicsWorld:
         self._am: list[_AddedMass] = []     # entities with added mass (world_step's abuf, aibuf)
         self._abuf, self._aibuf = np.zeros(0), np.zeros(1, np.int64)
         self._am_jacobians: list = []
+        self._am_general = False     # an AM_GENERAL entity: its own compiled call after world_step
         for veh in scene.vehicles:
             spec = robots.get(veh.name)
             if spec is None:
@@ -453,7 +456,7 @@ class PhysicsWorld:
                                       tuple(collision_links)))
 
     def _add_added_mass(self, ent: _Entity, spec: RobotSpec) -> None:
-        """Register `ent` for the added-mass hook when some link has a non-zero <added_mass>."""
+        """Register `ent` for the compiled step's added mass when a link has a non-zero <added_mass>."""
         links = []
         for i, link in enumerate(ent.links):
             h = spec.link(link).hydro
@@ -481,6 +484,7 @@ class PhysicsWorld:
                 dart_links.append((ent.skel.getBodyNode(i), cb, av.J[m], av.dJ[m]))
                 dart_slots.append(m)
         eibuf[AM_PATH] = self._added_mass_path(ent, links, av)
+        self._am_general = self._am_general or bool(eibuf[AM_PATH] == AM_GENERAL)
         self._am.append(_AddedMass(ent.skel, ent.dof0, ent.dof1, ebuf, eibuf, av.out, dart_links, dart_slots))
         self._stack_added_mass()
 
@@ -726,12 +730,15 @@ class PhysicsWorld:
         self._setters = [(s.setForces, f) for s, f in self._force_views]
         self._read_state = _state_reader([g for e in self._ents for g in (e.skel.getPositions,
                                                                           e.skel.getVelocities)])
-        self._read_offsets = np.array([o for e in self._ents for o in (e.dof0, ndof + e.dof0)] or [0], np.int64)
+        offsets = [o for e in self._ents for o in (e.dof0, ndof + e.dof0)]
+        self._read_offsets = np.array(offsets or [0], np.int64)
         self._dirty = True
         self._stale_inputs = False
 
     def _compute(self):
         bad = world_step(self._fbuf, self._ibuf, self._abuf, self._aibuf)
+        if bad < 0 and self._am_general:
+            general_added_mass_forces(self._fbuf, self._ibuf, self._abuf, self._aibuf)
         self._dirty = self._stale_inputs = False
         if bad >= 0:
             ent, link = self._body_owner[bad]
@@ -749,7 +756,7 @@ class PhysicsWorld:
         # this loop, except through the callback, after which they are looked up again
         fbuf, ibuf, abuf, aibuf = self._fbuf, self._ibuf, self._abuf, self._aibuf
         setters, read_state, offsets = self._setters, self._read_state, self._read_offsets
-        am_jac = self._am_jacobians
+        am_jac, am_general = self._am_jacobians, self._am_general
         for _ in range(n):
             if callback is not None:
                 callback(self)
@@ -759,6 +766,8 @@ class PhysicsWorld:
                 self._compute()
             elif self._stale_inputs:   # only the inputs changed: hydro's part (gen0) still holds
                 inputs_step(fbuf, ibuf, abuf, aibuf)
+                if am_general:
+                    general_added_mass_forces(fbuf, ibuf, abuf, aibuf)
                 self._stale_inputs = False
             for set_forces, forces in setters:     # gen, or gen + the added-mass correction
                 set_forces(forces)
@@ -769,6 +778,8 @@ class PhysicsWorld:
             # read-back, FK, hydro, inputs and the added-mass forces of the next step: one call
             if read_step(fbuf, ibuf, abuf, aibuf, offsets, read_state()) >= 0:
                 self._compute()        # raises SimulationError with the details
+            if am_general:
+                general_added_mass_forces(fbuf, ibuf, abuf, aibuf)
 
     def step_bare(self, n: int = 1) -> None:
         """DART's bare step, the benchmarks' baseline: n `world.step` calls with the generalized
@@ -832,6 +843,8 @@ class PhysicsWorld:
             raise ValueError(f"apply_control('{entity}'): wrench (6,) and efforts ({info[H_NJ]},) expected, "
                              f"got {wrench.shape} and {efforts.shape}")
         control_inputs(self._fbuf, self._ibuf, self._abuf, self._aibuf, info, wrench, efforts)
+        if self._am_general:
+            general_added_mass_forces(self._fbuf, self._ibuf, self._abuf, self._aibuf)
 
     def _ent_info(self, entity: str) -> np.ndarray:
         """The compiled calls' handle of `entity` (int64, physics_kernels.H_*)."""

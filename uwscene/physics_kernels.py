@@ -507,8 +507,8 @@ def entity_dynamics(fbuf, ibuf, ebuf, eibuf):
 
 @_njit
 def _entity_dynamics(bv, av, eibuf):
-    """M (n,n) and c (n,) of one entity into its ebuf (bv: the world's KinViews, av: the entity's AMViews): M ddq + c = tau, c the Coriolis,
-    centripetal and gravity forces (DART's getMassMatrix and getCoriolisAndGravityForces), from
+    """M (n,n) and c (n,) of one entity into its ebuf (bv: the world's KinViews, av: the
+    entity's AMViews): M ddq + c = tau, c the Coriolis, centripetal and gravity forces (DART's getMassMatrix and getCoriolisAndGravityForces), from
     the world's FK (R, p, w of its bodies, in parent-first order) and its bodies' inertias.
 
     M = sum_b J_b^T diag(m_b, I_b) J_b and c = sum_b J_b^T [m_b (a_b - g); I_b al_b + w_b x I_b
@@ -629,11 +629,6 @@ def free_root_jacobian(R, w, cob, J, dJ):
             dJ[3 + a, 3 + col] = 0.0
 
 
-@_njit
-def added_mass_forces(fbuf, ibuf, abuf, aibuf):
-    """`_added_mass_all` on the packed buffers (world_step, inputs_step and control_inputs end
-    with it; this entry point is for tests and profiling)."""
-    _added_mass_all(_views(fbuf, ibuf), abuf, aibuf)
 
 
 # The part of WorldViews the added-mass computations read: passed instead of the whole (numba
@@ -650,18 +645,26 @@ def _kin(bv):
 
 
 @_njit
-def _added_mass_all(bv, abuf, aibuf):
-    """`_entity_added_mass_forces` of every entity with added mass: abuf and aibuf are their
-    ebuf and eibuf end to end, aibuf prefixed by [count, then per entity its ebuf offset, its
-    eibuf offset] (physics_dart builds them; [0] when no entity has added mass)."""
+def _entity_buffers(abuf, aibuf, e):
+    """(ebuf, eibuf) of the e-th entity with added mass: abuf and aibuf are their ebuf and eibuf
+    end to end, aibuf prefixed by [count, then per entity its ebuf offset, its eibuf offset]
+    (physics_dart builds them; [0] when no entity has added mass)."""
     ne = aibuf[0]
+    fo, io = aibuf[1 + 2 * e], aibuf[2 + 2 * e]
+    fe = abuf[fo:abuf.shape[0]] if e == ne - 1 else abuf[fo:aibuf[3 + 2 * e]]
+    ie = aibuf[io:aibuf.shape[0]] if e == ne - 1 else aibuf[io:aibuf[4 + 2 * e]]
+    return fe, ie
+
+
+@_njit
+def _added_mass_all(bv, abuf, aibuf):
+    """`_entity_added_mass_forces` of every entity with added mass but the AM_GENERAL ones."""
     abuf, aibuf = _borrow(abuf), _borrow(aibuf)
     kv = _kin(bv)
-    for e in range(ne):
-        fo, io = aibuf[1 + 2 * e], aibuf[2 + 2 * e]
-        fe = abuf[fo:abuf.shape[0]] if e == ne - 1 else abuf[fo:aibuf[3 + 2 * e]]
-        ie = aibuf[io:aibuf.shape[0]] if e == ne - 1 else aibuf[io:aibuf[4 + 2 * e]]
-        _entity_added_mass_forces(kv, fe, ie)
+    for e in range(aibuf[0]):
+        fe, ie = _entity_buffers(abuf, aibuf, e)
+        if ie[AM_PATH] != AM_GENERAL:
+            _entity_added_mass_forces(kv, fe, ie)
 
 
 @_njit
@@ -675,27 +678,53 @@ def _entity_added_mass_forces(bv, ebuf, eibuf):
     eibuf[AM_PATH] chooses (physics_dart, at build): the free root the entity's only link with
     added mass, AM_ROOT, `_root_added_mass_forces` (articulated inertia of the root, O(bodies)),
     or AM_RIGID, `_rigid_added_mass_forces`, when moreover every other body is welded to it
-    (the black box: its inertia is constant in its frame); otherwise AM_GENERAL,
-    `_general_added_mass_forces` (M and c, O(bodies n^2)). The three agree to rounding (tested)."""
+    (the black box: its inertia is constant in its frame); these two run inside world_step.
+    Otherwise AM_GENERAL, `_general_added_mass_forces` (M and c, O(bodies n^2)), in its own
+    compiled call (`general_added_mass_forces`), so that only a world that needs it compiles it
+    (each path adds 10 to 15 s to the first run's compilation). The three agree to rounding
+    (tested)."""
     d0, n, k, nbe = eibuf[AM_DOF0], eibuf[AM_N], eibuf[AM_K], eibuf[AM_NB]
     av = added_mass_views(ebuf, n, k, nbe)
-    R, p, cob, radius, kf = bv.R, bv.p, av.cob, av.radius, av.kf
-    surface_z = bv.bounds[0]
-    wet = False
-    for i in range(k):
-        b = eibuf[AM_LINKS + 2 * i]
-        z = p[b, 2] + R[b, 2, 0] * cob[i, 0] + R[b, 2, 1] * cob[i, 1] + R[b, 2, 2] * cob[i, 2]
-        kf[i] = _hydro._k(z - surface_z, radius[i])
-        wet = wet or kf[i] != 0.0
-    if not wet:                    # every link out of the water: DART's own step
+    if not _surface_factors(bv, av, eibuf):      # every link out of the water: DART's own step
         for i in range(n):
             av.out[i] = bv.gen[d0 + i]
     elif eibuf[AM_PATH] == AM_RIGID:
         _rigid_added_mass_forces(bv, av, eibuf)
-    elif eibuf[AM_PATH] == AM_ROOT:
-        _root_added_mass_forces(bv, av, eibuf)
     else:
-        _general_added_mass_forces(bv, av, eibuf)
+        _root_added_mass_forces(bv, av, eibuf)
+
+
+@_njit
+def _surface_factors(bv, av, eibuf):
+    """av.kf (k,): each added-mass link's buoyancy fall-off at its CoB; True when one is wet."""
+    R, p, cob, radius, kf = bv.R, bv.p, av.cob, av.radius, av.kf
+    surface_z = bv.bounds[0]
+    wet = False
+    for i in range(eibuf[AM_K]):
+        b = eibuf[AM_LINKS + 2 * i]
+        z = p[b, 2] + R[b, 2, 0] * cob[i, 0] + R[b, 2, 1] * cob[i, 1] + R[b, 2, 2] * cob[i, 2]
+        kf[i] = _hydro._k(z - surface_z, radius[i])
+        wet = wet or kf[i] != 0.0
+    return wet
+
+
+@_njit
+def general_added_mass_forces(fbuf, ibuf, abuf, aibuf):
+    """The AM_GENERAL entities' forces (`_general_added_mass_forces`), after world_step,
+    inputs_step or control_inputs (which leave them out), on the packed buffers."""
+    abuf, aibuf = _borrow(abuf), _borrow(aibuf)
+    kv = _kin(_views(fbuf, ibuf))
+    for e in range(aibuf[0]):
+        fe, ie = _entity_buffers(abuf, aibuf, e)
+        if ie[AM_PATH] != AM_GENERAL:
+            continue
+        d0, n = ie[AM_DOF0], ie[AM_N]
+        av = added_mass_views(fe, n, ie[AM_K], ie[AM_NB])
+        if _surface_factors(kv, av, ie):
+            _general_added_mass_forces(kv, av, ie)
+        else:
+            for i in range(n):
+                av.out[i] = kv.gen[d0 + i]
 
 
 @_njit
@@ -1061,6 +1090,14 @@ def added_mass_forces_path(fbuf, ibuf, ebuf, eibuf, path):
         _root_added_mass_forces(bv, av, eibuf)
     else:
         _general_added_mass_forces(bv, av, eibuf)
+
+
+@_njit
+def added_mass_forces(fbuf, ibuf, abuf, aibuf):
+    """Every entity's added-mass forces on the packed buffers, as world_step (the others) and
+    general_added_mass_forces (AM_GENERAL) leave them: the entry point of tests and profiling."""
+    _added_mass_all(_views(fbuf, ibuf), abuf, aibuf)
+    general_added_mass_forces(fbuf, ibuf, abuf, aibuf)
 
 
 @_njit
