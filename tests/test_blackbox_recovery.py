@@ -55,7 +55,10 @@ DEMO_LOG_SHA256 = {
     # Output-format change (issue 14): the g500's IMU, pressure, GPS and DVL add 13
     # g500.sensor.S.FIELD columns at the end of each row, and its altimeter the column
     # g500.sensor.altimeter.range (its multibeam and range image go to the MCAP only).
-    ("znver1", "0.68.1", "2.4.6"): "aab6661c9e222453eadbd3f29b02c9ec38f24779abbcac737e29756734d2c6f7",
+    # Rounding change (issue 12): the same added-mass equations solved through the root's
+    # articulated inertia (g500) and the black box's constant inertia at its CoB, instead of
+    # M + J^T M_A J (their forces agree to 1e-9 relative: tests/test_added_mass.py).
+    ("znver1", "0.68.1", "2.4.6"): "2c92038de8952a277ddd2473139c21a767d17bb26e58ca0555cebb9d4ce5707a",
 }
 
 
