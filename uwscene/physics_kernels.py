@@ -728,6 +728,46 @@ def general_added_mass_forces(fbuf, ibuf, abuf, aibuf):
 
 
 @_njit
+def _root_water_terms(R0, Jr, dJr, dq, d0, current, MA0, kf, MA, Vb, nu, bb, ph, cn):
+    """The free root's terms of hydro.added_mass_accumulate, into the (6,) arrays given: MA
+    (6,6) = kf MA0; Vb = J dq, the CoB's twist (v; w) in the link frame; nu = Vb - (R^T v_c; 0),
+    relative to the water; bb = dJ dq + (w x R^T v_c; 0); ph = M_A nu; cn = C_A(nu) nu =
+    (w x p; w x h + v x p) with (p; h) = ph."""
+    for i in range(6):
+        for j in range(6):
+            MA[i, j] = MA0[i, j] * kf
+    for i in range(6):
+        s0 = 0.0
+        s1 = 0.0
+        for j in range(6):
+            s0 += Jr[i, j] * dq[d0 + j]
+            s1 += dJr[i, j] * dq[d0 + j]
+        Vb[i] = s0
+        nu[i] = s0
+        bb[i] = s1
+    cb0 = R0[0, 0] * current[0] + R0[1, 0] * current[1] + R0[2, 0] * current[2]
+    cb1 = R0[0, 1] * current[0] + R0[1, 1] * current[1] + R0[2, 1] * current[2]
+    cb2 = R0[0, 2] * current[0] + R0[1, 2] * current[1] + R0[2, 2] * current[2]
+    nu[0] -= cb0
+    nu[1] -= cb1
+    nu[2] -= cb2
+    bb[0] += nu[4] * cb2 - nu[5] * cb1
+    bb[1] += nu[5] * cb0 - nu[3] * cb2
+    bb[2] += nu[3] * cb1 - nu[4] * cb0
+    for i in range(6):
+        s0 = 0.0
+        for j in range(6):
+            s0 += MA[i, j] * nu[j]
+        ph[i] = s0
+    cn[0] = nu[4] * ph[2] - nu[5] * ph[1]
+    cn[1] = nu[5] * ph[0] - nu[3] * ph[2]
+    cn[2] = nu[3] * ph[1] - nu[4] * ph[0]
+    cn[3] = nu[4] * ph[5] - nu[5] * ph[4] + nu[1] * ph[2] - nu[2] * ph[1]
+    cn[4] = nu[5] * ph[3] - nu[3] * ph[5] + nu[2] * ph[0] - nu[0] * ph[2]
+    cn[5] = nu[3] * ph[4] - nu[4] * ph[3] + nu[0] * ph[1] - nu[1] * ph[0]
+
+
+@_njit
 def _root_added_mass_forces(bv, av, eibuf):
     """`_entity_added_mass_forces` when the free root is the only link with added mass: the
     correction acts on the root's 6 dofs only, so the root's articulated inertia K (6,6) and
@@ -890,44 +930,9 @@ def _root_added_mass_forces(bv, av, eibuf):
             for q in range(6):
                 s += T[q, i] * KT[q, j]
             K[i, j] = s
-    # nu (relative to the water), b, C_A(nu) nu: hydro.added_mass_accumulate's terms
     MA = av.MA
-    kf = av.kf[0]
-    for i in range(6):
-        for j in range(6):
-            MA[i, j] = av.MA0[0, i, j] * kf
-    nu = v6[36:42]
-    bb = v6[42:48]
-    for i in range(6):
-        s0 = 0.0
-        s1 = 0.0
-        for j in range(6):
-            s0 += Jr[i, rd + j] * dq[d0 + rd + j]
-            s1 += dJr[i, rd + j] * dq[d0 + rd + j]
-        nu[i] = s0
-        bb[i] = s1
-    cb0 = R[b0, 0, 0] * current[0] + R[b0, 1, 0] * current[1] + R[b0, 2, 0] * current[2]
-    cb1 = R[b0, 0, 1] * current[0] + R[b0, 1, 1] * current[1] + R[b0, 2, 1] * current[2]
-    cb2 = R[b0, 0, 2] * current[0] + R[b0, 1, 2] * current[1] + R[b0, 2, 2] * current[2]
-    nu[0] -= cb0
-    nu[1] -= cb1
-    nu[2] -= cb2
-    bb[0] += nu[4] * cb2 - nu[5] * cb1
-    bb[1] += nu[5] * cb0 - nu[3] * cb2
-    bb[2] += nu[3] * cb1 - nu[4] * cb0
-    ph = v6[0:6]                      # [p; h] = M_A nu
-    for i in range(6):
-        s0 = 0.0
-        for j in range(6):
-            s0 += MA[i, j] * nu[j]
-        ph[i] = s0
-    cn = v6[6:12]                     # C_A(nu) nu = [w x p; w x h + v x p]
-    cn[0] = nu[4] * ph[2] - nu[5] * ph[1]
-    cn[1] = nu[5] * ph[0] - nu[3] * ph[2]
-    cn[2] = nu[3] * ph[1] - nu[4] * ph[0]
-    cn[3] = nu[4] * ph[5] - nu[5] * ph[4] + nu[1] * ph[2] - nu[2] * ph[1]
-    cn[4] = nu[5] * ph[3] - nu[3] * ph[5] + nu[2] * ph[0] - nu[0] * ph[2]
-    cn[5] = nu[3] * ph[4] - nu[4] * ph[3] + nu[0] * ph[1] - nu[1] * ph[0]
+    nu, bb, ph, cn = v6[36:42], v6[42:48], v6[0:6], v6[6:12]
+    _root_water_terms(R[b0], Jr, dJr, dq, d0, current, av.MA0[0], av.kf[0], MA, small[18:24], nu, bb, ph, cn)
     # (Kb + M_A) nu_dot = Kb b + T^T rr - C_A nu
     rhs = v6[12:18]
     for i in range(6):
@@ -972,30 +977,9 @@ def _rigid_added_mass_forces(bv, av, eibuf):
     free_root_jacobian(R0, w[b0], cb, Jr, dJr)
     MA = av.MA
     kf = av.kf[0]
-    for i in range(6):
-        for j in range(6):
-            MA[i, j] = av.MA0[0, i, j] * kf
-    Vb = v6[0:6]          # the CoB's twist (v; w), link frame
-    nu = v6[6:12]         # relative to the water
-    bb = v6[12:18]
-    for i in range(6):
-        s0 = 0.0
-        s1 = 0.0
-        for j in range(6):
-            s0 += Jr[i, j] * dq[d0 + j]
-            s1 += dJr[i, j] * dq[d0 + j]
-        Vb[i] = s0
-        nu[i] = s0
-        bb[i] = s1
-    cb0 = R0[0, 0] * current[0] + R0[1, 0] * current[1] + R0[2, 0] * current[2]
-    cb1 = R0[0, 1] * current[0] + R0[1, 1] * current[1] + R0[2, 1] * current[2]
-    cb2 = R0[0, 2] * current[0] + R0[1, 2] * current[1] + R0[2, 2] * current[2]
-    nu[0] -= cb0
-    nu[1] -= cb1
-    nu[2] -= cb2
-    bb[0] += nu[4] * cb2 - nu[5] * cb1
-    bb[1] += nu[5] * cb0 - nu[3] * cb2
-    bb[2] += nu[3] * cb1 - nu[4] * cb0
+    Vb, nu, bb = v6[0:6], v6[6:12], v6[12:18]     # the CoB's twist (v; w), link frame; ...
+    ph, cn = v6[30:36], v6[36:42]
+    _root_water_terms(R0, Jr, dJr, dq, d0, current, av.MA0[0], kf, MA, Vb, nu, bb, ph, cn)
     # J e, e = (0; w x v) on DART's root coordinates (its linear part: columns 3..5)
     w0, w1, w2 = w[b0, 0], w[b0, 1], w[b0, 2]
     e3 = w1 * v[b0, 2] - w2 * v[b0, 1]
@@ -1031,19 +1015,6 @@ def _rigid_added_mass_forces(bv, av, eibuf):
     rhs[3] -= Vb[4] * h[5] - Vb[5] * h[4] + Vb[1] * h[2] - Vb[2] * h[1]
     rhs[4] -= Vb[5] * h[3] - Vb[3] * h[5] + Vb[2] * h[0] - Vb[0] * h[2]
     rhs[5] -= Vb[3] * h[4] - Vb[4] * h[3] + Vb[0] * h[1] - Vb[1] * h[0]
-    ph = v6[30:36]        # [p; h] = M_A nu, then C_A(nu) nu = [w x p; w x h + v x p]
-    for i in range(6):
-        s0 = 0.0
-        for j in range(6):
-            s0 += MA[i, j] * nu[j]
-        ph[i] = s0
-    cn = v6[36:42]
-    cn[0] = nu[4] * ph[2] - nu[5] * ph[1]
-    cn[1] = nu[5] * ph[0] - nu[3] * ph[2]
-    cn[2] = nu[3] * ph[1] - nu[4] * ph[0]
-    cn[3] = nu[4] * ph[5] - nu[5] * ph[4] + nu[1] * ph[2] - nu[2] * ph[1]
-    cn[4] = nu[5] * ph[3] - nu[3] * ph[5] + nu[2] * ph[0] - nu[0] * ph[2]
-    cn[5] = nu[3] * ph[4] - nu[4] * ph[3] + nu[0] * ph[1] - nu[1] * ph[0]
     for i in range(6):    # + Mb (b + J e) + Mb (g_b; 0) - C_A nu
         s0 = Mb[i, 0] * gb0 + Mb[i, 1] * gb1 + Mb[i, 2] * gb2 - cn[i]
         for j in range(6):
