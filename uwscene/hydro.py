@@ -172,7 +172,44 @@ def added_mass_coriolis(MA: np.ndarray, nu: np.ndarray) -> np.ndarray:
     return C
 
 
-ACCUMULATE_WORK = 27        # added_mass_accumulate's scratch: nu, b (6,), R^T v_c (3,), [p; h], f (6,)
+ACCUMULATE_WORK = 36        # added_mass_accumulate's scratch: six (6,) vectors
+
+
+def added_mass_twist_into(J, dJ, dq, R, MA, current, v, nu, b, ph, cn) -> None:
+    """One link's added-mass terms into the (6,) arrays given: v = J dq, the CoB's twist (v; w)
+    in the link frame; nu = v - [R^T v_c; 0], relative to the water; b = dJ dq + [w x R^T v_c; 0]
+    (so that nu_dot = J a + b: d/dt R^T v_c = -w x R^T v_c); ph = [p; h] = M_A nu; cn =
+    C_A(nu) nu = [w x p; w x h + v x p]. J, dJ (6,n), dq (n,), R (3,3), MA (6,6), current (3,)."""
+    n = dq.shape[0]
+    for i in range(6):
+        s0 = 0.0
+        s1 = 0.0
+        for j in range(n):
+            s0 += J[i, j] * dq[j]
+            s1 += dJ[i, j] * dq[j]
+        v[i] = s0
+        nu[i] = s0
+        b[i] = s1
+    cb0 = R[0, 0] * current[0] + R[1, 0] * current[1] + R[2, 0] * current[2]
+    cb1 = R[0, 1] * current[0] + R[1, 1] * current[1] + R[2, 1] * current[2]
+    cb2 = R[0, 2] * current[0] + R[1, 2] * current[1] + R[2, 2] * current[2]
+    nu[0] -= cb0
+    nu[1] -= cb1
+    nu[2] -= cb2
+    b[0] += nu[4] * cb2 - nu[5] * cb1
+    b[1] += nu[5] * cb0 - nu[3] * cb2
+    b[2] += nu[3] * cb1 - nu[4] * cb0
+    for i in range(6):
+        s0 = 0.0
+        for j in range(6):
+            s0 += MA[i, j] * nu[j]
+        ph[i] = s0
+    cn[0] = nu[4] * ph[2] - nu[5] * ph[1]
+    cn[1] = nu[5] * ph[0] - nu[3] * ph[2]
+    cn[2] = nu[3] * ph[1] - nu[4] * ph[0]
+    cn[3] = nu[4] * ph[5] - nu[5] * ph[4] + nu[1] * ph[2] - nu[2] * ph[1]
+    cn[4] = nu[5] * ph[3] - nu[3] * ph[5] + nu[2] * ph[0] - nu[0] * ph[2]
+    cn[5] = nu[3] * ph[4] - nu[4] * ph[3] + nu[0] * ph[1] - nu[1] * ph[0]
 
 
 def added_mass_accumulate(A: np.ndarray, r: np.ndarray, dq: np.ndarray, J: np.ndarray,
@@ -186,37 +223,13 @@ def added_mass_accumulate(A: np.ndarray, r: np.ndarray, dq: np.ndarray, J: np.nd
     cost less than BLAS's dispatch (measured 10 us with `@`); no allocation (it runs per step).
     """
     n = dq.shape[0]
-    nu = work[0:6]
-    b = work[6:12]
-    nu[:] = 0.0
-    b[:] = 0.0
-    for i in range(6):
-        for j in range(n):
-            nu[i] += J[i, j] * dq[j]
-            b[i] += dJ[i, j] * dq[j]
-    cb = work[12:15]
-    for a in range(3):       # the current in the link frame, R^T v_c
-        cb[a] = R[0, a] * current[0] + R[1, a] * current[1] + R[2, a] * current[2]
-    for a in range(3):
-        nu[a] -= cb[a]
-    # d/dt (R^T v_c) = -w x R^T v_c: nu_dot = J a + dJ dq + w x cb on the linear rows
-    b[0] += nu[4] * cb[2] - nu[5] * cb[1]
-    b[1] += nu[5] * cb[0] - nu[3] * cb[2]
-    b[2] += nu[3] * cb[1] - nu[4] * cb[0]
-    ph = work[15:21]                               # [p; h] = M_A nu: C_A(nu) nu = [w x p; w x h + v x p]
-    f = work[21:27]                                # M_A b, then plus C_A(nu) nu
-    ph[:] = 0.0
-    f[:] = 0.0
-    for i in range(6):
+    nu, b, ph, cn, f = work[0:6], work[6:12], work[12:18], work[18:24], work[24:30]
+    added_mass_twist_into(J, dJ, dq, R, MA, current, work[30:36], nu, b, ph, cn)
+    for i in range(6):                             # M_A b + C_A(nu) nu
+        s = 0.0
         for j in range(6):
-            ph[i] += MA[i, j] * nu[j]
-            f[i] += MA[i, j] * b[j]
-    f[0] += nu[4] * ph[2] - nu[5] * ph[1]
-    f[1] += nu[5] * ph[0] - nu[3] * ph[2]
-    f[2] += nu[3] * ph[1] - nu[4] * ph[0]
-    f[3] += nu[4] * ph[5] - nu[5] * ph[4] + nu[1] * ph[2] - nu[2] * ph[1]
-    f[4] += nu[5] * ph[3] - nu[3] * ph[5] + nu[2] * ph[0] - nu[0] * ph[2]
-    f[5] += nu[3] * ph[4] - nu[4] * ph[3] + nu[0] * ph[1] - nu[1] * ph[0]
+            s += MA[i, j] * b[j]
+        f[i] = s + cn[i]
     MJ = as2(work[ACCUMULATE_WORK:ACCUMULATE_WORK + 6 * n], 6, n)
     MJ[:, :] = 0.0
     for i in range(6):
@@ -290,6 +303,7 @@ def added_mass_correction(M: np.ndarray, rhs: np.ndarray, dq: np.ndarray, J: np.
 
 _neg_skew_into = njit(_neg_skew_into)
 added_mass_coriolis = njit(added_mass_coriolis)
+added_mass_twist_into = njit(added_mass_twist_into)
 added_mass_accumulate = njit(added_mass_accumulate)
 solve_into = njit(solve_into)
 added_mass_correction = njit(added_mass_correction)

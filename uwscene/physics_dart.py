@@ -8,11 +8,12 @@ coordinates are [rotation vector; position] and velocities [w_world; v_world] (m
 forces are [torque about the body origin; force], world frame).
 
 Speed: each step reads every dynamic skeleton's positions and velocities (one call each), then one
-compiled function (physics_kernels.world_step, numba) does the forward kinematics of all bodies,
-the hydro of every link (hydro.link_wrenches) projected onto generalized forces (J^T w, kept as
-`gen0`), adds thrust, steering forces and joint efforts on top, checks for divergence and, for
-the entities with added mass, works out the forces that give the added-mass acceleration (their
-M and c from the same FK; physics_kernels.added_mass_forces); one `setForces` per skeleton and
+compiled function (physics_kernels.read_step, numba) copies them in and does the forward
+kinematics of all bodies, the hydro of every link (hydro.link_wrenches) projected onto
+generalized forces (J^T w, kept as `gen0`), adds thrust, steering forces and joint efforts on
+top, checks for divergence and, for the entities with added mass, works out the forces that give
+the added-mass acceleration (docs/hydro.md section 7; only added mass below a joint takes a
+second call, physics_kernels.general_added_mass_forces); one `setForces` per skeleton and
 `world.step(False)` finish the step (`step_bare` is that last part alone, with gen and no added
 mass: the benchmarks' baseline). No per-body dartpy call in the loop. A controller between two
 steps reads `read_state` (one compiled call from those buffers, laid out by layouts.StateLayout;

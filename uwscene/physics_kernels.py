@@ -728,43 +728,13 @@ def general_added_mass_forces(fbuf, ibuf, abuf, aibuf):
 
 
 @_njit
-def _root_water_terms(R0, Jr, dJr, dq, d0, current, MA0, kf, MA, Vb, nu, bb, ph, cn):
-    """The free root's terms of hydro.added_mass_accumulate, into the (6,) arrays given: MA
-    (6,6) = kf MA0; Vb = J dq, the CoB's twist (v; w) in the link frame; nu = Vb - (R^T v_c; 0),
-    relative to the water; bb = dJ dq + (w x R^T v_c; 0); ph = M_A nu; cn = C_A(nu) nu =
-    (w x p; w x h + v x p) with (p; h) = ph."""
+def _root_water_terms(R0, Jr, dJr, dq, current, MA0, kf, MA, Vb, nu, bb, ph, cn):
+    """MA (6,6) = kf MA0, then hydro.added_mass_twist_into for the free root (Jr, dJr (6,n) its
+    CoB Jacobian and derivative, dq (n,) the entity's velocities): Vb, nu, bb, ph, cn (6,)."""
     for i in range(6):
         for j in range(6):
             MA[i, j] = MA0[i, j] * kf
-    for i in range(6):
-        s0 = 0.0
-        s1 = 0.0
-        for j in range(6):
-            s0 += Jr[i, j] * dq[d0 + j]
-            s1 += dJr[i, j] * dq[d0 + j]
-        Vb[i] = s0
-        nu[i] = s0
-        bb[i] = s1
-    cb0 = R0[0, 0] * current[0] + R0[1, 0] * current[1] + R0[2, 0] * current[2]
-    cb1 = R0[0, 1] * current[0] + R0[1, 1] * current[1] + R0[2, 1] * current[2]
-    cb2 = R0[0, 2] * current[0] + R0[1, 2] * current[1] + R0[2, 2] * current[2]
-    nu[0] -= cb0
-    nu[1] -= cb1
-    nu[2] -= cb2
-    bb[0] += nu[4] * cb2 - nu[5] * cb1
-    bb[1] += nu[5] * cb0 - nu[3] * cb2
-    bb[2] += nu[3] * cb1 - nu[4] * cb0
-    for i in range(6):
-        s0 = 0.0
-        for j in range(6):
-            s0 += MA[i, j] * nu[j]
-        ph[i] = s0
-    cn[0] = nu[4] * ph[2] - nu[5] * ph[1]
-    cn[1] = nu[5] * ph[0] - nu[3] * ph[2]
-    cn[2] = nu[3] * ph[1] - nu[4] * ph[0]
-    cn[3] = nu[4] * ph[5] - nu[5] * ph[4] + nu[1] * ph[2] - nu[2] * ph[1]
-    cn[4] = nu[5] * ph[3] - nu[3] * ph[5] + nu[2] * ph[0] - nu[0] * ph[2]
-    cn[5] = nu[3] * ph[4] - nu[4] * ph[3] + nu[0] * ph[1] - nu[1] * ph[0]
+    _hydro.added_mass_twist_into(Jr, dJr, dq, R0, MA, current, Vb, nu, bb, ph, cn)
 
 
 @_njit
@@ -889,7 +859,6 @@ def _root_added_mass_forces(bv, av, eibuf):
             for j in range(6):
                 IA[ea, i, j] += I[i, j]
     # the root (its dofs the entity's first six): K a_O + pA = tau - D_r (dq + dt ddq), ddq = a_O + e
-    rd = 0
     w0, w1, w2 = w[b0, 0], w[b0, 1], w[b0, 2]
     ev = v6[24:30]
     ev[0], ev[1], ev[2] = 0.0, 0.0, 0.0
@@ -900,10 +869,10 @@ def _root_added_mass_forces(bv, av, eibuf):
     for i in range(6):
         for j in range(6):
             K[i, j] = IA[0, i, j]
-        K[i, i] += dt * damping[rd + i]
+        K[i, i] += dt * damping[i]
     for i in range(6):
-        dd = damping[rd + i]
-        rr[i] = gen[d0 + rd + i] - dd * dq[d0 + rd + i] - dt * dd * ev[i] - pA[0, i]
+        dd = damping[i]
+        rr[i] = gen[d0 + i] - dd * dq[d0 + i] - dt * dd * ev[i] - pA[0, i]
         for j in range(6):
             rr[i] += K[i, j] * ev[j]
     # T = J^-1 = [[0, R], [R, R S(cob)]] (rows w, v; columns nu_v, nu_w)
@@ -932,7 +901,8 @@ def _root_added_mass_forces(bv, av, eibuf):
             K[i, j] = s
     MA = av.MA
     nu, bb, ph, cn = v6[36:42], v6[42:48], v6[0:6], v6[6:12]
-    _root_water_terms(R[b0], Jr, dJr, dq, d0, current, av.MA0[0], av.kf[0], MA, small[18:24], nu, bb, ph, cn)
+    _root_water_terms(R[b0], Jr, dJr, dq[d0:d0 + n], current, av.MA0[0], av.kf[0], MA, small[18:24],
+                      nu, bb, ph, cn)
     # (Kb + M_A) nu_dot = Kb b + T^T rr - C_A nu
     rhs = v6[12:18]
     for i in range(6):
@@ -957,8 +927,8 @@ def _root_added_mass_forces(bv, av, eibuf):
     for j in range(6):
         s0 = 0.0
         for i in range(6):
-            s0 += Jr[i, rd + j] * f[i]
-        out[rd + j] += s0
+            s0 += Jr[i, j] * f[i]
+        out[j] += s0
 
 
 @_njit
@@ -979,7 +949,7 @@ def _rigid_added_mass_forces(bv, av, eibuf):
     kf = av.kf[0]
     Vb, nu, bb = v6[0:6], v6[6:12], v6[12:18]     # the CoB's twist (v; w), link frame; ...
     ph, cn = v6[30:36], v6[36:42]
-    _root_water_terms(R0, Jr, dJr, dq, d0, current, av.MA0[0], kf, MA, Vb, nu, bb, ph, cn)
+    _root_water_terms(R0, Jr, dJr, dq[d0:d0 + n], current, av.MA0[0], kf, MA, Vb, nu, bb, ph, cn)
     # J e, e = (0; w x v) on DART's root coordinates (its linear part: columns 3..5)
     w0, w1, w2 = w[b0, 0], w[b0, 1], w[b0, 2]
     e3 = w1 * v[b0, 2] - w2 * v[b0, 1]
