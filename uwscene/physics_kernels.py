@@ -738,6 +738,24 @@ def _root_water_terms(R0, Jr, dJr, dq, current, MA0, kf, MA, Vb, nu, bb, ph, cn)
 
 
 @_njit
+def _root_forces_out(gen, d0, Jr, MA, nud, cn, f, out):
+    """out (n,) = the entity's gen plus J^T f on the root's six dofs, f (6,) = -M_A nu_dot -
+    C_A(nu) nu the water's force on the CoB (written into f): the free-root paths' last step."""
+    for i in range(6):
+        s0 = -cn[i]
+        for j in range(6):
+            s0 -= MA[i, j] * nud[j]
+        f[i] = s0
+    for i in range(out.shape[0]):
+        out[i] = gen[d0 + i]
+    for j in range(6):
+        s0 = 0.0
+        for i in range(6):
+            s0 += Jr[i, j] * f[i]
+        out[j] += s0
+
+
+@_njit
 def _root_added_mass_forces(bv, av, eibuf):
     """`_entity_added_mass_forces` when the free root is the only link with added mass: the
     correction acts on the root's 6 dofs only, so the root's articulated inertia K (6,6) and
@@ -915,20 +933,7 @@ def _root_added_mass_forces(bv, av, eibuf):
             K[i, j] += MA[i, j]
     nud = v6[18:24]
     _hydro.solve_into(K, rhs, nud)
-    f = v6[24:30]
-    for i in range(6):
-        s0 = -cn[i]
-        for j in range(6):
-            s0 -= MA[i, j] * nud[j]
-        f[i] = s0
-    out = av.out
-    for i in range(n):
-        out[i] = gen[d0 + i]
-    for j in range(6):
-        s0 = 0.0
-        for i in range(6):
-            s0 += Jr[i, j] * f[i]
-        out[j] += s0
+    _root_forces_out(gen, d0, Jr, MA, nud, cn, v6[24:30], av.out)
 
 
 @_njit
@@ -1003,19 +1008,7 @@ def _rigid_added_mass_forces(bv, av, eibuf):
             for j in range(6):
                 K[i, j] = Mb[i, j] + MA[i, j]
         _hydro.solve_into(K, rhs, nud)
-    out = av.out
-    for i in range(n):
-        out[i] = gen[d0 + i]
-    for i in range(6):
-        s0 = -cn[i]
-        for j in range(6):
-            s0 -= MA[i, j] * nud[j]
-        ph[i] = s0        # the water's force on the CoB, f
-    for j in range(6):
-        s0 = 0.0
-        for i in range(6):
-            s0 += Jr[i, j] * ph[i]
-        out[j] += s0
+    _root_forces_out(gen, d0, Jr, MA, nud, cn, ph, av.out)
 
 
 @_njit
